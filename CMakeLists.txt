@@ -1,0 +1,69 @@
+cmake_minimum_required(VERSION 3.25)
+project(tcpfinger VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Simulator for robotic fingers driven by TCP (nylon) artificial muscles")
+
+option(TCPFINGER_WERROR "Treat compiler warnings as errors" OFF)
+option(TCPFINGER_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TCPFINGER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+
+# dependencies: all from Debian packages (see README)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(Ceres REQUIRED)
+# SUNDIALS' own CMake package drags in PETSc/hypre/MPI paths; link the two libraries we use.
+find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
+find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
+find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
+add_library(tcpfinger_sundials INTERFACE)
+target_include_directories(tcpfinger_sundials INTERFACE ${SUNDIALS_INCLUDE_DIR})
+target_link_libraries(tcpfinger_sundials INTERFACE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
+
+# warnings, per target
+add_library(tcpfinger_warnings INTERFACE)
+target_compile_options(tcpfinger_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+                       $<$<BOOL:${TCPFINGER_WERROR}>:-Werror>)
+
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/tcpfinger/version.hpp @ONLY)
+
+add_subdirectory(src)
+add_subdirectory(apps)
+
+if(TCPFINGER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TCPFINGER_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# exported CMake package: find_package(tcpfinger) -> tcpfinger::core
+include(CMakePackageConfigHelpers)
+install(TARGETS tcpfinger_core tcpfinger_sundials tcpfinger_warnings EXPORT tcpfingerTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS tcpfinger RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/tcpfinger DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/tcpfinger/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tcpfinger)
+install(EXPORT tcpfingerTargets NAMESPACE tcpfinger::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tcpfinger)
+configure_package_config_file(cmake/tcpfingerConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/tcpfingerConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tcpfinger)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tcpfingerConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tcpfingerConfig.cmake
+        ${CMAKE_CURRENT_BINARY_DIR}/tcpfingerConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tcpfinger)

@@ -1,0 +1,6 @@
+add_executable(tcpfinger
+  tcpfinger/main.cpp
+  tcpfinger/common.cpp
+  tcpfinger/cmd_simulate.cpp
+)
+target_link_libraries(tcpfinger PRIVATE tcpfinger::core CLI11::CLI11 tcpfinger_warnings)

@@ -1,0 +1,47 @@
+#pragma once
+// The tcpfinger command line: each command registers itself on the CLI11 app and returns an
+// action to run after parsing. Errors are thrown (tcpfinger::InputError -> exit 2).
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "tcpfinger/params/config.hpp"
+
+namespace tcpfinger::cli {
+
+using Action = std::function<int()>;
+
+/// Common config-loading options: the config path and --set overrides.
+struct ConfigArgs {
+  std::string path;
+  std::vector<std::string> sets;
+  void Add(CLI::App* cmd);
+  /// Loads the file, applies "--set key=value" overrides, validates.
+  Config Load() const;
+};
+
+void AddSimulate(CLI::App& app, Action& action);
+void AddBatch(CLI::App& app, Action& action);
+
+/// True when stderr is a terminal (progress bars are shown only then).
+bool StderrIsTerminal();
+
+/// A progress bar with ETA on stderr when it is a terminal; silent otherwise. Thread-safe.
+class Progress {
+ public:
+  Progress(std::string label, long total);
+  ~Progress();
+  void Tick(long n = 1);
+  void Done();
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+/// Reconstructs the command line for run records.
+std::string CommandLine();
+void SetCommandLine(int argc, char** argv);
+
+}  // namespace tcpfinger::cli

@@ -1,0 +1,99 @@
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+
+#include "cli.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger::cli {
+
+namespace {
+std::string g_command_line;
+}
+
+void SetCommandLine(int argc, char** argv) {
+  g_command_line.clear();
+  for (int i = 0; i < argc; ++i) g_command_line += (i ? " " : "") + std::string(argv[i]);
+}
+std::string CommandLine() { return g_command_line; }
+
+void ConfigArgs::Add(CLI::App* cmd) {
+  cmd->add_option("config", path, "Config file (TOML; docs/config.md)")->required();
+  cmd->add_option("--set", sets,
+                  "Override a numeric config value, e.g. --set finger.stiffness[0]=0.02 (repeatable)");
+}
+
+Config ConfigArgs::Load() const {
+  Config c = LoadConfig(path);
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    double v = 0;
+    if (eq == std::string::npos || !ParseDouble(s.substr(eq + 1), v))
+      throw InputError(fmt::format("--set {}: expected key=number, e.g. finger.damping[0]=1e-4", s));
+    SetConfigValue(c, s.substr(0, eq), v);
+  }
+  if (!sets.empty()) ValidateConfig(c, path + " (after --set)");
+  return c;
+}
+
+bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+struct Progress::Impl {
+  std::string label;
+  long total;
+  std::atomic<long> done{0};
+  std::mutex mu;
+  bool tty;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last{};
+  bool finished = false;
+  void Draw(bool force) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && now - last < std::chrono::milliseconds(100)) return;
+    last = now;
+    const long d = done.load();
+    const double frac = total > 0 ? static_cast<double>(d) / static_cast<double>(total) : 1.0;
+    const double el = std::chrono::duration<double>(now - start).count();
+    const double eta = frac > 0 ? el * (1.0 - frac) / frac : 0.0;
+    const int width = 30;
+    const int fill = static_cast<int>(frac * width);
+    std::fprintf(stderr, "\r%s [%s%s] %ld/%ld %3.0f%%  %.1fs elapsed, ETA %.1fs ", label.c_str(),
+                 std::string(static_cast<std::size_t>(fill), '#').c_str(),
+                 std::string(static_cast<std::size_t>(width - fill), '.').c_str(), d, total,
+                 100.0 * frac, el, eta);
+    std::fflush(stderr);
+  }
+};
+
+Progress::Progress(std::string label, long total) : impl_(new Impl) {
+  impl_->label = std::move(label);
+  impl_->total = total;
+  impl_->tty = StderrIsTerminal();
+}
+
+Progress::~Progress() {
+  Done();
+  delete impl_;
+}
+
+void Progress::Tick(long n) {
+  impl_->done += n;
+  if (!impl_->tty) return;
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->Draw(false);
+}
+
+void Progress::Done() {
+  if (!impl_->tty || impl_->finished) return;
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->finished = true;
+  impl_->Draw(true);
+  std::fprintf(stderr, "\n");
+}
+
+}  // namespace tcpfinger::cli

@@ -1,0 +1,41 @@
+// tcpfinger: the command-line program. Exit codes: 0 ok, 2 bad input (or a missing tool),
+// 3 the simulation could not go on, 1 an internal error.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/version.hpp"
+
+int main(int argc, char** argv) {
+  using namespace tcpfinger;
+  cli::SetCommandLine(argc, argv);
+  CLI::App app{"tcpfinger: simulate, fit and analyse robotic fingers driven by TCP (nylon) "
+               "artificial muscles"};
+  app.set_version_flag("--version", std::string("tcpfinger ") + kVersion);
+  app.require_subcommand(1);
+  cli::Action action;
+  cli::AddSimulate(app, action);
+  cli::AddBatch(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    return action ? action() : 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const ToolError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const SimulationError& e) {
+    std::fprintf(stderr, "error: simulation stopped: %s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    return 1;
+  }
+}

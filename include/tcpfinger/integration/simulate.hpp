@@ -1,0 +1,43 @@
+#pragma once
+/// @file simulate.hpp
+/// Integration of a FingerSystem from t = 0 to the configured duration, with output sampled
+/// exactly every output_dt. Three methods, each from a library:
+///   rk45: Dormand-Prince 5(4) with dense output (Boost.Odeint), the method of Simulink's ode45;
+///   rk4:  classic fixed-step Runge-Kutta (Boost.Odeint), steps of at most `step`;
+///   bdf:  variable-order BDF with a dense Newton solver (SUNDIALS CVODE), for stiff cases.
+/// The integration stops and restarts at every input breakpoint; inside a segment the input is
+/// one smooth piece, so kinks and jumps cost no accuracy.
+
+#include <string>
+#include <vector>
+
+#include "tcpfinger/model/system.hpp"
+
+namespace tcpfinger {
+
+struct SolverStats {
+  long steps = 0;       ///< accepted steps
+  long rhs_evals = 0;   ///< right-hand-side evaluations (including Jacobian estimates)
+  long rejected = 0;    ///< error-test failures (bdf only; odeint does not report them)
+  long jac_evals = 0;   ///< Jacobian evaluations (bdf)
+  long segments = 0;    ///< smooth segments between input breakpoints
+};
+
+struct SimulationResult {
+  std::vector<double> t;   ///< output times, s
+  std::vector<State> x;    ///< states at the output times
+  SolverStats stats;
+  std::vector<std::string> warnings;  ///< e.g. temperature limit crossed, with the time
+  bool stopped_early = false;         ///< stopped at the temperature limit (as configured)
+  std::string stop_reason;
+};
+
+/// Output sample times k * output_dt, k = 0 .. floor(duration / output_dt).
+std::vector<double> OutputTimes(double duration, double output_dt);
+
+/// Runs the system with its config's [simulation] options. Throws SimulationError with the
+/// time if the state becomes non-finite or the solver cannot go on.
+SimulationResult Simulate(const FingerSystem& system);
+SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options);
+
+}  // namespace tcpfinger

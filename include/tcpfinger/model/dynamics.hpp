@@ -1,0 +1,72 @@
+#pragma once
+/// @file dynamics.hpp
+/// Closed-form Euler-Lagrange dynamics of the three-link finger (seed eq. 2/A13):
+///
+///     D(q) q'' + C(q, q') q' + phi(q) + c_d q' = tau,   tau = F e [alpha, beta, gamma].
+///
+/// Each term is a small free function of the immutable FingerModel, so that each can be tested
+/// on its own. Units: q rad, q' rad/s, torques N m, energies J.
+
+#include <Eigen/Core>
+
+#include "tcpfinger/model/finger_model.hpp"
+
+namespace tcpfinger {
+
+/// Inertia matrix D(q) (seed A8, A16-A17, with the corrected d11), kg m^2. Symmetric positive
+/// definite. d11 contains m3 * 2 l1 lc3 cos(q2+q3) (the seed prints lc3 cos(q2+q3)).
+Eigen::Matrix3d CalcMassMatrix(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// The seed's d11 exactly as printed (with its typo), kg m^2. Only for showing the erratum.
+double CalcPaperPrintedD11(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// Coriolis and centrifugal torques C(q, q') q' = sum_ij c_ijk q'_i q'_j with the Christoffel
+/// symbols c_ijk = 1/2 (dD_kj/dq_i + dD_ki/dq_j - dD_ij/dq_k) (seed A14), N m.
+Eigen::Vector3d CalcCoriolisTorques(const FingerModel& model, const Eigen::Vector3d& q,
+                                    const Eigen::Vector3d& qd);
+
+/// Coriolis matrix C(q, q') with C_kj = sum_i c_ijk q'_i, so that D' - 2C is skew-symmetric.
+Eigen::Matrix3d CalcCoriolisMatrix(const FingerModel& model, const Eigen::Vector3d& q,
+                                   const Eigen::Vector3d& qd);
+
+/// Gravity torques dP_g/dq, N m.
+Eigen::Vector3d CalcGravityTorques(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// Spring torques kt (q - q_rest), N m.
+Eigen::Vector3d CalcSpringTorques(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// phi(q) = dP/dq = gravity + spring torques (seed A12), N m.
+Eigen::Vector3d CalcPotentialGradient(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// Viscous damping torques c_d q', N m.
+Eigen::Vector3d CalcDampingTorques(const FingerModel& model, const Eigen::Vector3d& qd);
+
+/// Tendon torques tau = F e [alpha, beta, gamma] (seed eq. 4), N m. F in N.
+Eigen::Vector3d CalcTendonTorques(const FingerModel& model, double force);
+
+/// Tendon excursion s = e (alpha q1 + beta q2 + gamma q3), m; positive as the finger flexes.
+double CalcTendonExcursion(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// Kinetic energy K = 1/2 q'^T D(q) q', J.
+double CalcKineticEnergy(const FingerModel& model, const Eigen::Vector3d& q,
+                         const Eigen::Vector3d& qd);
+
+/// Potential energy P = P_g + 1/2 sum kt_i (q_i - q_rest_i)^2 (seed A9-A11), J. P_g = 0 with
+/// all links along +x and the MCP joint at the origin.
+double CalcPotentialEnergy(const FingerModel& model, const Eigen::Vector3d& q);
+
+/// Joint accelerations q'' for joint torques tau (forward dynamics), for the model's kind:
+/// full: D^-1 (tau - C q' - phi - c_d q');  paper: diag(D)^-1 (tau - phi - c_d q').
+Eigen::Vector3d CalcForwardDynamics(const FingerModel& model, const Eigen::Vector3d& q,
+                                    const Eigen::Vector3d& qd, const Eigen::Vector3d& tau);
+
+/// Forward dynamics of the given kind, whatever the model's own kind is.
+Eigen::Vector3d CalcForwardDynamics(const FingerModel& model, ModelKind kind,
+                                    const Eigen::Vector3d& q, const Eigen::Vector3d& qd,
+                                    const Eigen::Vector3d& tau);
+
+/// Inverse dynamics of the full model: D q'' + C q' + phi + c_d q', N m.
+Eigen::Vector3d CalcInverseDynamics(const FingerModel& model, const Eigen::Vector3d& q,
+                                    const Eigen::Vector3d& qd, const Eigen::Vector3d& qdd);
+
+}  // namespace tcpfinger

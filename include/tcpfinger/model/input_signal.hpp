@@ -1,0 +1,34 @@
+#pragma once
+/// @file input_signal.hpp
+/// The input profile as a piecewise-smooth signal with known breakpoints. Between two
+/// breakpoints the signal is one smooth Piece; the integrators stop and restart at every
+/// breakpoint and evaluate the piece of the current segment only, so a step or a table kink
+/// never falls inside an integration step.
+
+#include <vector>
+
+#include "tcpfinger/params/input.hpp"
+
+namespace tcpfinger {
+
+/// One smooth piece: u(t) = c0 + c1 t + amp sin(omega t + phase).
+struct Piece {
+  double c0 = 0.0, c1 = 0.0, amp = 0.0, omega = 0.0, phase = 0.0;
+  double operator()(double t) const;
+};
+
+class InputSignal {
+ public:
+  explicit InputSignal(const Profile& profile);
+  /// The piece valid on the segment that starts at (or contains) time t.
+  Piece PieceAt(double t) const;
+  /// u(t) with the piece of the segment containing t (right-continuous at breakpoints).
+  double operator()(double t) const { return PieceAt(t)(t); }
+  /// Breakpoints strictly inside (t_begin, t_end), sorted.
+  std::vector<double> Breakpoints(double t_begin, double t_end) const;
+
+ private:
+  Profile p_;
+};
+
+}  // namespace tcpfinger

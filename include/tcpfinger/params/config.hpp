@@ -1,0 +1,76 @@
+#pragma once
+/// @file config.hpp
+/// The whole description of a run, read from TOML (docs/config.md is the reference). One plain
+/// struct per TOML table; unknown keys are errors; every value is checked at load time.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "tcpfinger/params/finger.hpp"
+#include "tcpfinger/params/input.hpp"
+#include "tcpfinger/params/muscle.hpp"
+
+namespace tcpfinger {
+
+enum class Solver { kRk45, kRk4, kBdf };
+
+struct InitialState {
+  Eigen::Vector3d q{0.0, 0.0, 0.0};   ///< rad
+  Eigen::Vector3d dq{0.0, 0.0, 0.0};  ///< rad/s
+};
+
+struct SimulationOptions {
+  double duration = 1.0;   ///< s (required in a config file)
+  double output_dt = 1e-3;  ///< s
+  Solver solver = Solver::kRk45;
+  double rtol = 1e-8;
+  double atol = 1e-10;
+  double step = 1e-4;      ///< rk4 step, s
+  double max_step = 0.0;   ///< rk45 / bdf largest step, s; 0 = no limit
+  bool isometric = false;  ///< hold the finger at initial.q (blocked-force experiment)
+};
+
+struct Config {
+  FingerParams finger;
+  TendonParams tendon;
+  MuscleParams muscle;
+  InputSpec input;
+  InitialState initial;
+  SimulationOptions simulation;
+  std::filesystem::path source;  ///< the file it was read from (empty if built in code)
+};
+
+/// Reads and checks a config file; throws InputError naming file, line, key and expectation.
+Config LoadConfig(const std::filesystem::path& path);
+
+/// Parses TOML text. `source` names the file in messages and anchors relative paths.
+Config ParseConfig(const std::string& text, const std::filesystem::path& source);
+
+/// A violated physical constraint: the config key (e.g. "finger.masses[1]") and the message.
+struct Violation {
+  std::string key;
+  std::string message;
+};
+
+/// Checks a config's values (ranges and cross-key constraints); nullopt if all is well.
+std::optional<Violation> FindViolation(const Config& config);
+
+/// Throws InputError("<context>: <key>: <message>") if FindViolation finds anything.
+void ValidateConfig(const Config& config, const std::string& context);
+
+/// The complete, resolved config as TOML that LoadConfig reads back to the same values.
+std::string ToToml(const Config& config);
+
+/// A numeric config value by its path with 0-based array indices, e.g. "finger.stiffness[0]"
+/// (kt1, MCP) or "muscle.heat_loss". An array path without an index ("finger.damping") is one
+/// value shared by all elements: Set writes every element, Get reads element 0.
+/// Both throw InputError naming the path for unknown paths.
+double GetConfigValue(const Config& config, const std::string& path);
+void SetConfigValue(Config& config, const std::string& path, double value);
+
+/// Every numeric path that ConfigValue accepts (for messages and docs).
+std::vector<std::string> ConfigValuePaths();
+
+}  // namespace tcpfinger

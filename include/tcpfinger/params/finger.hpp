@@ -1,0 +1,37 @@
+#pragma once
+/// @file finger.hpp
+/// Immutable description of the planar three-link finger and its tendon (seed paper, A1).
+/// SI units and radians throughout. Defaults are the reference finger of shared/docs/science.md
+/// section 2 (engineering estimates, marked "est" there), except the tendon offset e = 4.5 mm,
+/// which is from the seed paper.
+
+#include <Eigen/Core>
+
+namespace tcpfinger {
+
+/// Which equations of motion to integrate.
+enum class ModelKind {
+  kFull,   ///< D(q) q'' + C(q,q') q' + phi(q) + c_d q' = tau (all terms, the default)
+  kPaper,  ///< the seed's Simulink model: diag(D(q)) q'' + phi(q) + c_d q' = tau
+};
+
+/// Link, spring and damper parameters. Index 0 is the proximal link / MCP joint.
+struct FingerParams {
+  ModelKind model = ModelKind::kFull;
+  Eigen::Vector3d lengths{0.045, 0.025, 0.020};   ///< l1..l3, m (est)
+  Eigen::Vector3d com{0.0225, 0.0125, 0.010};     ///< lc1..lc3 from the proximal joint, m (est: l/2)
+  Eigen::Vector3d masses{0.006, 0.003, 0.002};    ///< m1..m3, kg (est)
+  Eigen::Vector3d inertias{1.0125e-6, 1.5625e-7, 6.6667e-8};  ///< I1..I3 about the COM, kg m^2 (est: m l^2/12)
+  Eigen::Vector3d stiffness{0.01, 0.006, 0.004};  ///< kt1..kt3, N m/rad (est)
+  Eigen::Vector3d damping{5e-4, 3e-4, 2e-4};      ///< c_d per joint, N m s/rad (est)
+  Eigen::Vector3d rest_angles{0.0, 0.0, 0.0};     ///< spring neutral angles, rad (seed: 0)
+  Eigen::Vector2d gravity{0.0, -9.81};            ///< gravity in the finger's plane, m/s^2 (seed: -y)
+};
+
+/// Tendon routing: tau = F e [alpha, beta, gamma] (seed eq. 4).
+struct TendonParams {
+  double offset = 0.0045;                            ///< e, m (seed)
+  Eigen::Vector3d torque_fractions{1.0, 1.0, 1.0};   ///< alpha, beta, gamma (est)
+};
+
+}  // namespace tcpfinger

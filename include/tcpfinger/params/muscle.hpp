@@ -1,0 +1,45 @@
+#pragma once
+/// @file muscle.hpp
+/// Parameters of the TCP muscle between the electrical input and the tendon
+/// (shared/docs/science.md section 3; docs/muscle.md has every value's source).
+/// SI units, except temperatures in deg C.
+
+#include <vector>
+
+namespace tcpfinger {
+
+enum class MuscleKind {
+  kNone,              ///< no muscle: the tendon force is the input (force input simulation, FIS)
+  kThermal,           ///< lumped electro-thermo-mechanical model (Yip & Niemeyer 2015/2017)
+  kTransferFunction,  ///< linear transfer function from power to force (journal paper's form)
+};
+
+struct MuscleParams {
+  MuscleKind model = MuscleKind::kNone;
+  // thermal
+  double heat_capacity = 0.055;       ///< C_th, J/K (derived from Sun & Zhao 2022, 175 mm thread)
+  double heat_loss = 0.016;           ///< lambda, W/K (derived, same source)
+  double ambient_temperature = 25.0;  ///< T_amb, deg C (est: lab air)
+  double initial_temperature = 25.0;  ///< T(0), deg C (default: ambient)
+  // mechanical: F = pretension - k s - b s' + c (T - T_amb), tension only
+  double stiffness = 150.0;            ///< k, N/m (est)
+  double damping = 0.5;                ///< b, N s/m (est)
+  double thermal_coefficient = 0.02;   ///< c, N/K (est: 1.25 N/W with lambda above)
+  double pretension = 0.5;             ///< tendon force at q = 0 and T_amb, N (est)
+  bool work_coupling = true;  ///< draw the active work c (T - T_amb) s' from the heat balance
+  // electrical
+  double resistance = 25.0;             ///< R0 at reference_temperature, ohm (est)
+  double resistance_tempco = 0.0;       ///< alpha_R, 1/K (est: identify; bulk silver 3.8e-3)
+  double reference_temperature = 25.0;  ///< T0 of R(T) = R0 (1 + alpha_R (T - T0)), deg C
+  // safety
+  double max_temperature = 150.0;       ///< deg C (est: nylon 6,6 degrades above 150-180 C)
+  bool stop_at_max_temperature = false;  ///< stop the run (error) instead of warning
+  // transfer function F = pretension + G(s) P, G = K e^{-theta s} / (tau s + 1) or num/den
+  double gain = 1.25;          ///< K, N/W (default c/lambda)
+  double time_constant = 3.4;  ///< tau, s (default C_th/lambda, rounded)
+  double dead_time = 0.0;      ///< theta, s
+  std::vector<double> numerator;    ///< b_0..b_m, highest power of s first (overrides K, tau)
+  std::vector<double> denominator;  ///< a_0..a_n, highest power of s first, n <= 4, m < n... or m <= n
+};
+
+}  // namespace tcpfinger

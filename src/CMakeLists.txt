@@ -1,0 +1,25 @@
+add_library(tcpfinger_core
+  io/csv.cpp
+  params/config.cpp
+  model/finger_model.cpp
+  model/kinematics.cpp
+  model/dynamics.cpp
+  model/input_signal.cpp
+  model/system.cpp
+  integration/simulate.cpp
+  output/table.cpp
+)
+add_library(tcpfinger::core ALIAS tcpfinger_core)
+set_target_properties(tcpfinger_core PROPERTIES OUTPUT_NAME tcpfinger EXPORT_NAME core)
+target_compile_features(tcpfinger_core PUBLIC cxx_std_20)
+target_include_directories(tcpfinger_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tcpfinger_core
+  PUBLIC Eigen3::Eigen fmt::fmt
+  PRIVATE tomlplusplus::tomlplusplus Boost::headers $<BUILD_INTERFACE:tcpfinger_sundials>
+          $<BUILD_INTERFACE:tcpfinger_warnings>)
+# odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
+# constructors; GCC 12 flags that inside Boost's headers. The values are written before use.
+set_source_files_properties(integration/simulate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -1,0 +1,323 @@
+#include "tcpfinger/integration/simulate.hpp"
+
+#include <cvode/cvode.h>
+#include <fmt/format.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <algorithm>
+#include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
+#include <cmath>
+#include <memory>
+
+#include "tcpfinger/errors.hpp"
+
+namespace tcpfinger {
+
+namespace odeint = boost::numeric::odeint;
+
+std::vector<double> OutputTimes(double duration, double output_dt) {
+  const long n = static_cast<long>(std::floor(duration / output_dt * (1.0 + 1e-12) + 1e-9));
+  std::vector<double> t(static_cast<std::size_t>(n + 1));
+  for (long k = 0; k <= n; ++k) t[static_cast<std::size_t>(k)] = static_cast<double>(k) * output_dt;
+  return t;
+}
+
+namespace {
+
+// Collects output samples, checks them, and decides whether the run goes on.
+class Recorder {
+ public:
+  Recorder(const FingerSystem& sys, SimulationResult& out) : sys_(sys), out_(out) {
+    const auto& m = sys.config().muscle;
+    watch_temperature_ = sys.has_temperature();
+    t_max_ = m.max_temperature;
+    stop_ = m.stop_at_max_temperature;
+  }
+
+  /// Records (t, x); false when the run must stop (temperature limit with stop set).
+  bool Emit(double t, const State& x) {
+    CheckFinite(t, x, sys_.size());
+    if (watch_temperature_) {
+      const double temp = sys_.has_thermal_state() ? x[idx::kMuscle] : sys_.Evaluate(t, x).temperature;
+      if (temp > t_max_ && !crossed_) {
+        crossed_ = true;
+        // linear interpolation between the last two samples for the crossing time
+        double tc = t;
+        if (!out_.t.empty() && last_temp_ <= t_max_)
+          tc = out_.t.back() + (t - out_.t.back()) * (t_max_ - last_temp_) / (temp - last_temp_);
+        const std::string msg = fmt::format(
+            "muscle temperature crossed muscle.max_temperature = {} deg C at t = {:.4f} s", t_max_, tc);
+        out_.warnings.push_back(msg);
+        if (stop_) {
+          out_.t.push_back(t);
+          out_.x.push_back(x);
+          out_.stopped_early = true;
+          out_.stop_reason = msg;
+          return false;
+        }
+      }
+      last_temp_ = temp;
+    }
+    out_.t.push_back(t);
+    out_.x.push_back(x);
+    return true;
+  }
+
+  static void CheckFinite(double t, const State& x, int n) {
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(x[i])) {
+        throw SimulationError(fmt::format(
+            "t = {:.6g} s: the state became non-finite (q = [{:.4g}, {:.4g}, {:.4g}] rad, "
+            "q' = [{:.4g}, {:.4g}, {:.4g}] rad/s): the simulation blew up; check stiffness, "
+            "damping, masses and the input's size, or try solver = \"bdf\"",
+            t, x[0], x[1], x[2], x[3], x[4], x[5]));
+      }
+    }
+  }
+
+ private:
+  const FingerSystem& sys_;
+  SimulationResult& out_;
+  bool watch_temperature_ = false, crossed_ = false, stop_ = false;
+  double t_max_ = 0.0, last_temp_ = -1e300;
+};
+
+// segment boundaries: 0, breakpoints, duration
+std::vector<double> SegmentBounds(const FingerSystem& sys, double duration) {
+  std::vector<double> b{0.0};
+  for (double t : sys.Breakpoints(0.0, duration)) b.push_back(t);
+  b.push_back(duration);
+  return b;
+}
+
+[[noreturn]] void SolverFailed(double t, const std::string& why) {
+  throw SimulationError(fmt::format("t = {:.6g} s: the solver could not go on ({}); try a looser "
+                                    "tolerance, solver = \"bdf\", or check the parameters",
+                                    t, why));
+}
+
+using Dopri = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
+using Rk4 = odeint::runge_kutta4<State, double, State, double, odeint::vector_space_algebra>;
+
+void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
+             Recorder& rec, SolverStats& st) {
+  const std::vector<double> bounds = SegmentBounds(sys, o.duration);
+  State x = sys.InitialState();
+  std::size_t k = 0;
+  if (!rec.Emit(times[k++], x)) return;
+  double dt = std::min(1e-4, o.duration);
+  const double max_dt = o.max_step > 0 ? o.max_step : 0.0;
+  for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
+    const double a = bounds[s], b = bounds[s + 1];
+    const Piece piece = sys.SegmentPiece(a);
+    auto rhs = [&](const State& xs, State& dx, double t) {
+      sys.Derivative(t, xs, piece, dx);
+      ++st.rhs_evals;
+    };
+    auto stepper = odeint::make_dense_output(o.atol, o.rtol, max_dt, Dopri());
+    stepper.initialize(x, a, std::min(dt, b - a));
+    ++st.segments;
+    while (stepper.current_time() < b) {
+      try {
+        stepper.do_step(rhs);
+      } catch (const odeint::step_adjustment_error& e) {
+        SolverFailed(stepper.current_time(), e.what());
+      }
+      ++st.steps;
+      Recorder::CheckFinite(stepper.current_time(), stepper.current_state(), sys.size());
+      const double tc = std::min(stepper.current_time(), b);
+      while (k < times.size() && times[k] <= tc) {
+        State xk;
+        stepper.calc_state(times[k], xk);
+        if (!rec.Emit(times[k++], xk)) return;
+      }
+      dt = stepper.current_time_step();
+    }
+    if (stepper.current_time() == b)
+      x = stepper.current_state();
+    else
+      stepper.calc_state(b, x);
+  }
+  // the last sample may sit a rounding error beyond the last segment end
+  while (k < times.size()) {
+    if (!rec.Emit(times[k++], x)) return;
+  }
+}
+
+void RunRk4(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
+            Recorder& rec, SolverStats& st) {
+  const std::vector<double> bp = sys.Breakpoints(0.0, o.duration);
+  // event times: output times and breakpoints; each interval gets equal steps <= o.step
+  std::vector<double> events = times;
+  events.insert(events.end(), bp.begin(), bp.end());
+  std::sort(events.begin(), events.end());
+  events.erase(std::unique(events.begin(), events.end()), events.end());
+  State x = sys.InitialState();
+  Rk4 rk4;
+  std::size_t k = 0, next_bp = 0;
+  Piece piece = sys.SegmentPiece(0.0);
+  st.segments = 1;
+  if (!rec.Emit(times[k++], x)) return;
+  for (std::size_t e = 0; e + 1 < events.size(); ++e) {
+    const double a = events[e], b = events[e + 1];
+    while (next_bp < bp.size() && bp[next_bp] <= a) {
+      piece = sys.SegmentPiece(bp[next_bp++]);
+      ++st.segments;
+    }
+    auto rhs = [&](const State& xs, State& dx, double t) {
+      sys.Derivative(t, xs, piece, dx);
+      ++st.rhs_evals;
+    };
+    const long n = std::max(1L, static_cast<long>(std::ceil((b - a) / o.step - 1e-9)));
+    const double h = (b - a) / static_cast<double>(n);
+    for (long i = 0; i < n; ++i) {
+      rk4.do_step(rhs, x, a + static_cast<double>(i) * h, h);
+      ++st.steps;
+    }
+    Recorder::CheckFinite(b, x, sys.size());
+    if (k < times.size() && times[k] == b)
+      if (!rec.Emit(times[k++], x)) return;
+  }
+}
+
+// CVODE glue
+struct CvodeData {
+  const FingerSystem* sys;
+  Piece piece;
+  long evals = 0;
+  std::string error;
+};
+
+int CvodeRhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+  auto* d = static_cast<CvodeData*>(user);
+  const int n = d->sys->size();
+  State x = State::Zero(), dx;
+  const double* yv = N_VGetArrayPointer(y);
+  for (int i = 0; i < n; ++i) x[i] = yv[i];
+  try {
+    d->sys->Derivative(t, x, d->piece, dx);
+  } catch (const std::exception& e) {
+    d->error = e.what();
+    return -1;
+  }
+  ++d->evals;
+  double* dv = N_VGetArrayPointer(ydot);
+  for (int i = 0; i < n; ++i) {
+    dv[i] = dx[i];
+    if (!std::isfinite(dx[i])) return 1;  // recoverable: CVODE retries with a smaller step
+  }
+  return 0;
+}
+
+void CvodeErr(int, const char*, const char*, char* msg, void* user) {
+  static_cast<CvodeData*>(user)->error = msg;
+}
+
+struct CvodeHandles {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  void* mem = nullptr;
+  ~CvodeHandles() {
+    if (mem) CVodeFree(&mem);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+};
+
+void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
+            Recorder& rec, SolverStats& st) {
+  const std::vector<double> bounds = SegmentBounds(sys, o.duration);
+  const int n = sys.size();
+  CvodeHandles h;
+  CvodeData data{&sys, sys.SegmentPiece(0.0), 0, {}};
+  if (SUNContext_Create(nullptr, &h.ctx) != 0) SolverFailed(0.0, "SUNContext_Create failed");
+  h.y = N_VNew_Serial(n, h.ctx);
+  State x = sys.InitialState();
+  auto load = [&]() {
+    double* yv = N_VGetArrayPointer(h.y);
+    for (int i = 0; i < n; ++i) yv[i] = x[i];
+  };
+  auto store = [&]() {
+    const double* yv = N_VGetArrayPointer(h.y);
+    for (int i = 0; i < n; ++i) x[i] = yv[i];
+  };
+  load();
+  h.mem = CVodeCreate(CV_BDF, h.ctx);
+  CVodeSetErrHandlerFn(h.mem, CvodeErr, &data);
+  CVodeInit(h.mem, CvodeRhs, 0.0, h.y);
+  CVodeSStolerances(h.mem, o.rtol, o.atol);
+  CVodeSetUserData(h.mem, &data);
+  h.A = SUNDenseMatrix(n, n, h.ctx);
+  h.LS = SUNLinSol_Dense(h.y, h.A, h.ctx);
+  CVodeSetLinearSolver(h.mem, h.LS, h.A);
+  CVodeSetMaxNumSteps(h.mem, 10'000'000);
+  if (o.max_step > 0) CVodeSetMaxStep(h.mem, o.max_step);
+  // CVodeReInit resets the counters: add them up per segment
+  auto collect = [&]() {
+    long v = 0;
+    CVodeGetNumSteps(h.mem, &v);
+    st.steps += v;
+    CVodeGetNumErrTestFails(h.mem, &v);
+    st.rejected += v;
+    CVodeGetNumJacEvals(h.mem, &v);
+    st.jac_evals += v;
+    st.rhs_evals = data.evals;
+  };
+  std::size_t k = 0;
+  if (!rec.Emit(times[k++], x)) return;
+  for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
+    const double a = bounds[s], b = bounds[s + 1];
+    data.piece = sys.SegmentPiece(a);
+    if (s > 0) {
+      collect();
+      CVodeReInit(h.mem, a, h.y);
+    }
+    CVodeSetStopTime(h.mem, b);
+    ++st.segments;
+    double tret = a;
+    auto advance = [&](double tout) {
+      const int flag = CVode(h.mem, tout, h.y, &tret, CV_NORMAL);
+      if (flag < 0) SolverFailed(tret, data.error.empty() ? fmt::format("CVODE flag {}", flag) : data.error);
+    };
+    while (k < times.size() && times[k] <= b) {
+      if (times[k] > tret) advance(times[k]);
+      store();
+      if (!rec.Emit(times[k++], x)) return;
+    }
+    if (tret < b) advance(b);
+    store();
+  }
+  collect();
+  while (k < times.size())
+    if (!rec.Emit(times[k++], x)) return;
+}
+
+}  // namespace
+
+SimulationResult Simulate(const FingerSystem& system) {
+  return Simulate(system, system.config().simulation);
+}
+
+SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options) {
+  SimulationResult out;
+  const std::vector<double> times = OutputTimes(options.duration, options.output_dt);
+  out.t.reserve(times.size());
+  out.x.reserve(times.size());
+  Recorder rec(system, out);
+  switch (options.solver) {
+    case Solver::kRk45: RunRk45(system, options, times, rec, out.stats); break;
+    case Solver::kRk4: RunRk4(system, options, times, rec, out.stats); break;
+    case Solver::kBdf: RunBdf(system, options, times, rec, out.stats); break;
+  }
+  return out;
+}
+
+}  // namespace tcpfinger

@@ -1,0 +1,146 @@
+#include "tcpfinger/io/csv.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "tcpfinger/errors.hpp"
+
+namespace tcpfinger {
+
+namespace {
+
+std::string Trim(const std::string& s) {
+  std::size_t a = 0, b = s.size();
+  while (a < b && (s[a] == ' ' || s[a] == '\t' || s[a] == '\r')) ++a;
+  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
+  return s.substr(a, b - a);
+}
+
+std::vector<std::string> SplitFields(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') {
+      quoted = !quoted;
+    } else if (c == ',' && !quoted) {
+      out.push_back(Trim(field));
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  out.push_back(Trim(field));
+  return out;
+}
+
+}  // namespace
+
+bool ParseDouble(const std::string& field, double& out) {
+  const std::string f = Trim(field);
+  if (f.empty()) return false;
+  const char* b = f.data();
+  const char* e = f.data() + f.size();
+  if (*b == '+') ++b;
+  auto [ptr, ec] = std::from_chars(b, e, out);
+  return ec == std::errc() && ptr == e && std::isfinite(out);
+}
+
+CsvTable CsvTable::Read(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open CSV file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return Parse(ss.str(), path.string());
+}
+
+CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
+  CsvTable t;
+  t.source_ = source;
+  std::istringstream in(text);
+  std::string line;
+  int lineno = 0;
+  bool have_header = false;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (!have_header) {
+      if (trimmed[0] == '#') continue;
+      t.columns_ = SplitFields(trimmed);
+      for (std::size_t i = 0; i < t.columns_.size(); ++i) {
+        if (t.columns_[i].empty())
+          throw InputError(fmt::format("{}:{}: header: column {} has no name", source, lineno, i + 1));
+        for (std::size_t j = 0; j < i; ++j)
+          if (t.columns_[j] == t.columns_[i])
+            throw InputError(fmt::format("{}:{}: header: column '{}' appears twice", source,
+                                         lineno, t.columns_[i]));
+      }
+      have_header = true;
+      continue;
+    }
+    auto fields = SplitFields(trimmed);
+    if (fields.size() != t.columns_.size())
+      throw InputError(fmt::format("{}:{}: expected {} fields as in the header, got {}", source,
+                                   lineno, t.columns_.size(), fields.size()));
+    t.rows_.push_back(std::move(fields));
+    t.lines_.push_back(lineno);
+  }
+  if (!have_header) throw InputError(fmt::format("{}: empty CSV file: expected a header line", source));
+  return t;
+}
+
+int CsvTable::Index(const std::string& name) const {
+  for (std::size_t i = 0; i < columns_.size(); ++i)
+    if (columns_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+std::vector<double> CsvTable::Numbers(const std::string& name) const {
+  const int c = Index(name);
+  if (c < 0) {
+    std::string have;
+    for (const auto& col : columns_) have += (have.empty() ? "" : ", ") + col;
+    throw InputError(fmt::format("{}: no column '{}' (columns: {})", source_, name, have));
+  }
+  std::vector<double> out(rows_.size());
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    if (!ParseDouble(rows_[r][static_cast<std::size_t>(c)], out[r]))
+      throw InputError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'",
+                                   source_, lines_[r], name, rows_[r][static_cast<std::size_t>(c)]));
+  }
+  return out;
+}
+
+void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  const std::filesystem::path tmp =
+      dir / fmt::format(".{}.tmp.{}", path.filename().string(), static_cast<long>(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(fmt::format("{}: cannot write output file", path.string()));
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw InputError(fmt::format("{}: write failed (disk full?)", path.string()));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw InputError(fmt::format("{}: cannot write output file", path.string()));
+  }
+}
+
+std::string FormatNumber(double x) { return fmt::format("{}", x); }
+
+}  // namespace tcpfinger

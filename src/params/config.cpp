@@ -1,0 +1,775 @@
+// TOML -> Config: the boundary where every user value is type-checked and range-checked.
+#include "tcpfinger/params/config.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger {
+
+namespace {
+
+// where each key path was written, for messages about values checked after parsing
+using Positions = std::map<std::string, toml::source_position>;
+
+struct Ctx {
+  std::string file;
+  Positions positions;
+  [[noreturn]] void Fail(const toml::source_region& where, const std::string& key,
+                         const std::string& what) const {
+    throw InputError(fmt::format("{}:{}:{}: {}: {}", file, where.begin.line, where.begin.column,
+                                 key, what));
+  }
+};
+
+std::string Describe(const toml::node& n) {
+  if (auto v = n.as_string()) return fmt::format("\"{}\"", v->get());
+  if (auto v = n.as_integer()) return std::to_string(v->get());
+  if (auto v = n.as_floating_point()) return FormatNumber(v->get());
+  if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+// Reads one TOML table, remembering which keys were used so that unknown keys are errors.
+class TableReader {
+ public:
+  TableReader(const toml::table& t, std::string prefix, Ctx& ctx)
+      : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
+
+  std::string Path(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
+  bool Has(const std::string& key) const { return t_.contains(key); }
+  const toml::node* Node(const std::string& key) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (n) ctx_.positions[Path(key)] = n->source().begin;
+    return n;
+  }
+
+  double Number(const std::string& key, double def, const char* unit) {
+    const toml::node* n = Node(key);
+    return n ? AsNumber(*n, Path(key), unit) : def;
+  }
+  double RequiredNumber(const std::string& key, const char* unit) {
+    const toml::node* n = Node(key);
+    if (!n) Missing(key, fmt::format("a number in {}", unit));
+    return AsNumber(*n, Path(key), unit);
+  }
+  bool Bool(const std::string& key, bool def) {
+    const toml::node* n = Node(key);
+    if (!n) return def;
+    if (!n->is_boolean()) ctx_.Fail(n->source(), Path(key), "expected true or false, got " + Describe(*n));
+    return n->as_boolean()->get();
+  }
+  std::string String(const std::string& key, const std::string& def) {
+    const toml::node* n = Node(key);
+    if (!n) return def;
+    if (!n->is_string()) ctx_.Fail(n->source(), Path(key), "expected a string, got " + Describe(*n));
+    return n->as_string()->get();
+  }
+  std::string RequiredString(const std::string& key, const char* what) {
+    if (!Has(key)) Missing(key, what);
+    return String(key, "");
+  }
+  std::string Choice(const std::string& key, const std::string& def,
+                     const std::vector<std::string>& options) {
+    const std::string v = String(key, def);
+    for (const auto& o : options)
+      if (o == v) return v;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
+    ctx_.Fail(t_.get(key)->source(), Path(key), fmt::format("expected {}, got \"{}\"", list, v));
+  }
+  std::vector<double> Numbers(const std::string& key, std::size_t n_min, std::size_t n_max,
+                              const char* unit, bool* present = nullptr) {
+    const toml::node* n = Node(key);
+    if (present) *present = n != nullptr;
+    if (!n) return {};
+    const toml::array* a = n->as_array();
+    const std::string count = n_min == n_max ? std::to_string(n_min)
+                                             : fmt::format("{} to {}", n_min, n_max);
+    if (!a) ctx_.Fail(n->source(), Path(key), fmt::format("expected an array of {} numbers in {}, got {}", count, unit, Describe(*n)));
+    if (a->size() < n_min || a->size() > n_max)
+      ctx_.Fail(n->source(), Path(key),
+                fmt::format("expected {} numbers in {}, got {}", count, unit, a->size()));
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string p = fmt::format("{}[{}]", Path(key), i);
+      ctx_.positions[p] = (*a)[i].source().begin;
+      out.push_back(AsNumber((*a)[i], p, unit));
+    }
+    return out;
+  }
+  Eigen::Vector3d Vec3(const std::string& key, const Eigen::Vector3d& def, const char* unit) {
+    bool present = false;
+    auto v = Numbers(key, 3, 3, unit, &present);
+    return present ? Eigen::Vector3d(v[0], v[1], v[2]) : def;
+  }
+  Eigen::Vector2d Vec2(const std::string& key, const Eigen::Vector2d& def, const char* unit) {
+    bool present = false;
+    auto v = Numbers(key, 2, 2, unit, &present);
+    return present ? Eigen::Vector2d(v[0], v[1]) : def;
+  }
+  const toml::table* Table(const std::string& key) {
+    const toml::node* n = Node(key);
+    if (!n) return nullptr;
+    if (!n->is_table()) ctx_.Fail(n->source(), Path(key), "expected a table, got " + Describe(*n));
+    return n->as_table();
+  }
+  /// Every key not read is an error; `allowed_extra` are keys read elsewhere.
+  void Finish(const std::set<std::string>& not_applicable = {}, const std::string& why = "") {
+    for (auto&& [k, v] : t_) {
+      const std::string key(k.str());
+      if (not_applicable.count(key))
+        ctx_.Fail(v.source(), Path(key), "does not apply " + why);
+      if (!used_.count(key)) ctx_.Fail(v.source(), Path(key), "unknown key");
+    }
+  }
+  [[noreturn]] void Missing(const std::string& key, const std::string& what) {
+    ctx_.Fail(t_.source(), Path(key), "missing required key: expected " + what);
+  }
+  void MarkUsed(const std::string& key) { used_.insert(key); }
+  const toml::table& table() const { return t_; }
+  Ctx& ctx() { return ctx_; }
+
+ private:
+  double AsNumber(const toml::node& n, const std::string& path, const char* unit) {
+    if (!n.is_number())
+      ctx_.Fail(n.source(), path, fmt::format("expected a number in {}, got {}", unit, Describe(n)));
+    const double v = n.value<double>().value();
+    if (!std::isfinite(v)) ctx_.Fail(n.source(), path, fmt::format("expected a finite number in {}, got {}", unit, Describe(n)));
+    return v;
+  }
+
+  const toml::table& t_;
+  std::string prefix_;
+  Ctx& ctx_;
+  std::set<std::string> used_;
+};
+
+void ReadFinger(TableReader r, FingerParams& f) {
+  const std::string model = r.Choice("model", "full", {"full", "paper"});
+  f.model = model == "paper" ? ModelKind::kPaper : ModelKind::kFull;
+  f.lengths = r.Vec3("lengths", f.lengths, "m");
+  f.com = r.Vec3("com", f.lengths / 2.0, "m");
+  f.masses = r.Vec3("masses", f.masses, "kg");
+  Eigen::Vector3d def_inertia;
+  for (int i = 0; i < 3; ++i) def_inertia[i] = f.masses[i] * f.lengths[i] * f.lengths[i] / 12.0;
+  f.inertias = r.Vec3("inertias", def_inertia, "kg m^2");
+  f.stiffness = r.Vec3("stiffness", f.stiffness, "N m/rad");
+  f.damping = r.Vec3("damping", f.damping, "N m s/rad");
+  f.rest_angles = r.Vec3("rest_angles", f.rest_angles, "rad");
+  f.gravity = r.Vec2("gravity", f.gravity, "m/s^2");
+  r.Finish();
+}
+
+void ReadTendon(TableReader r, TendonParams& t) {
+  t.offset = r.Number("offset", t.offset, "m");
+  t.torque_fractions = r.Vec3("torque_fractions", t.torque_fractions, "1 (fraction)");
+  r.Finish();
+}
+
+void ReadInitial(TableReader r, InitialState& s) {
+  s.q = r.Vec3("q", s.q, "rad");
+  s.dq = r.Vec3("dq", s.dq, "rad/s");
+  r.Finish();
+}
+
+void ReadSimulation(TableReader r, SimulationOptions& s) {
+  s.duration = r.RequiredNumber("duration", "s");
+  s.output_dt = r.Number("output_dt", s.output_dt, "s");
+  const std::string solver = r.Choice("solver", "rk45", {"rk45", "rk4", "bdf"});
+  s.solver = solver == "rk4" ? Solver::kRk4 : solver == "bdf" ? Solver::kBdf : Solver::kRk45;
+  s.rtol = r.Number("rtol", s.rtol, "1 (relative)");
+  s.atol = r.Number("atol", s.atol, "state units");
+  s.step = r.Number("step", s.step, "s");
+  s.max_step = r.Number("max_step", s.max_step, "s");
+  s.isometric = r.Bool("isometric", s.isometric);
+  r.Finish();
+}
+
+void ReadMuscle(TableReader r, MuscleParams& m, bool* resistance_given) {
+  const std::string model = r.Choice("model", "thermal", {"thermal", "transfer_function"});
+  if (!r.Has("model")) r.Missing("model", "\"thermal\" | \"transfer_function\"");
+  m.model = model == "thermal" ? MuscleKind::kThermal : MuscleKind::kTransferFunction;
+  m.heat_capacity = r.Number("heat_capacity", m.heat_capacity, "J/K");
+  m.heat_loss = r.Number("heat_loss", m.heat_loss, "W/K");
+  m.ambient_temperature = r.Number("ambient_temperature", m.ambient_temperature, "deg C");
+  m.initial_temperature = r.Number("initial_temperature", m.ambient_temperature, "deg C");
+  m.stiffness = r.Number("stiffness", m.stiffness, "N/m");
+  m.damping = r.Number("damping", m.damping, "N s/m");
+  m.thermal_coefficient = r.Number("thermal_coefficient", m.thermal_coefficient, "N/K");
+  m.pretension = r.Number("pretension", m.pretension, "N");
+  m.work_coupling = r.Bool("work_coupling", m.work_coupling);
+  *resistance_given = r.Has("resistance");
+  m.resistance = r.Number("resistance", m.resistance, "ohm");
+  m.resistance_tempco = r.Number("resistance_tempco", m.resistance_tempco, "1/K");
+  m.reference_temperature = r.Number("reference_temperature", m.ambient_temperature, "deg C");
+  m.max_temperature = r.Number("max_temperature", m.max_temperature, "deg C");
+  m.stop_at_max_temperature = r.Bool("stop_at_max_temperature", m.stop_at_max_temperature);
+  m.gain = r.Number("gain", m.gain, "N/W");
+  m.time_constant = r.Number("time_constant", m.time_constant, "s");
+  m.dead_time = r.Number("dead_time", m.dead_time, "s");
+  m.numerator = r.Numbers("numerator", 1, 5, "N/W s^k");
+  m.denominator = r.Numbers("denominator", 1, 5, "s^k");
+  if (m.model == MuscleKind::kThermal) {
+    r.Finish({"gain", "time_constant", "dead_time", "numerator", "denominator"},
+             "to muscle model \"thermal\" (it is a transfer_function key)");
+  } else {
+    if (m.numerator.empty() != m.denominator.empty())
+      r.Missing(m.numerator.empty() ? "numerator" : "denominator",
+                "numerator and denominator together");
+    r.Finish();
+  }
+}
+
+void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, const char* unit) {
+  const std::string type = r.Choice("type", "constant", {"constant", "step", "table", "csv", "sine", "pwm"});
+  if (!r.Has("type")) r.Missing("type", "\"constant\" | \"step\" | \"table\" | \"csv\" | \"sine\" | \"pwm\"");
+  const std::set<std::string> all = {"value", "t0", "t1", "before", "points", "file", "time_column",
+                                     "value_column", "amplitude", "frequency", "phase", "offset",
+                                     "period", "duty"};
+  std::set<std::string> mine;
+  if (type == "constant") {
+    p.kind = ProfileKind::kConstant;
+    p.value = r.RequiredNumber("value", unit);
+    mine = {"value"};
+  } else if (type == "step") {
+    p.kind = ProfileKind::kStep;
+    p.value = r.RequiredNumber("value", unit);
+    mine = {"value", "t0", "t1", "before"};
+  } else if (type == "table") {
+    p.kind = ProfileKind::kTable;
+    const toml::node* n = r.Node("points");
+    if (!n) r.Missing("points", fmt::format("an array of [t (s), value ({})] pairs", unit));
+    const toml::array* a = n->as_array();
+    const std::string key = r.Path("points");
+    if (!a || a->empty())
+      r.ctx().Fail(n->source(), key, fmt::format("expected a non-empty array of [t, value] pairs"));
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::array* pt = (*a)[i].as_array();
+      if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
+        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
+                     fmt::format("expected a pair [t (s), value ({})]", unit));
+      const double t = (*pt)[0].value<double>().value(), u = (*pt)[1].value<double>().value();
+      if (!std::isfinite(t) || !std::isfinite(u))
+        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
+      if (!p.points.empty() && !(t > p.points.back()[0]))
+        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
+                     fmt::format("time must increase: {} s follows {} s", FormatNumber(t),
+                                 FormatNumber(p.points.back()[0])));
+      p.points.emplace_back(t, u);
+    }
+    mine = {"points"};
+  } else if (type == "csv") {
+    p.kind = ProfileKind::kCsv;
+    p.file = r.RequiredString("file", "a CSV file path (relative to the config)");
+    p.time_column = r.String("time_column", "t");
+    p.value_column = r.RequiredString("value_column", "the name of the CSV column with the input");
+    std::filesystem::path f(p.file);
+    if (f.is_relative()) f = base / f;
+    p.file_resolved = std::filesystem::absolute(f).lexically_normal().string();
+    const CsvTable csv = CsvTable::Read(p.file_resolved);
+    const std::vector<double> t = csv.Numbers(p.time_column);
+    const std::vector<double> u = csv.Numbers(p.value_column);
+    if (t.empty()) throw InputError(fmt::format("{}: no data rows", p.file_resolved));
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (i > 0 && !(t[i] > t[i - 1]))
+        throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s",
+                                     p.file_resolved, csv.LineOf(i), p.time_column,
+                                     FormatNumber(t[i]), FormatNumber(t[i - 1])));
+      p.points.emplace_back(t[i], u[i]);
+    }
+    mine = {"file", "time_column", "value_column"};
+  } else if (type == "sine") {
+    p.kind = ProfileKind::kSine;
+    p.amplitude = r.RequiredNumber("amplitude", unit);
+    p.frequency = r.RequiredNumber("frequency", "Hz");
+    p.phase = r.Number("phase", 0.0, "rad");
+    p.offset = r.Number("offset", 0.0, unit);
+    mine = {"amplitude", "frequency", "phase", "offset", "t0", "t1", "before"};
+  } else {
+    p.kind = ProfileKind::kPwm;
+    p.amplitude = r.RequiredNumber("amplitude", unit);
+    p.period = r.RequiredNumber("period", "s");
+    p.duty = r.Number("duty", 0.5, "1 (fraction of the period)");
+    mine = {"amplitude", "period", "duty", "t0", "t1", "before"};
+  }
+  if (mine.count("t0")) {
+    p.t0 = r.Number("t0", 0.0, "s");
+    p.t1 = r.Number("t1", p.t1, "s");
+    p.before = r.Number("before", 0.0, unit);
+  }
+  std::set<std::string> not_mine;
+  for (const auto& k : all)
+    if (!mine.count(k)) not_mine.insert(k);
+  r.Finish(not_mine, "to input type \"" + type + "\"");
+}
+
+void ReadInput(TableReader r, InputSpec& in, const std::filesystem::path& base) {
+  const std::string q = r.Choice("quantity", "force", {"force", "power", "voltage", "current", "temperature"});
+  in.quantity = q == "power"         ? Quantity::kPower
+                : q == "voltage"     ? Quantity::kVoltage
+                : q == "current"     ? Quantity::kCurrent
+                : q == "temperature" ? Quantity::kTemperature
+                                     : Quantity::kForce;
+  ReadProfile(r, in.profile, base, QuantityUnit(in.quantity));
+}
+
+double ProfileMin(const Profile& p) {
+  switch (p.kind) {
+    case ProfileKind::kConstant: return p.value;
+    case ProfileKind::kStep: return std::min(p.value, p.before);
+    case ProfileKind::kTable:
+    case ProfileKind::kCsv: {
+      double m = p.points.front()[1];
+      for (const auto& pt : p.points) m = std::min(m, pt[1]);
+      return m;
+    }
+    case ProfileKind::kSine: return std::min(p.before, p.offset - std::abs(p.amplitude));
+    case ProfileKind::kPwm: return std::min(p.amplitude, p.before);
+  }
+  return 0.0;
+}
+
+std::string Num(double x) { return FormatNumber(x); }
+
+}  // namespace
+
+const char* QuantityName(Quantity q) {
+  switch (q) {
+    case Quantity::kForce: return "force";
+    case Quantity::kPower: return "power";
+    case Quantity::kVoltage: return "voltage";
+    case Quantity::kCurrent: return "current";
+    case Quantity::kTemperature: return "temperature";
+  }
+  return "?";
+}
+
+const char* QuantityUnit(Quantity q) {
+  switch (q) {
+    case Quantity::kForce: return "N";
+    case Quantity::kPower: return "W";
+    case Quantity::kVoltage: return "V";
+    case Quantity::kCurrent: return "A";
+    case Quantity::kTemperature: return "deg C";
+  }
+  return "?";
+}
+
+const char* ProfileKindName(ProfileKind k) {
+  switch (k) {
+    case ProfileKind::kConstant: return "constant";
+    case ProfileKind::kStep: return "step";
+    case ProfileKind::kTable: return "table";
+    case ProfileKind::kCsv: return "csv";
+    case ProfileKind::kSine: return "sine";
+    case ProfileKind::kPwm: return "pwm";
+  }
+  return "?";
+}
+
+std::optional<Violation> FindViolation(const Config& c) {
+  const char* link[3] = {"1 (proximal)", "2 (middle)", "3 (distal)"};
+  const auto& f = c.finger;
+  auto key = [](const char* base, int i) { return fmt::format("{}[{}]", base, i); };
+  for (int i = 0; i < 3; ++i) {
+    if (!(f.lengths[i] > 0))
+      return Violation{key("finger.lengths", i), fmt::format("expected a positive length in m, got {}", Num(f.lengths[i]))};
+    if (!(f.masses[i] > 0))
+      return Violation{key("finger.masses", i), fmt::format("expected a positive mass in kg, got {}", Num(f.masses[i]))};
+    if (!(f.inertias[i] > 0))
+      return Violation{key("finger.inertias", i), fmt::format("expected a positive moment of inertia in kg m^2, got {}", Num(f.inertias[i]))};
+    if (!(f.com[i] >= 0 && f.com[i] <= f.lengths[i]))
+      return Violation{key("finger.com", i), fmt::format("expected the centre of mass on link {}, in [0, {}] m, got {}", link[i], Num(f.lengths[i]), Num(f.com[i]))};
+    if (!(f.stiffness[i] >= 0))
+      return Violation{key("finger.stiffness", i), fmt::format("expected a stiffness >= 0 in N m/rad, got {}", Num(f.stiffness[i]))};
+    if (!(f.damping[i] >= 0))
+      return Violation{key("finger.damping", i), fmt::format("expected a damping >= 0 in N m s/rad, got {}", Num(f.damping[i]))};
+    if (!(c.tendon.torque_fractions[i] >= 0))
+      return Violation{key("tendon.torque_fractions", i), fmt::format("expected a fraction >= 0, got {}", Num(c.tendon.torque_fractions[i]))};
+  }
+  if (!(c.tendon.offset > 0))
+    return Violation{"tendon.offset", fmt::format("expected a positive tendon offset in m, got {}", Num(c.tendon.offset))};
+  const auto& s = c.simulation;
+  if (!(s.duration > 0))
+    return Violation{"simulation.duration", fmt::format("expected a positive duration in s, got {}", Num(s.duration))};
+  if (!(s.output_dt > 0))
+    return Violation{"simulation.output_dt", fmt::format("expected a positive output interval in s, got {}", Num(s.output_dt))};
+  if (s.output_dt > s.duration)
+    return Violation{"simulation.output_dt", fmt::format("expected at most the duration ({} s), got {}", Num(s.duration), Num(s.output_dt))};
+  if (s.duration / s.output_dt > 5e7)
+    return Violation{"simulation.output_dt", fmt::format("expected at most 5e7 output samples, got {:.3g}", s.duration / s.output_dt)};
+  if (!(s.rtol > 0 && s.rtol < 1))
+    return Violation{"simulation.rtol", fmt::format("expected a relative tolerance in (0, 1), got {}", Num(s.rtol))};
+  if (!(s.atol > 0))
+    return Violation{"simulation.atol", fmt::format("expected a positive absolute tolerance, got {}", Num(s.atol))};
+  if (!(s.step > 0))
+    return Violation{"simulation.step", fmt::format("expected a positive step in s, got {}", Num(s.step))};
+  if (!(s.max_step >= 0))
+    return Violation{"simulation.max_step", fmt::format("expected a step >= 0 in s (0 = no limit), got {}", Num(s.max_step))};
+
+  const auto& p = c.input.profile;
+  const Quantity qty = c.input.quantity;
+  if (p.kind == ProfileKind::kSine && !(p.frequency > 0))
+    return Violation{"input.frequency", fmt::format("expected a positive frequency in Hz, got {}", Num(p.frequency))};
+  if (p.kind == ProfileKind::kPwm) {
+    if (!(p.period > 0))
+      return Violation{"input.period", fmt::format("expected a positive period in s, got {}", Num(p.period))};
+    if (!(p.duty > 0 && p.duty <= 1))
+      return Violation{"input.duty", fmt::format("expected a duty cycle in (0, 1], got {}", Num(p.duty))};
+    if (p.period * 1e6 < s.duration && std::isinf(p.t1))
+      return Violation{"input.period", fmt::format("expected at most 1e6 periods in the run, got {:.3g}", s.duration / p.period)};
+  }
+  if ((p.kind == ProfileKind::kStep || p.kind == ProfileKind::kSine || p.kind == ProfileKind::kPwm) && !(p.t1 > p.t0))
+    return Violation{"input.t1", fmt::format("expected an end time after t0 = {} s, got {}", Num(p.t0), Num(p.t1))};
+  if ((p.kind == ProfileKind::kTable || p.kind == ProfileKind::kCsv) && p.points.size() > 10'000'000)
+    return Violation{"input.points", "expected at most 1e7 points"};
+  const double umin = ProfileMin(p);
+  if ((qty == Quantity::kForce || qty == Quantity::kPower) && umin < 0)
+    return Violation{"input.type", fmt::format("expected a {} profile >= 0 {} (a tendon pulls, power heats), its minimum is {}", QuantityName(qty), QuantityUnit(qty), Num(umin))};
+  if (qty == Quantity::kTemperature && umin <= -273.15)
+    return Violation{"input.type", fmt::format("expected temperatures above -273.15 deg C, the minimum is {}", Num(umin))};
+
+  const auto& m = c.muscle;
+  if (qty == Quantity::kForce && m.model != MuscleKind::kNone)
+    return Violation{"muscle.model", "a muscle model needs input.quantity = \"power\", \"voltage\", \"current\" or \"temperature\"; got \"force\""};
+  if (m.model == MuscleKind::kNone) return std::nullopt;
+  if (!(m.heat_capacity > 0))
+    return Violation{"muscle.heat_capacity", fmt::format("expected a positive heat capacity in J/K, got {}", Num(m.heat_capacity))};
+  if (!(m.heat_loss > 0))
+    return Violation{"muscle.heat_loss", fmt::format("expected a positive heat-loss coefficient in W/K, got {}", Num(m.heat_loss))};
+  if (!(m.ambient_temperature > -273.15))
+    return Violation{"muscle.ambient_temperature", fmt::format("expected a temperature above -273.15 deg C, got {}", Num(m.ambient_temperature))};
+  if (!(m.initial_temperature > -273.15))
+    return Violation{"muscle.initial_temperature", fmt::format("expected a temperature above -273.15 deg C, got {}", Num(m.initial_temperature))};
+  if (!(m.stiffness >= 0))
+    return Violation{"muscle.stiffness", fmt::format("expected a stiffness >= 0 in N/m, got {}", Num(m.stiffness))};
+  if (!(m.damping >= 0))
+    return Violation{"muscle.damping", fmt::format("expected a damping >= 0 in N s/m, got {}", Num(m.damping))};
+  if (!(m.pretension >= 0))
+    return Violation{"muscle.pretension", fmt::format("expected a pretension >= 0 in N, got {}", Num(m.pretension))};
+  if (!(m.resistance > 0))
+    return Violation{"muscle.resistance", fmt::format("expected a positive resistance in ohm, got {}", Num(m.resistance))};
+  if (!(m.max_temperature > m.ambient_temperature))
+    return Violation{"muscle.max_temperature", fmt::format("expected a limit above the ambient {} deg C, got {}", Num(m.ambient_temperature), Num(m.max_temperature))};
+  if (m.model == MuscleKind::kTransferFunction) {
+    if (qty == Quantity::kTemperature)
+      return Violation{"input.quantity", "a transfer_function muscle takes power, voltage or current, not \"temperature\""};
+    if (!(m.dead_time >= 0))
+      return Violation{"muscle.dead_time", fmt::format("expected a dead time >= 0 in s, got {}", Num(m.dead_time))};
+    if (m.denominator.empty()) {
+      if (!(m.time_constant > 0))
+        return Violation{"muscle.time_constant", fmt::format("expected a positive time constant in s, got {}", Num(m.time_constant))};
+    } else {
+      if (m.denominator.front() == 0)
+        return Violation{"muscle.denominator[0]", "expected a non-zero leading coefficient"};
+      if (m.denominator.size() < 2)
+        return Violation{"muscle.denominator", "expected a polynomial of order 1 to 4 (2 to 5 coefficients)"};
+      if (m.numerator.size() > m.denominator.size())
+        return Violation{"muscle.numerator", fmt::format("expected a proper transfer function: at most {} coefficients", m.denominator.size())};
+    }
+  }
+  return std::nullopt;
+}
+
+void ValidateConfig(const Config& config, const std::string& context) {
+  if (auto v = FindViolation(config)) throw InputError(fmt::format("{}: {}: {}", context, v->key, v->message));
+}
+
+Config ParseConfig(const std::string& text, const std::filesystem::path& source) {
+  Ctx ctx{source.string(), {}};
+  toml::table root;
+  try {
+    root = toml::parse(text, source.string());
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source.string(), e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  Config c;
+  c.source = source;
+  const std::filesystem::path base = source.has_parent_path() ? source.parent_path() : ".";
+  TableReader top(root, "", ctx);
+  if (auto t = top.Table("finger")) ReadFinger(TableReader(*t, "finger", ctx), c.finger);
+  if (auto t = top.Table("tendon")) ReadTendon(TableReader(*t, "tendon", ctx), c.tendon);
+  if (auto t = top.Table("initial")) ReadInitial(TableReader(*t, "initial", ctx), c.initial);
+  const toml::table* sim = top.Table("simulation");
+  if (!sim) top.Missing("simulation", "a [simulation] table with at least duration (s)");
+  ReadSimulation(TableReader(*sim, "simulation", ctx), c.simulation);
+  const toml::table* in = top.Table("input");
+  if (!in) top.Missing("input", "an [input] table (quantity, type, ...)");
+  {
+    TableReader r(*in, "input", ctx);
+    ReadInput(r, c.input, base);
+  }
+  bool resistance_given = false;
+  if (auto t = top.Table("muscle")) {
+    ReadMuscle(TableReader(*t, "muscle", ctx), c.muscle, &resistance_given);
+  } else if (c.input.quantity != Quantity::kForce) {
+    c.muscle.model = MuscleKind::kThermal;  // the physics is the default for electric inputs
+  }
+  // tables that other commands read (fit, sweep, sensitivity, plot) are checked by them
+  for (const char* k : {"fit", "sweep", "sensitivity", "plot"}) top.MarkUsed(k);
+  top.Finish();
+  if ((c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
+      !resistance_given) {
+    const auto where = root.get("muscle") ? root.get("muscle")->source() : in->source();
+    ctx.Fail(where, "muscle.resistance",
+             fmt::format("missing required key: a {} input needs the muscle's resistance R0 in ohm",
+                         QuantityName(c.input.quantity)));
+  }
+  if (auto v = FindViolation(c)) {
+    // point at the key if it was written, else at its table
+    std::string k = v->key;
+    auto it = ctx.positions.find(k);
+    while (it == ctx.positions.end() && k.find('.') != std::string::npos) {
+      const auto br = k.find('[');
+      k = br != std::string::npos ? k.substr(0, br) : k.substr(0, k.rfind('.'));
+      it = ctx.positions.find(k);
+    }
+    const toml::source_position pos =
+        it != ctx.positions.end() ? it->second : toml::source_position{1, 1};
+    throw InputError(fmt::format("{}:{}:{}: {}: {}", source.string(), pos.line, pos.column, v->key, v->message));
+  }
+  return c;
+}
+
+Config LoadConfig(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseConfig(ss.str(), path);
+}
+
+namespace {
+
+std::string Arr(const Eigen::Vector3d& v) {
+  return fmt::format("[{}, {}, {}]", Num(v[0]), Num(v[1]), Num(v[2]));
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string ToToml(const Config& c) {
+  std::ostringstream o;
+  const auto& f = c.finger;
+  o << "[finger]\n"
+    << "model = " << (f.model == ModelKind::kPaper ? "\"paper\"" : "\"full\"") << "\n"
+    << "lengths = " << Arr(f.lengths) << "\n"
+    << "com = " << Arr(f.com) << "\n"
+    << "masses = " << Arr(f.masses) << "\n"
+    << "inertias = " << Arr(f.inertias) << "\n"
+    << "stiffness = " << Arr(f.stiffness) << "\n"
+    << "damping = " << Arr(f.damping) << "\n"
+    << "rest_angles = " << Arr(f.rest_angles) << "\n"
+    << "gravity = [" << Num(f.gravity[0]) << ", " << Num(f.gravity[1]) << "]\n\n"
+    << "[tendon]\n"
+    << "offset = " << Num(c.tendon.offset) << "\n"
+    << "torque_fractions = " << Arr(c.tendon.torque_fractions) << "\n\n"
+    << "[initial]\n"
+    << "q = " << Arr(c.initial.q) << "\n"
+    << "dq = " << Arr(c.initial.dq) << "\n\n";
+  const auto& p = c.input.profile;
+  o << "[input]\n"
+    << "quantity = \"" << QuantityName(c.input.quantity) << "\"\n"
+    << "type = \"" << ProfileKindName(p.kind) << "\"\n";
+  switch (p.kind) {
+    case ProfileKind::kConstant: o << "value = " << Num(p.value) << "\n"; break;
+    case ProfileKind::kStep: o << "value = " << Num(p.value) << "\n"; break;
+    case ProfileKind::kTable:
+      o << "points = [";
+      for (std::size_t i = 0; i < p.points.size(); ++i)
+        o << (i ? ", " : "") << "[" << Num(p.points[i][0]) << ", " << Num(p.points[i][1]) << "]";
+      o << "]\n";
+      break;
+    case ProfileKind::kCsv:
+      o << "file = " << Quote(p.file_resolved) << "\n"
+        << "time_column = " << Quote(p.time_column) << "\n"
+        << "value_column = " << Quote(p.value_column) << "\n";
+      break;
+    case ProfileKind::kSine:
+      o << "amplitude = " << Num(p.amplitude) << "\nfrequency = " << Num(p.frequency)
+        << "\nphase = " << Num(p.phase) << "\noffset = " << Num(p.offset) << "\n";
+      break;
+    case ProfileKind::kPwm:
+      o << "amplitude = " << Num(p.amplitude) << "\nperiod = " << Num(p.period)
+        << "\nduty = " << Num(p.duty) << "\n";
+      break;
+  }
+  if (p.kind == ProfileKind::kStep || p.kind == ProfileKind::kSine || p.kind == ProfileKind::kPwm) {
+    o << "t0 = " << Num(p.t0) << "\n";
+    if (std::isfinite(p.t1)) o << "t1 = " << Num(p.t1) << "\n";
+    o << "before = " << Num(p.before) << "\n";
+  }
+  o << "\n";
+  const auto& m = c.muscle;
+  if (m.model != MuscleKind::kNone) {
+    o << "[muscle]\n"
+      << "model = " << (m.model == MuscleKind::kThermal ? "\"thermal\"" : "\"transfer_function\"") << "\n"
+      << "heat_capacity = " << Num(m.heat_capacity) << "\n"
+      << "heat_loss = " << Num(m.heat_loss) << "\n"
+      << "ambient_temperature = " << Num(m.ambient_temperature) << "\n"
+      << "initial_temperature = " << Num(m.initial_temperature) << "\n"
+      << "stiffness = " << Num(m.stiffness) << "\n"
+      << "damping = " << Num(m.damping) << "\n"
+      << "thermal_coefficient = " << Num(m.thermal_coefficient) << "\n"
+      << "pretension = " << Num(m.pretension) << "\n"
+      << "work_coupling = " << (m.work_coupling ? "true" : "false") << "\n"
+      << "resistance = " << Num(m.resistance) << "\n"
+      << "resistance_tempco = " << Num(m.resistance_tempco) << "\n"
+      << "reference_temperature = " << Num(m.reference_temperature) << "\n"
+      << "max_temperature = " << Num(m.max_temperature) << "\n"
+      << "stop_at_max_temperature = " << (m.stop_at_max_temperature ? "true" : "false") << "\n";
+    if (m.model == MuscleKind::kTransferFunction) {
+      o << "gain = " << Num(m.gain) << "\ntime_constant = " << Num(m.time_constant)
+        << "\ndead_time = " << Num(m.dead_time) << "\n";
+      auto list = [&](const char* k, const std::vector<double>& v) {
+        if (v.empty()) return;
+        o << k << " = [";
+        for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << Num(v[i]);
+        o << "]\n";
+      };
+      list("numerator", m.numerator);
+      list("denominator", m.denominator);
+    }
+    o << "\n";
+  }
+  const auto& s = c.simulation;
+  const char* solver = s.solver == Solver::kRk4 ? "rk4" : s.solver == Solver::kBdf ? "bdf" : "rk45";
+  o << "[simulation]\n"
+    << "duration = " << Num(s.duration) << "\n"
+    << "output_dt = " << Num(s.output_dt) << "\n"
+    << "solver = \"" << solver << "\"\n"
+    << "rtol = " << Num(s.rtol) << "\n"
+    << "atol = " << Num(s.atol) << "\n"
+    << "step = " << Num(s.step) << "\n"
+    << "max_step = " << Num(s.max_step) << "\n"
+    << "isometric = " << (s.isometric ? "true" : "false") << "\n";
+  return o.str();
+}
+
+namespace {
+
+struct PathEntry {
+  const char* name;
+  int size;  // 0 = scalar, 2 or 3 = array
+};
+
+const PathEntry kPaths[] = {
+    {"finger.lengths", 3}, {"finger.com", 3}, {"finger.masses", 3}, {"finger.inertias", 3},
+    {"finger.stiffness", 3}, {"finger.damping", 3}, {"finger.rest_angles", 3},
+    {"finger.gravity", 2}, {"tendon.offset", 0}, {"tendon.torque_fractions", 3},
+    {"initial.q", 3}, {"initial.dq", 3}, {"muscle.heat_capacity", 0}, {"muscle.heat_loss", 0},
+    {"muscle.ambient_temperature", 0}, {"muscle.initial_temperature", 0},
+    {"muscle.stiffness", 0}, {"muscle.damping", 0}, {"muscle.thermal_coefficient", 0},
+    {"muscle.pretension", 0}, {"muscle.resistance", 0}, {"muscle.resistance_tempco", 0},
+    {"muscle.reference_temperature", 0}, {"muscle.max_temperature", 0}, {"muscle.gain", 0},
+    {"muscle.time_constant", 0}, {"muscle.dead_time", 0}, {"input.value", 0}, {"input.t0", 0},
+    {"input.t1", 0}, {"input.before", 0}, {"input.amplitude", 0}, {"input.frequency", 0},
+    {"input.phase", 0}, {"input.offset", 0}, {"input.period", 0}, {"input.duty", 0},
+};
+
+// pointer to the first element of the named value and its element count
+double* Locate(Config& c, const std::string& name) {
+  auto& f = c.finger;
+  auto& m = c.muscle;
+  auto& p = c.input.profile;
+  const std::map<std::string, double*> table = {
+      {"finger.lengths", f.lengths.data()}, {"finger.com", f.com.data()},
+      {"finger.masses", f.masses.data()}, {"finger.inertias", f.inertias.data()},
+      {"finger.stiffness", f.stiffness.data()}, {"finger.damping", f.damping.data()},
+      {"finger.rest_angles", f.rest_angles.data()}, {"finger.gravity", f.gravity.data()},
+      {"tendon.offset", &c.tendon.offset}, {"tendon.torque_fractions", c.tendon.torque_fractions.data()},
+      {"initial.q", c.initial.q.data()}, {"initial.dq", c.initial.dq.data()},
+      {"muscle.heat_capacity", &m.heat_capacity}, {"muscle.heat_loss", &m.heat_loss},
+      {"muscle.ambient_temperature", &m.ambient_temperature},
+      {"muscle.initial_temperature", &m.initial_temperature}, {"muscle.stiffness", &m.stiffness},
+      {"muscle.damping", &m.damping}, {"muscle.thermal_coefficient", &m.thermal_coefficient},
+      {"muscle.pretension", &m.pretension}, {"muscle.resistance", &m.resistance},
+      {"muscle.resistance_tempco", &m.resistance_tempco},
+      {"muscle.reference_temperature", &m.reference_temperature},
+      {"muscle.max_temperature", &m.max_temperature}, {"muscle.gain", &m.gain},
+      {"muscle.time_constant", &m.time_constant}, {"muscle.dead_time", &m.dead_time},
+      {"input.value", &p.value}, {"input.t0", &p.t0}, {"input.t1", &p.t1},
+      {"input.before", &p.before}, {"input.amplitude", &p.amplitude},
+      {"input.frequency", &p.frequency}, {"input.phase", &p.phase}, {"input.offset", &p.offset},
+      {"input.period", &p.period}, {"input.duty", &p.duty},
+  };
+  auto it = table.find(name);
+  return it == table.end() ? nullptr : it->second;
+}
+
+struct Resolved {
+  double* first;
+  int count;  // elements to write
+};
+
+Resolved Resolve(Config& c, const std::string& path) {
+  std::string name = path;
+  int index = -1;
+  const auto br = path.find('[');
+  if (br != std::string::npos) {
+    name = path.substr(0, br);
+    const auto close = path.find(']', br);
+    const std::string idx = path.substr(br + 1, close == std::string::npos ? std::string::npos : close - br - 1);
+    if (close != path.size() - 1 || idx.empty() || idx.find_first_not_of("0123456789") != std::string::npos)
+      throw InputError(fmt::format("parameter '{}': expected name or name[index] with a 0-based index", path));
+    index = std::stoi(idx);
+  }
+  int size = -1;
+  for (const auto& e : kPaths)
+    if (name == e.name) size = e.size;
+  double* first = Locate(c, name);
+  if (!first || size < 0) {
+    throw InputError(fmt::format("parameter '{}': unknown config path (numeric paths: finger.stiffness[0..2], finger.damping, muscle.heat_loss, ...; see docs/config.md)", path));
+  }
+  if (index >= 0) {
+    if (size == 0) throw InputError(fmt::format("parameter '{}': '{}' is a number, not an array", path, name));
+    if (index >= size) throw InputError(fmt::format("parameter '{}': index {} out of range: '{}' has {} elements (0-based)", path, index, name, size));
+    return {first + index, 1};
+  }
+  return {first, size == 0 ? 1 : size};
+}
+
+}  // namespace
+
+double GetConfigValue(const Config& config, const std::string& path) {
+  return *Resolve(const_cast<Config&>(config), path).first;
+}
+
+void SetConfigValue(Config& config, const std::string& path, double value) {
+  const Resolved r = Resolve(config, path);
+  for (int i = 0; i < r.count; ++i) r.first[i] = value;
+}
+
+std::vector<std::string> ConfigValuePaths() {
+  std::vector<std::string> out;
+  for (const auto& e : kPaths) {
+    out.emplace_back(e.name);
+    for (int i = 0; i < e.size; ++i) out.push_back(fmt::format("{}[{}]", e.name, i));
+  }
+  return out;
+}
+
+}  // namespace tcpfinger
