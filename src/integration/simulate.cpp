@@ -86,13 +86,34 @@ class Recorder {
   double t_max_ = 0.0, last_temp_ = -1e300;
 };
 
+// Breakpoints within a rounding error of an output time are moved onto it (a table point at
+// 1.4 s and the sample 140 * 0.01 s must be one time, not two 2e-16 s apart).
+std::vector<double> SnappedBreakpoints(const FingerSystem& sys, const std::vector<double>& times,
+                                       double duration) {
+  std::vector<double> bp = sys.Breakpoints(0.0, duration);
+  const double eps = 1e-9 * duration;
+  for (double& b : bp) {
+    auto it = std::lower_bound(times.begin(), times.end(), b);
+    if (it != times.end() && *it - b < eps) b = *it;
+    if (it != times.begin() && b - *(it - 1) < eps) b = *(it - 1);
+  }
+  bp.erase(std::remove_if(bp.begin(), bp.end(), [&](double b) { return b <= 0.0 || b >= duration; }),
+           bp.end());
+  bp.erase(std::unique(bp.begin(), bp.end()), bp.end());
+  return bp;
+}
+
 // segment boundaries: 0, breakpoints, duration
-std::vector<double> SegmentBounds(const FingerSystem& sys, double duration) {
+std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,
+                                  double duration) {
   std::vector<double> b{0.0};
-  for (double t : sys.Breakpoints(0.0, duration)) b.push_back(t);
+  for (double t : SnappedBreakpoints(sys, times, duration)) b.push_back(t);
   b.push_back(duration);
   return b;
 }
+
+// the input piece of segment [a, b], taken at its midpoint (immune to snapping)
+Piece PieceOf(const FingerSystem& sys, double a, double b) { return sys.SegmentPiece(0.5 * (a + b)); }
 
 [[noreturn]] void SolverFailed(double t, const std::string& why) {
   throw SimulationError(fmt::format("t = {:.6g} s: the solver could not go on ({}); try a looser "
@@ -105,7 +126,7 @@ using Rk4 = odeint::runge_kutta4<State, double, State, double, odeint::vector_sp
 
 void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
              Recorder& rec, SolverStats& st) {
-  const std::vector<double> bounds = SegmentBounds(sys, o.duration);
+  const std::vector<double> bounds = SegmentBounds(sys, times, o.duration);
   State x = sys.InitialState();
   std::size_t k = 0;
   if (!rec.Emit(times[k++], x)) return;
@@ -113,7 +134,7 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
   const double max_dt = o.max_step > 0 ? o.max_step : 0.0;
   for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
     const double a = bounds[s], b = bounds[s + 1];
-    const Piece piece = sys.SegmentPiece(a);
+    const Piece piece = PieceOf(sys, a, b);
     auto rhs = [&](const State& xs, State& dx, double t) {
       sys.Derivative(t, xs, piece, dx);
       ++st.rhs_evals;
@@ -150,7 +171,7 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
 
 void RunRk4(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
             Recorder& rec, SolverStats& st) {
-  const std::vector<double> bp = sys.Breakpoints(0.0, o.duration);
+  const std::vector<double> bp = SnappedBreakpoints(sys, times, o.duration);
   // event times: output times and breakpoints; each interval gets equal steps <= o.step
   std::vector<double> events = times;
   events.insert(events.end(), bp.begin(), bp.end());
@@ -159,13 +180,14 @@ void RunRk4(const FingerSystem& sys, const SimulationOptions& o, const std::vect
   State x = sys.InitialState();
   Rk4 rk4;
   std::size_t k = 0, next_bp = 0;
-  Piece piece = sys.SegmentPiece(0.0);
+  Piece piece = PieceOf(sys, 0.0, bp.empty() ? o.duration : bp.front());
   st.segments = 1;
   if (!rec.Emit(times[k++], x)) return;
   for (std::size_t e = 0; e + 1 < events.size(); ++e) {
     const double a = events[e], b = events[e + 1];
     while (next_bp < bp.size() && bp[next_bp] <= a) {
-      piece = sys.SegmentPiece(bp[next_bp++]);
+      const double seg_end = next_bp + 1 < bp.size() ? bp[next_bp + 1] : o.duration;
+      piece = PieceOf(sys, bp[next_bp++], seg_end);
       ++st.segments;
     }
     auto rhs = [&](const State& xs, State& dx, double t) {
@@ -234,7 +256,7 @@ struct CvodeHandles {
 
 void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
             Recorder& rec, SolverStats& st) {
-  const std::vector<double> bounds = SegmentBounds(sys, o.duration);
+  const std::vector<double> bounds = SegmentBounds(sys, times, o.duration);
   const int n = sys.size();
   CvodeHandles h;
   CvodeData data{&sys, sys.SegmentPiece(0.0), 0, {}};
@@ -275,7 +297,7 @@ void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vect
   if (!rec.Emit(times[k++], x)) return;
   for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
     const double a = bounds[s], b = bounds[s + 1];
-    data.piece = sys.SegmentPiece(a);
+    data.piece = PieceOf(sys, a, b);
     if (s > 0) {
       collect();
       CVodeReInit(h.mem, a, h.y);
@@ -307,8 +329,17 @@ SimulationResult Simulate(const FingerSystem& system) {
 }
 
 SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options) {
+  return Simulate(system, options, OutputTimes(options.duration, options.output_dt));
+}
+
+SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options,
+                          const std::vector<double>& times) {
+  if (times.empty() || times.front() != 0.0 || times.back() > options.duration * (1 + 1e-12))
+    throw InputError("output times must start at 0 s and end at most at simulation.duration");
+  for (std::size_t i = 1; i < times.size(); ++i)
+    if (!(times[i] > times[i - 1]))
+      throw InputError(fmt::format("output times must increase: {} s follows {} s", times[i], times[i - 1]));
   SimulationResult out;
-  const std::vector<double> times = OutputTimes(options.duration, options.output_dt);
   out.t.reserve(times.size());
   out.x.reserve(times.size());
   Recorder rec(system, out);

@@ -39,5 +39,9 @@ std::vector<double> OutputTimes(double duration, double output_dt);
 /// time if the state becomes non-finite or the solver cannot go on.
 SimulationResult Simulate(const FingerSystem& system);
 SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options);
+/// As above with explicit output times (sorted, strictly increasing, starting at 0, last one
+/// at most options.duration), e.g. the sample times of a measured experiment.
+SimulationResult Simulate(const FingerSystem& system, const SimulationOptions& options,
+                          const std::vector<double>& times);
 
 }  // namespace tcpfinger

@@ -1,0 +1,344 @@
+// Integration: conservation laws, energy balance, static equilibrium, breakpoints, convergence
+// order of each solver, output sampling and blow-up detection.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/model/dynamics.hpp"
+#include "tcpfinger/output/table.hpp"
+#include "test_support.hpp"
+
+namespace tcpfinger {
+namespace {
+
+using testing::ReferenceConfig;
+
+double Energy(const FingerSystem& sys, const State& x) {
+  const Eigen::Vector3d q = x.segment<3>(0), qd = x.segment<3>(3);
+  return CalcKineticEnergy(sys.finger(), q, qd) + CalcPotentialEnergy(sys.finger(), q);
+}
+
+Config Conservative(Solver solver) {
+  Config c = ReferenceConfig(2.0);
+  c.finger.damping.setZero();
+  c.input.profile.value = 0.0;
+  c.initial.q = {0.4, -0.3, 0.5};
+  c.initial.dq = {2.0, -3.0, 4.0};
+  c.simulation.solver = solver;
+  c.simulation.rtol = 1e-12;
+  c.simulation.atol = 1e-14;
+  c.simulation.step = 1e-5;
+  c.simulation.output_dt = 1e-2;
+  return c;
+}
+
+double MaxRelativeEnergyDrift(const Config& c) {
+  FingerSystem sys(c);
+  const SimulationResult r = Simulate(sys);
+  const double e0 = Energy(sys, r.x.front());
+  // E has an arbitrary zero, so the scale is the energy that moves between K and P: the
+  // largest kinetic energy of the run
+  double scale = 0.0, worst = 0.0;
+  for (const State& x : r.x)
+    scale = std::max(scale, CalcKineticEnergy(sys.finger(), x.segment<3>(0), x.segment<3>(3)));
+  for (const State& x : r.x) worst = std::max(worst, std::abs(Energy(sys, x) - e0));
+  return worst / scale;
+}
+
+// Without damping and input the full model is Hamiltonian: E = K + P is constant.
+TEST(Conservation, EnergyConservedRk45) {
+  EXPECT_LT(MaxRelativeEnergyDrift(Conservative(Solver::kRk45)), 1e-9);
+}
+
+TEST(Conservation, EnergyConservedRk4) {
+  // RK4 with h = 10 us: the fastest mode is ~300 rad/s, h w = 3e-3, global error ~ (h w)^4.
+  EXPECT_LT(MaxRelativeEnergyDrift(Conservative(Solver::kRk4)), 1e-9);
+}
+
+TEST(Conservation, EnergyConservedBdf) {
+  // BDF (order <= 5, not symplectic) at rtol 1e-12: measured ~2e-9; 1e-8 leaves a margin.
+  EXPECT_LT(MaxRelativeEnergyDrift(Conservative(Solver::kBdf)), 1e-8);
+}
+
+// With damping and input: E(t) - E(0) = W_tendon(t) - E_damp(t). The work and dissipation are
+// also recomputed in the test by Simpson's rule from the sampled F s' and q'^T c_d q'.
+TEST(Conservation, EnergyBalanceWithDampingAndInput) {
+  Config c = ReferenceConfig(1.0);
+  c.input.profile.kind = ProfileKind::kSine;
+  c.input.profile.offset = 1.0;
+  c.input.profile.amplitude = 0.8;
+  c.input.profile.frequency = 3.0;
+  c.simulation.rtol = 1e-11;
+  c.simulation.atol = 1e-13;
+  c.simulation.output_dt = 1e-4;
+  FingerSystem sys(c);
+  const SimulationResult r = Simulate(sys);
+  const Table tab = MakeTable(sys, r);
+  const std::size_t n = r.t.size();
+  ASSERT_EQ((n - 1) % 2, 0u);
+  const auto& F = tab.Find("F")->values;
+  double w_simpson = 0.0, d_simpson = 0.0;
+  auto power = [&](std::size_t i) {
+    const Eigen::Vector3d qd = r.x[i].segment<3>(3);
+    return F[i] * sys.finger().moment_arms().dot(qd);
+  };
+  auto diss = [&](std::size_t i) {
+    const Eigen::Vector3d qd = r.x[i].segment<3>(3);
+    return qd.dot(c.finger.damping.cwiseProduct(qd));
+  };
+  const double h = c.simulation.output_dt;
+  for (std::size_t i = 0; i + 2 < n; i += 2) {
+    w_simpson += h / 3.0 * (power(i) + 4.0 * power(i + 1) + power(i + 2));
+    d_simpson += h / 3.0 * (diss(i) + 4.0 * diss(i + 1) + diss(i + 2));
+  }
+  const State& xe = r.x.back();
+  const double dE = Energy(sys, xe) - Energy(sys, r.x.front());
+  const double w = xe[idx::kWTendon], d = xe[idx::kEDamp];
+  ASSERT_GT(w, 1e-4);
+  // the integrated quadratures close the balance to the solver's tolerance
+  EXPECT_NEAR(dE, w - d, 1e-8 * w);
+  // Simpson on 0.1 ms samples: error ~ h^4 f'''' -> 1e-6 relative is ample
+  EXPECT_NEAR(w_simpson, w, 1e-6 * w);
+  EXPECT_NEAR(d_simpson, d, 1e-6 * w);
+}
+
+// Under a constant force the damped finger settles where phi(q) = tau (Newton in the test).
+TEST(Equilibrium, SettlesAtRootOfPotentialGradient) {
+  Config c = ReferenceConfig(30.0);
+  c.input.profile.value = 1.0;
+  c.simulation.output_dt = 0.5;
+  c.simulation.rtol = 1e-10;
+  c.simulation.atol = 1e-12;
+  FingerSystem sys(c);
+  const SimulationResult r = Simulate(sys);
+  const Eigen::Vector3d q_sim = r.x.back().segment<3>(0);
+  const Eigen::Vector3d tau = CalcTendonTorques(sys.finger(), 1.0);
+  Eigen::Vector3d q = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 50; ++it) {
+    const Eigen::Vector3d f = CalcPotentialGradient(sys.finger(), q) - tau;
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d dq = Eigen::Vector3d::Zero();
+      dq[j] = 1e-6;
+      J.col(j) = (CalcPotentialGradient(sys.finger(), q + dq) -
+                  CalcPotentialGradient(sys.finger(), q - dq)) / 2e-6;
+    }
+    q -= J.partialPivLu().solve(f);
+  }
+  ASSERT_LT((CalcPotentialGradient(sys.finger(), q) - tau).norm(), 1e-14);
+  // slowest mode decays like exp(-t/0.5 s) at most; 30 s leaves far below 1e-8 rad
+  EXPECT_LT((q_sim - q).cwiseAbs().maxCoeff(), 1e-8) << q_sim.transpose() << " vs " << q.transpose();
+  EXPECT_LT(r.x.back().segment<3>(3).norm(), 1e-8);
+}
+
+// Output sampling: exactly k * output_dt from 0 to duration.
+TEST(Sampling, OutputTimesAreExactMultiples) {
+  for (Solver s : {Solver::kRk45, Solver::kRk4, Solver::kBdf}) {
+    Config c = ReferenceConfig(0.35);
+    c.simulation.output_dt = 0.01;
+    c.simulation.solver = s;
+    FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys);
+    ASSERT_EQ(r.t.size(), 36u);
+    for (std::size_t k = 0; k < r.t.size(); ++k) EXPECT_EQ(r.t[k], static_cast<double>(k) * 0.01);
+  }
+}
+
+// A force step at t0 (not on the output grid): the integrator restarts at t0, so the result
+// equals two separate runs glued at t0 (the second from the first's final state).
+TEST(Breakpoints, StepEqualsTwoGluedRuns) {
+  const double t0 = 0.1237, t_end = 0.5;
+  for (Solver s : {Solver::kRk45, Solver::kBdf}) {
+    Config c = ReferenceConfig(t_end);
+    c.input.profile.kind = ProfileKind::kStep;
+    c.input.profile.value = 2.0;
+    c.input.profile.t0 = t0;
+    c.simulation.solver = s;
+    c.simulation.rtol = 1e-11;
+    c.simulation.atol = 1e-13;
+    FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys);
+    EXPECT_EQ(r.stats.segments, 2);
+
+    // first run: F = 0 up to t0
+    Config a = ReferenceConfig(t0);
+    a.input.profile.value = 0.0;
+    a.simulation = c.simulation;
+    a.simulation.duration = t0;
+    a.simulation.output_dt = t0;
+    const SimulationResult ra = Simulate(FingerSystem(a));
+    // second run: F = 2 from the glued state, time shifted by t0
+    Config b = ReferenceConfig(t_end - t0);
+    b.input.profile.value = 2.0;
+    b.simulation = c.simulation;
+    b.simulation.duration = t_end - t0;
+    b.simulation.output_dt = t_end - t0;
+    b.initial.q = ra.x.back().segment<3>(0);
+    b.initial.dq = ra.x.back().segment<3>(3);
+    const SimulationResult rb = Simulate(FingerSystem(b));
+    const Eigen::Vector3d q_glued = rb.x.back().segment<3>(0);
+    const Eigen::Vector3d q_step = r.x.back().segment<3>(0);
+    const double tol = s == Solver::kBdf ? 1e-7 : 1e-9;
+    EXPECT_LT((q_glued - q_step).cwiseAbs().maxCoeff(), tol) << "solver " << static_cast<int>(s);
+  }
+}
+
+// Reference solution of a smooth problem for convergence studies.
+Config SmoothProblem() {
+  Config c = ReferenceConfig(0.5);
+  c.input.profile.kind = ProfileKind::kSine;
+  c.input.profile.offset = 1.0;
+  c.input.profile.amplitude = 0.5;
+  c.input.profile.frequency = 4.0;
+  c.initial.dq = {1.0, 0.0, -1.0};
+  c.simulation.output_dt = 0.5;
+  return c;
+}
+
+Eigen::Vector3d FinalQ(Config c) {
+  return Simulate(FingerSystem(c)).x.back().segment<3>(0);
+}
+
+Eigen::Vector3d ReferenceFinalQ() {
+  Config c = SmoothProblem();
+  c.simulation.rtol = 1e-13;
+  c.simulation.atol = 1e-15;
+  return FinalQ(c);
+}
+
+// The smooth problem with 100x the link inertias: its fastest mode is ~10x slower, so RK4's
+// error at stable steps stays far above the reference's (~1e-13) and round-off.
+Config SlowSmoothProblem() {
+  Config c = SmoothProblem();
+  c.finger.inertias *= 100.0;
+  return c;
+}
+
+// RK4 is fourth order: halving the step divides the error by 2^4.
+TEST(Convergence, Rk4IsFourthOrder) {
+  Config rc = SlowSmoothProblem();
+  rc.simulation.rtol = 1e-13;
+  rc.simulation.atol = 1e-15;
+  const Eigen::Vector3d ref = FinalQ(rc);
+  double prev = 0.0;
+  std::vector<double> orders;
+  // steps well inside RK4's stability region (h w < 0.1 for the fastest mode)
+  for (double h : {4e-3, 2e-3, 1e-3, 5e-4}) {
+    Config c = SlowSmoothProblem();
+    c.simulation.solver = Solver::kRk4;
+    c.simulation.step = h;
+    const double err = (FinalQ(c) - ref).norm();
+    if (prev > 0) orders.push_back(std::log2(prev / err));
+    prev = err;
+  }
+  ASSERT_EQ(orders.size(), 3u);
+  for (double p : orders) EXPECT_NEAR(p, 4.0, 0.3);
+}
+
+// Dormand-Prince 5(4), adaptive: error ~ N^-5 in the number of steps N (tolerance proportional).
+TEST(Convergence, Rk45IsFifthOrderInSteps) {
+  const Eigen::Vector3d ref = ReferenceFinalQ();
+  std::vector<double> logn, loge;
+  for (double tol : {1e-6, 1e-7, 1e-8, 1e-9}) {
+    Config c = SmoothProblem();
+    c.simulation.rtol = tol;
+    c.simulation.atol = tol * 1e-2;
+    FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys);
+    logn.push_back(std::log(static_cast<double>(r.stats.steps)));
+    loge.push_back(std::log((r.x.back().segment<3>(0) - ref).norm()));
+  }
+  // least-squares slope of log error against log steps
+  const double n = static_cast<double>(logn.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < logn.size(); ++i) {
+    sx += logn[i]; sy += loge[i]; sxx += logn[i] * logn[i]; sxy += logn[i] * loge[i];
+  }
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  EXPECT_GT(-slope, 4.0);
+  EXPECT_LT(-slope, 6.5);
+}
+
+// BDF: error proportional to the tolerance (slope ~1 in log-log) and within 100x of it.
+TEST(Convergence, BdfErrorFollowsTolerance) {
+  const Eigen::Vector3d ref = ReferenceFinalQ();
+  std::vector<double> errs;
+  const std::vector<double> tols = {1e-6, 1e-8, 1e-10};
+  for (double tol : tols) {
+    Config c = SmoothProblem();
+    c.simulation.solver = Solver::kBdf;
+    c.simulation.rtol = tol;
+    c.simulation.atol = tol * 1e-2;
+    errs.push_back((FinalQ(c) - ref).norm());
+  }
+  for (std::size_t i = 0; i < tols.size(); ++i) EXPECT_LT(errs[i], 100 * tols[i] * ref.norm());
+  const double slope = std::log(errs.front() / errs.back()) / std::log(tols.front() / tols.back());
+  // CVODE's global error is not exactly proportional to the tolerance (measured slope 0.59
+  // on this problem); tolerance proportionality within [0.5, 1.5] is what we ask of it.
+  EXPECT_GT(slope, 0.5);
+  EXPECT_LT(slope, 1.5);
+}
+
+// The three solvers agree on the bundled-example-like problem with table kinks.
+TEST(Solvers, AgreeOnTableInput) {
+  Config c = ReferenceConfig(2.0);
+  c.input.profile.kind = ProfileKind::kTable;
+  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  c.simulation.output_dt = 0.01;
+  c.simulation.rtol = 1e-10;
+  c.simulation.atol = 1e-12;
+  c.simulation.step = 1e-4;
+  std::vector<SimulationResult> rs;
+  for (Solver s : {Solver::kRk45, Solver::kRk4, Solver::kBdf}) {
+    c.simulation.solver = s;
+    rs.push_back(Simulate(FingerSystem(c)));
+  }
+  EXPECT_EQ(rs[0].stats.segments, 4);
+  for (std::size_t k = 0; k < rs[0].t.size(); ++k) {
+    EXPECT_LT((rs[0].x[k].head<6>() - rs[1].x[k].head<6>()).cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT((rs[0].x[k].head<6>() - rs[2].x[k].head<6>()).cwiseAbs().maxCoeff(), 1e-6);
+  }
+}
+
+// An unstable fixed step blows up; the error says when.
+TEST(BlowUp, NonFiniteStateStopsWithTime) {
+  Config c = ReferenceConfig(5.0);
+  c.simulation.solver = Solver::kRk4;
+  c.simulation.step = 0.02;  // far beyond RK4's stability limit for the ~1 ms DIP mode
+  c.simulation.output_dt = 0.02;
+  try {
+    Simulate(FingerSystem(c));
+    FAIL() << "expected a SimulationError";
+  } catch (const SimulationError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("t = "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
+  }
+}
+
+// The fused forward dynamics equals D^-1 (tau - C q' - phi - c_d q') built from the separate
+// term functions (and the diagonal version for the paper model).
+TEST(ForwardDynamics, FusedEqualsSeparateTerms) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Config c = ReferenceConfig();
+  c.finger.gravity = {1.5, -9.0};
+  c.finger.rest_angles = {0.1, 0.2, -0.1};
+  const FingerModel m(c.finger, c.tendon);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector3d q(u(rng), u(rng), u(rng)), qd(u(rng), u(rng), u(rng)),
+        tau(1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng));
+    const Eigen::Matrix3d D = CalcMassMatrix(m, q);
+    const Eigen::Vector3d rhs = tau - CalcPotentialGradient(m, q) - CalcDampingTorques(m, qd);
+    const Eigen::Vector3d full = D.ldlt().solve(rhs - CalcCoriolisTorques(m, q, qd));
+    const Eigen::Vector3d paper = rhs.cwiseQuotient(D.diagonal());
+    EXPECT_LT((CalcForwardDynamics(m, ModelKind::kFull, q, qd, tau) - full).norm(), 1e-9 * full.norm());
+    EXPECT_LT((CalcForwardDynamics(m, ModelKind::kPaper, q, qd, tau) - paper).norm(), 1e-9 * paper.norm());
+  }
+}
+
+}  // namespace
+}  // namespace tcpfinger

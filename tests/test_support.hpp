@@ -1,0 +1,58 @@
+#pragma once
+// Shared helpers for the tests: the reference finger and a CLI runner.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "tcpfinger/params/config.hpp"
+
+namespace tcpfinger::testing {
+
+/// The reference finger of shared/docs/science.md with a constant force input.
+inline Config ReferenceConfig(double duration = 1.0) {
+  Config c;
+  c.simulation.duration = duration;
+  c.input.quantity = Quantity::kForce;
+  c.input.profile.kind = ProfileKind::kConstant;
+  c.input.profile.value = 1.0;
+  return c;
+}
+
+struct CliResult {
+  int exit_code;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+inline std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+inline void WriteFile(const std::filesystem::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary);
+  out << s;
+}
+
+/// A fresh empty folder under the build's temp area.
+inline std::filesystem::path TempDir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("tcpfinger_test_" + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+/// Runs the tcpfinger CLI with `args` (a shell-quoted string), capturing stdout and stderr.
+inline CliResult RunCli(const std::string& args, const std::filesystem::path& dir) {
+  const auto out = dir / "cli_stdout.txt", err = dir / "cli_stderr.txt";
+  const std::string cmd = std::string("'") + TCPFINGER_CLI + "' " + args + " > '" + out.string() +
+                          "' 2> '" + err.string() + "' < /dev/null";
+  const int status = std::system(cmd.c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return {code, ReadFile(out), ReadFile(err)};
+}
+
+}  // namespace tcpfinger::testing
