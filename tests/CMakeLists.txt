@@ -18,5 +18,6 @@ endfunction()
 tcpfinger_add_test(test_integration test_integration.cpp)
 # config and CLI: bad inputs
 # muscle
+tcpfinger_add_test(test_muscle test_muscle.cpp)
 # analysis: compare, sensitivity, sweep, fit
 # outputs: plots, animation, report
