@@ -24,9 +24,6 @@ find_package(Ceres REQUIRED)
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
 find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
-add_library(tcpfinger_sundials INTERFACE)
-target_include_directories(tcpfinger_sundials INTERFACE ${SUNDIALS_INCLUDE_DIR})
-target_link_libraries(tcpfinger_sundials INTERFACE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
 
 # warnings, per target
 add_library(tcpfinger_warnings INTERFACE)
@@ -49,7 +46,7 @@ endif()
 
 # exported CMake package: find_package(tcpfinger) -> tcpfinger::core
 include(CMakePackageConfigHelpers)
-install(TARGETS tcpfinger_core tcpfinger_sundials tcpfinger_warnings EXPORT tcpfingerTargets
+install(TARGETS tcpfinger_core EXPORT tcpfingerTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -12,14 +12,16 @@ add_library(tcpfinger_core
 add_library(tcpfinger::core ALIAS tcpfinger_core)
 set_target_properties(tcpfinger_core PROPERTIES OUTPUT_NAME tcpfinger EXPORT_NAME core)
 target_compile_features(tcpfinger_core PUBLIC cxx_std_20)
+target_include_directories(tcpfinger_core SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
 target_include_directories(tcpfinger_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tcpfinger_core
   PUBLIC Eigen3::Eigen fmt::fmt
-  PRIVATE tomlplusplus::tomlplusplus Boost::headers $<BUILD_INTERFACE:tcpfinger_sundials>
+  PRIVATE tomlplusplus::tomlplusplus Boost::headers ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB}
           $<BUILD_INTERFACE:tcpfinger_warnings>)
 # odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
 # constructors; GCC 12 flags that inside Boost's headers. The values are written before use.
 set_source_files_properties(integration/simulate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+

@@ -14,10 +14,33 @@ function(tcpfinger_add_test name)
 endfunction()
 
 # model: kinematics, dynamics, energy, independent algorithms
+tcpfinger_add_test(test_kinematics test_kinematics.cpp)
+tcpfinger_add_test(test_dynamics test_dynamics.cpp)
+tcpfinger_add_test(test_rnea test_rnea.cpp)
+# MuJoCo cross-check (Debian libmujoco-dev 2.2.2). Its CMake package names a missing qhull include
+# directory, so the library and header are found directly.
+find_library(TCPFINGER_MUJOCO_LIBRARY mujoco)
+find_path(TCPFINGER_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+if(TCPFINGER_MUJOCO_LIBRARY AND TCPFINGER_MUJOCO_INCLUDE_DIR)
+  tcpfinger_add_test(test_mujoco test_mujoco.cpp)
+  target_include_directories(test_mujoco SYSTEM PRIVATE ${TCPFINGER_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(test_mujoco PRIVATE ${TCPFINGER_MUJOCO_LIBRARY})
+else()
+  message(STATUS "MuJoCo not found: test_mujoco is not built")
+endif()
 # integration: solvers, breakpoints, convergence
 tcpfinger_add_test(test_integration test_integration.cpp)
 # config and CLI: bad inputs
+tcpfinger_add_test(test_cli test_cli.cpp)
 # muscle
 tcpfinger_add_test(test_muscle test_muscle.cpp)
 # analysis: compare, sensitivity, sweep, fit
 # outputs: plots, animation, report
+
+# the exported CMake package: install into the build tree, then configure, build and run a
+# separate consumer project with find_package(tcpfinger)
+add_test(NAME package_find_package
+  COMMAND ${CMAKE_COMMAND} -E env
+    bash -c "set -e; rm -rf pkg; ${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix \"$PWD/pkg/prefix\" > /dev/null && ${CMAKE_COMMAND} -S '${CMAKE_CURRENT_SOURCE_DIR}/package_consumer' -B pkg/build -G Ninja -DCMAKE_PREFIX_PATH=\"$PWD/pkg/prefix\" > /dev/null && ${CMAKE_COMMAND} --build pkg/build > /dev/null && pkg/build/consumer"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(package_find_package PROPERTIES PASS_REGULAR_EXPRESSION "q1\\(0.2 s\\) = ")

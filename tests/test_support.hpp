@@ -28,8 +28,13 @@ struct CliResult {
 };
 
 inline std::string ReadFile(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::ifstream in(p, std::ios::binary | std::ios::ate);
+  if (!in) return {};
+  const auto n = static_cast<std::size_t>(in.tellg());
+  std::string s(n, '\0');
+  in.seekg(0);
+  in.read(s.data(), static_cast<std::streamsize>(n));
+  return s;
 }
 
 inline void WriteFile(const std::filesystem::path& p, const std::string& s) {
@@ -45,10 +50,12 @@ inline std::filesystem::path TempDir(const std::string& name) {
   return d;
 }
 
-/// Runs the tcpfinger CLI with `args` (a shell-quoted string), capturing stdout and stderr.
+/// Runs the tcpfinger CLI with `args` (a shell-quoted string) in the folder `dir`, capturing
+/// stdout and stderr.
 inline CliResult RunCli(const std::string& args, const std::filesystem::path& dir) {
   const auto out = dir / "cli_stdout.txt", err = dir / "cli_stderr.txt";
-  const std::string cmd = std::string("'") + TCPFINGER_CLI + "' " + args + " > '" + out.string() +
+  const std::string cmd = "cd '" + dir.string() + "' && '" + TCPFINGER_CLI + "' " + args +
+                          " > '" + out.string() +
                           "' 2> '" + err.string() + "' < /dev/null";
   const int status = std::system(cmd.c_str());
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
@@ -45,6 +46,37 @@ State FingerSystem::InitialState() const {
   x.segment<3>(idx::kQ) = config_.initial.q;
   if (!config_.simulation.isometric) x.segment<3>(idx::kQd) = config_.initial.dq;
   if (has_thermal_state()) x[idx::kMuscle] = config_.muscle.initial_temperature;
+  if (config_.initial.equilibrium && !config_.simulation.isometric) {
+    // Newton on q'' (q, q' = 0) = 0 with the t = 0 input; finite-difference Jacobian
+    x.segment<3>(idx::kQd).setZero();
+    const Piece piece = SegmentPiece(0.0);
+    auto qdd = [&](const Eigen::Vector3d& q) {
+      State xs = x, dx;
+      xs.segment<3>(idx::kQ) = q;
+      Derivative(0.0, xs, piece, dx);
+      return Eigen::Vector3d(dx.segment<3>(idx::kQd));
+    };
+    Eigen::Vector3d q = config_.initial.q;
+    bool converged = false;
+    for (int it = 0; it < 100 && !converged; ++it) {
+      const Eigen::Vector3d f = qdd(q);
+      Eigen::Matrix3d J;
+      for (int j = 0; j < 3; ++j) {
+        Eigen::Vector3d h = Eigen::Vector3d::Zero();
+        h[j] = 1e-7;
+        J.col(j) = (qdd(q + h) - qdd(q - h)) / 2e-7;
+      }
+      Eigen::Vector3d step = J.partialPivLu().solve(f);
+      if (!step.allFinite()) break;
+      if (step.norm() > 0.5) step *= 0.5 / step.norm();  // damped: stay near the basin
+      q -= step;
+      converged = step.norm() < 1e-13 || qdd(q).norm() < 1e-12;
+    }
+    if (!converged || !q.allFinite())
+      throw InputError("initial.equilibrium: no static equilibrium found from initial.q under the "
+                       "t = 0 input (Newton did not converge); give initial.q instead");
+    x.segment<3>(idx::kQ) = q;
+  }
   return x;
 }
 

@@ -183,6 +183,7 @@ void ReadTendon(TableReader r, TendonParams& t) {
 void ReadInitial(TableReader r, InitialState& s) {
   s.q = r.Vec3("q", s.q, "rad");
   s.dq = r.Vec3("dq", s.dq, "rad/s");
+  s.equilibrium = r.Bool("equilibrium", s.equilibrium);
   r.Finish();
 }
 
@@ -589,7 +590,8 @@ std::string ToToml(const Config& c) {
     << "torque_fractions = " << Arr(c.tendon.torque_fractions) << "\n\n"
     << "[initial]\n"
     << "q = " << Arr(c.initial.q) << "\n"
-    << "dq = " << Arr(c.initial.dq) << "\n\n";
+    << "dq = " << Arr(c.initial.dq) << "\n"
+    << "equilibrium = " << (c.initial.equilibrium ? "true" : "false") << "\n\n";
   const auto& p = c.input.profile;
   o << "[input]\n"
     << "quantity = \"" << QuantityName(c.input.quantity) << "\"\n"

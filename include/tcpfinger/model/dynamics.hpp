@@ -51,8 +51,9 @@ double CalcTendonExcursion(const FingerModel& model, const Eigen::Vector3d& q);
 double CalcKineticEnergy(const FingerModel& model, const Eigen::Vector3d& q,
                          const Eigen::Vector3d& qd);
 
-/// Potential energy P = P_g + 1/2 sum kt_i (q_i - q_rest_i)^2 (seed A9-A11), J. P_g = 0 with
-/// all links along +x and the MCP joint at the origin.
+/// Potential energy P = P_g + 1/2 sum kt_i (q_i - q_rest_i)^2 (seed A9-A11), J, with
+/// P_g = -sum_i m_i g . p_ci (zero when every centre of mass is at the MCP joint's level
+/// along g).
 double CalcPotentialEnergy(const FingerModel& model, const Eigen::Vector3d& q);
 
 /// Joint accelerations q'' for joint torques tau (forward dynamics), for the model's kind:

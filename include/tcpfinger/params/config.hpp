@@ -19,6 +19,8 @@ enum class Solver { kRk45, kRk4, kBdf };
 struct InitialState {
   Eigen::Vector3d q{0.0, 0.0, 0.0};   ///< rad
   Eigen::Vector3d dq{0.0, 0.0, 0.0};  ///< rad/s
+  /// start at rest in static equilibrium under the t = 0 input (q is the Newton start, dq = 0)
+  bool equilibrium = false;
 };
 
 struct SimulationOptions {

@@ -1,0 +1,158 @@
+// The command line: every bad-input class gives one clear line naming the file and the key or
+// line, exit code 2 and no output file; good runs write whole files and a runnable run record.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "tcpfinger/io/csv.hpp"
+#include "test_support.hpp"
+
+namespace tcpfinger {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadFile;
+using testing::RunCli;
+using testing::TempDir;
+using testing::WriteFile;
+
+const fs::path kBad = fs::path(TCPFINGER_SOURCE_DIR) / "tests/data/bad";
+const fs::path kExample = fs::path(TCPFINGER_SOURCE_DIR) / "examples/reference_finger_fis.toml";
+
+std::string Expectation(const fs::path& config) {
+  const std::string text = ReadFile(config);
+  const std::string tag = "# expect: ";
+  const auto p = text.find(tag);
+  if (p == std::string::npos) return {};
+  return text.substr(p + tag.size(), text.find('\n', p) - p - tag.size());
+}
+
+// one test per file in tests/data/bad: exit 2, one line on stderr with the file and message
+TEST(BadInput, EveryBadConfigGetsOneClearLineAndExitCode2) {
+  const fs::path dir = TempDir("bad_input");
+  int checked = 0;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(kBad))
+    if (e.path().extension() == ".toml") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    SCOPED_TRACE(f.filename().string());
+    const std::string expect = Expectation(f);
+    ASSERT_FALSE(expect.empty()) << "no '# expect:' line";
+    const fs::path out = dir / (f.stem().string() + ".csv");
+    const auto r = RunCli("simulate '" + f.string() + "' -o '" + out.string() + "'", dir);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << "expected '" << expect << "' in: " << r.err;
+    // the message names the config or the CSV file it read
+    EXPECT_TRUE(r.err.find(f.filename().string()) != std::string::npos ||
+                r.err.find(".csv") != std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << "an output file was written for bad input";
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+}
+
+TEST(BadInput, MissingConfigFileAndBadSet) {
+  const fs::path dir = TempDir("bad_misc");
+  auto r = RunCli("simulate '" + (dir / "nope.toml").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nope.toml: cannot open config file"), std::string::npos) << r.err;
+  r = RunCli("simulate '" + kExample.string() + "' --set finger.stiffnes[0]=1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("finger.stiffnes[0]"), std::string::npos) << r.err;
+  r = RunCli("simulate '" + kExample.string() + "' --set finger.masses[0]=-1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("finger.masses[0]: expected a positive mass"), std::string::npos) << r.err;
+  r = RunCli("simulate", dir);  // missing argument: a usage error is bad input too
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli("simulate '" + kExample.string() + "' -o '" + (dir / "no/such/dir/out.csv").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("out.csv"), std::string::npos) << r.err;
+}
+
+TEST(Cli, VersionAndHelp) {
+  const fs::path dir = TempDir("version");
+  auto r = RunCli("--version", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out.rfind("tcpfinger ", 0), 0u) << r.out;
+  r = RunCli("simulate --help", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--output"), std::string::npos) << r.out;
+}
+
+TEST(Cli, SimulateWritesCsvAndRunnableRunRecord) {
+  const fs::path dir = TempDir("simulate");
+  const fs::path out = dir / "run.csv";
+  auto r = RunCli("simulate '" + kExample.string() + "' -o '" + out.string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string csv = ReadFile(out);
+  EXPECT_EQ(csv.rfind("t,q1,q2,q3,dq1,dq2,dq3,F", 0), 0u);
+  const CsvTable t = CsvTable::Parse(csv, "run.csv");
+  EXPECT_EQ(t.rows(), 5001u);  // 5 s every 1 ms, both ends
+  EXPECT_EQ(t.Numbers("t").back(), 5.0);
+  // the run record reproduces the run bit for bit
+  const fs::path rec = dir / "run.config.toml";
+  ASSERT_TRUE(fs::exists(rec));
+  EXPECT_NE(ReadFile(rec).find("# written by tcpfinger"), std::string::npos);
+  r = RunCli("simulate '" + rec.string() + "' -o '" + (dir / "again.csv").string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "again.csv"), csv);
+  // without -o the CSV goes to standard output, the same bytes
+  r = RunCli("simulate '" + kExample.string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out, csv);
+  // no temporary files are left behind
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST(Cli, CsvInputPathIsRelativeToTheConfig) {
+  const fs::path dir = TempDir("relative");
+  fs::create_directories(dir / "cfg");
+  WriteFile(dir / "cfg/force.csv", "time,force\n0,0\n0.05,1\n0.1,1\n");
+  WriteFile(dir / "cfg/run.toml",
+            "[input]\ntype = \"csv\"\nfile = \"force.csv\"\ntime_column = \"time\"\n"
+            "value_column = \"force\"\n[simulation]\nduration = 0.1\noutput_dt = 0.05\n");
+  // run from another folder: the CSV is found next to the config
+  const auto r = RunCli("simulate cfg/run.toml", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CsvTable t = CsvTable::Parse(r.out, "stdout");
+  EXPECT_EQ(t.Numbers("F"), (std::vector<double>{0.0, 1.0, 1.0}));
+}
+
+TEST(Cli, BlowUpExitsWith3AndWritesNothing) {
+  const fs::path dir = TempDir("blowup");
+  WriteFile(dir / "unstable.toml",
+            "[input]\ntype = \"constant\"\nvalue = 1.0\n"
+            "[simulation]\nduration = 2.0\nsolver = \"rk4\"\nstep = 0.02\noutput_dt = 0.02\n");
+  const auto r = RunCli("simulate unstable.toml -o out.csv", dir);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("t = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("non-finite"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.csv"));
+}
+
+TEST(Cli, BatchRunsThePowerLevels) {
+  const fs::path dir = TempDir("batch");
+  const fs::path ex = fs::path(TCPFINGER_SOURCE_DIR) / "examples";
+  const auto r = RunCli("batch '" + (ex / "power_0.5W.toml").string() + "' '" +
+                            (ex / "power_1.0W.toml").string() + "' '" +
+                            (ex / "power_1.5W.toml").string() + "' -d out",
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  double last_peak = 0.0;
+  for (const char* name : {"power_0.5W", "power_1.0W", "power_1.5W"}) {
+    const CsvTable t = CsvTable::Read(dir / "out" / (std::string(name) + ".csv"));
+    const auto T = t.Numbers("T");
+    const double peak = *std::max_element(T.begin(), T.end());
+    EXPECT_GT(peak, last_peak) << name;  // more power, hotter muscle
+    last_peak = peak;
+    EXPECT_TRUE(fs::exists(dir / "out" / (std::string(name) + ".config.toml")));
+  }
+}
+
+}  // namespace
+}  // namespace tcpfinger
