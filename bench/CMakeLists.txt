@@ -11,4 +11,6 @@ endfunction()
 
 tcpfinger_add_benchmark(bench_dynamics bench_dynamics.cpp)
 tcpfinger_add_benchmark(bench_simulate bench_simulate.cpp)
+tcpfinger_add_benchmark(bench_fit bench_fit.cpp)
+tcpfinger_add_benchmark(bench_sweep bench_sweep.cpp)
 

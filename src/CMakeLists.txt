@@ -8,6 +8,14 @@ add_library(tcpfinger_core
   model/system.cpp
   integration/simulate.cpp
   output/table.cpp
+  analysis/fit.cpp
+  analysis/fit_config.cpp
+  analysis/fit_report.cpp
+  analysis/stats.cpp
+  analysis/compare.cpp
+  analysis/runs.cpp
+  analysis/sensitivity.cpp
+  analysis/sweep.cpp
 )
 add_library(tcpfinger::core ALIAS tcpfinger_core)
 set_target_properties(tcpfinger_core PROPERTIES OUTPUT_NAME tcpfinger EXPORT_NAME core)
@@ -21,6 +29,10 @@ target_link_libraries(tcpfinger_core
   PUBLIC Eigen3::Eigen fmt::fmt
   PRIVATE tomlplusplus::tomlplusplus Boost::headers ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB}
           $<BUILD_INTERFACE:tcpfinger_warnings>)
+# fit (issue 4): Ceres least squares, OpenMP-parallel simulations
+target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)
+# compare / sensitivity / sweep (issue 4): OpenMP-parallel runs
+target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
 # odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
 # constructors; GCC 12 flags that inside Boost's headers. The values are written before use.
 set_source_files_properties(integration/simulate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -35,6 +35,11 @@ tcpfinger_add_test(test_cli test_cli.cpp)
 # muscle
 tcpfinger_add_test(test_muscle test_muscle.cpp)
 # analysis: compare, sensitivity, sweep, fit
+tcpfinger_add_test(test_stats test_stats.cpp)
+tcpfinger_add_test(test_sensitivity test_sensitivity.cpp)
+tcpfinger_add_test(test_sweep test_sweep.cpp)
+tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
+tcpfinger_add_test(test_fit test_fit.cpp)
 # outputs: plots, animation, report
 
 # the exported CMake package: install into the build tree, then configure, build and run a

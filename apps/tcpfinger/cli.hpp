@@ -23,6 +23,12 @@ struct ConfigArgs {
 
 void AddSimulate(CLI::App& app, Action& action);
 void AddBatch(CLI::App& app, Action& action);
+void AddFit(CLI::App& app, Action& action);
+// analysis (issue 4, cmd_analysis.cpp): compare, sensitivity, sweep, merge-shards
+void AddCompare(CLI::App& app, Action& action);
+void AddSensitivity(CLI::App& app, Action& action);
+void AddSweep(CLI::App& app, Action& action);
+void AddMergeShards(CLI::App& app, Action& action);
 
 /// True when stderr is a terminal (progress bars are shown only then).
 bool StderrIsTerminal();

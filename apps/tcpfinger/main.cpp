@@ -17,6 +17,11 @@ int main(int argc, char** argv) {
   cli::Action action;
   cli::AddSimulate(app, action);
   cli::AddBatch(app, action);
+  cli::AddFit(app, action);
+  cli::AddCompare(app, action);
+  cli::AddSensitivity(app, action);
+  cli::AddSweep(app, action);
+  cli::AddMergeShards(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -12,6 +12,7 @@
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "toml_reader.hpp"
 
 namespace tcpfinger {
 
@@ -347,6 +348,18 @@ double ProfileMin(const Profile& p) {
 std::string Num(double x) { return FormatNumber(x); }
 
 }  // namespace
+
+// used by the fit command for the inline input tables of its experiments (src/params/toml_reader.hpp)
+namespace detail {
+InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix,
+                         const std::filesystem::path& source) {
+  Ctx ctx{source.string(), {}};
+  InputSpec in;
+  ReadInput(TableReader(table, key_prefix, ctx), in,
+            source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
+  return in;
+}
+}  // namespace detail
 
 const char* QuantityName(Quantity q) {
   switch (q) {

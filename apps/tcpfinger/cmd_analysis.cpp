@@ -1,0 +1,223 @@
+// tcpfinger compare / sensitivity / sweep / merge-shards (docs/analysis.md).
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "cli.hpp"
+#include "tcpfinger/analysis/compare.hpp"
+#include "tcpfinger/analysis/sensitivity.hpp"
+#include "tcpfinger/analysis/sweep.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger::cli {
+
+namespace {
+
+using namespace tcpfinger::analysis;
+
+void WriteStdout(const std::string& s) {
+  std::fwrite(s.data(), 1, s.size(), stdout);
+  std::fflush(stdout);
+}
+
+// options shared by sensitivity and sweep
+struct RunArgs {
+  int threads = 0;
+  std::string shard;
+  void Add(CLI::App* cmd) {
+    cmd->add_option("--threads", threads, "Worker threads (default: every core, or OMP_NUM_THREADS)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--shard", shard,
+                    "Run only the K-th of N contiguous slices of the runs, e.g. 3/8 (1-based); join the "
+                    "shard outputs with merge-shards");
+  }
+  ParallelOptions Options() const {
+    ParallelOptions o;
+    o.threads = threads;
+    if (!shard.empty()) o.shard = ParseShard(shard);
+    return o;
+  }
+};
+
+// runs a plan with a progress bar and a summary of failed / stopped runs
+template <class F>
+RunTable RunWithProgress(const char* label, long count, ParallelOptions options, int threads, F&& run) {
+  Progress progress(label, count);
+  options.on_run = [&progress]() { progress.Tick(); };
+  const auto start = std::chrono::steady_clock::now();
+  RunTable t = run(options);
+  progress.Done();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  long failed = 0, stopped = 0;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    const RunOutcome& o = t.outcomes[r];
+    if (o.status == RunStatus::kOk) continue;
+    (o.status == RunStatus::kFailed ? failed : stopped) += 1;
+    if (failed + stopped <= 5)
+      std::fprintf(stderr, "warning: %s run %ld %s: %s\n", label, t.run[r], RunStatusName(o.status), o.message.c_str());
+  }
+  if (failed + stopped > 0)
+    std::fprintf(stderr, "warning: %s: %ld run(s) failed (outputs nan), %ld stopped at the temperature limit\n",
+                 label, failed, stopped);
+  if (StderrIsTerminal())
+    std::fprintf(stderr, "%s: %zu runs in %.2f s (%.0f runs/s) on %d threads\n", label, t.rows(), s,
+                 s > 0 ? static_cast<double>(t.rows()) / s : 0.0, threads);
+  return t;
+}
+
+}  // namespace
+
+void AddCompare(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "compare", "Compare a simulated CSV with a measured one: RMSE, NRMSE, max error, R^2, Pearson r, "
+                 "peak and time-to-peak errors per signal on a common time grid");
+  struct Args {
+    std::string sim, measured, angle_unit = "rad", time_column = "t", out, json;
+    std::vector<std::string> signals;
+    double dt = 0.0;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("simulated", a->sim, "Simulated CSV (tcpfinger simulate output; time column t)")->required();
+  cmd->add_option("measured", a->measured, "Measured CSV with a time column and columns named as the simulated ones")
+      ->required();
+  cmd->add_option("--signals", a->signals, "Columns to compare, e.g. --signals q1,q2,q3 (default: every "
+                                           "measured column the simulated CSV also has)")
+      ->delimiter(',');
+  cmd->add_option("--angle-unit", a->angle_unit, "Unit of q1..q3 (dq1..dq3 per s) in the measured CSV: rad | deg; "
+                                                 "with deg, angle metrics are reported in deg");
+  cmd->add_option("--time-column", a->time_column, "Time column of the measured CSV (s)");
+  cmd->add_option("--dt", a->dt, "Common grid step in s (default 0: the measured times inside the overlap)");
+  cmd->add_option("-o,--output", a->out, "Write the metrics as CSV");
+  cmd->add_option("--json", a->json, "Write the metrics as JSON");
+  cmd->callback([&action, a]() {
+    action = [a]() {
+      CompareOptions o;
+      o.signals = a->signals;
+      o.measured_time_column = a->time_column;
+      o.measured_angle_unit = ParseAngleUnit(a->angle_unit, "--angle-unit");
+      if (!(a->dt >= 0)) throw InputError(fmt::format("--dt {}: expected a step >= 0 s", a->dt));
+      o.dt = a->dt;
+      const CsvTable sim = CsvTable::Read(a->sim);
+      const CsvTable meas = CsvTable::Read(a->measured);
+      const Comparison c = Compare(sim, meas, o);
+      WriteStdout(ComparisonText(c));
+      if (!a->out.empty()) WriteFileAtomic(a->out, ComparisonCsv(c));
+      if (!a->json.empty()) WriteFileAtomic(a->json, ComparisonJson(c));
+      return 0;
+    };
+  });
+}
+
+void AddSensitivity(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "sensitivity", "One-at-a-time sensitivity of outputs to parameters ([sensitivity] table of the config)");
+  auto args = std::make_shared<ConfigArgs>();
+  auto run = std::make_shared<RunArgs>();
+  struct Out {
+    std::string out, json, runs_out, from_runs;
+  };
+  auto o = std::make_shared<Out>();
+  args->Add(cmd);
+  run->Add(cmd);
+  cmd->add_option("-o,--output", o->out, "Write the ranked sensitivities as CSV");
+  cmd->add_option("--json", o->json, "Write the ranked sensitivities as JSON");
+  cmd->add_option("--runs-output", o->runs_out,
+                  "Write the table of runs (needed with --shard; merge shards with merge-shards)");
+  cmd->add_option("--from-runs", o->from_runs,
+                  "Compute the sensitivities from a merged run table instead of running");
+  cmd->callback([&action, args, run, o]() {
+    action = [args, run, o]() {
+      const Config base = args->Load();
+      const SensitivitySpec spec = ReadSensitivitySpec(args->path, base);
+      const ParallelOptions options = run->Options();
+      if (!o->from_runs.empty() && (!run->shard.empty() || !o->runs_out.empty()))
+        throw InputError("--from-runs: does not go with --shard or --runs-output (it runs nothing)");
+      RunTable runs;
+      if (!o->from_runs.empty()) {
+        runs = ReadRunTable(o->from_runs);
+      } else {
+        if (!options.shard.whole() && o->runs_out.empty())
+          throw InputError("--shard: needs --runs-output FILE (a shard gives runs, not sensitivities)");
+        if (!options.shard.whole() && (!o->out.empty() || !o->json.empty()))
+          throw InputError("--shard: -o and --json need every run: merge the shards with merge-shards, then "
+                           "run sensitivity --from-runs MERGED.csv");
+        const auto [first, last] = ShardRange(SensitivityRunCount(spec), options.shard);
+        runs = RunWithProgress("sensitivity", last - first, options, ResolveThreads(options.threads),
+                               [&](const ParallelOptions& opt) { return RunSensitivityPlan(base, spec, opt, args->path); });
+        if (!o->runs_out.empty()) WriteFileAtomic(o->runs_out, RunTableCsv(runs));
+        if (!options.shard.whole()) return 0;
+      }
+      const std::vector<SensitivityEntry> s = Sensitivities(base, spec, runs);
+      WriteStdout(SensitivityText(s, spec.percent));
+      if (!o->out.empty()) WriteFileAtomic(o->out, SensitivityCsv(s, spec.percent));
+      if (!o->json.empty()) WriteFileAtomic(o->json, SensitivityJson(s, spec.percent));
+      return 0;
+    };
+  });
+}
+
+void AddSweep(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "sweep", "Run a grid, random or Latin-hypercube sweep ([sweep] table of the config); one CSV row per run");
+  auto args = std::make_shared<ConfigArgs>();
+  auto run = std::make_shared<RunArgs>();
+  auto out = std::make_shared<std::string>();
+  auto seed = std::make_shared<long>(-1);
+  args->Add(cmd);
+  run->Add(cmd);
+  cmd->add_option("-o,--output", *out, "Output CSV (default: standard output)");
+  cmd->add_option("--seed", *seed, "Seed for method random / lhs (overrides sweep.seed)")->check(CLI::NonNegativeNumber);
+  cmd->callback([&action, args, run, out, seed]() {
+    action = [args, run, out, seed]() {
+      const Config base = args->Load();
+      SweepSpec spec = ReadSweepSpec(args->path, base);
+      if (*seed >= 0) {
+        if (spec.method == SweepMethod::kGrid)
+          throw InputError("--seed: does not apply to sweep.method = \"grid\" (a grid has no random samples)");
+        spec.seed = static_cast<std::uint64_t>(*seed);
+      }
+      const ParallelOptions options = run->Options();
+      const SweepDesign design(spec);
+      const auto [first, last] = ShardRange(design.size(), options.shard);
+      const RunTable t = RunWithProgress("sweep", last - first, options, ResolveThreads(options.threads),
+                                         [&](const ParallelOptions& opt) { return RunSweep(base, spec, opt, args->path); });
+      const std::string csv = RunTableCsv(t);
+      if (out->empty())
+        WriteStdout(csv);
+      else
+        WriteFileAtomic(*out, csv);
+      return 0;
+    };
+  });
+}
+
+void AddMergeShards(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "merge-shards", "Join the CSVs of sweep --shard (or sensitivity --shard --runs-output) runs into one, "
+                      "checking that every run is there once");
+  auto files = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("files", *files, "OUT.csv SHARD1.csv SHARD2.csv ... (the first file is the output)")
+      ->required();
+  cmd->callback([&action, files]() {
+    action = [files]() {
+      if (files->size() < 2)
+        throw InputError("merge-shards: expected OUT.csv and at least one SHARD.csv (the first file is the output)");
+      const std::filesystem::path out = files->front();
+      std::vector<std::filesystem::path> shards(files->begin() + 1, files->end());
+      std::error_code ec;
+      for (const auto& s : shards)
+        if (std::filesystem::equivalent(out, s, ec))
+          throw InputError(fmt::format("merge-shards: the output {} is also a shard: the first file is the output",
+                                       out.string()));
+      WriteFileAtomic(out, MergeShards(shards));
+      if (StderrIsTerminal()) std::fprintf(stderr, "merged %zu shard(s) into %s\n", shards.size(), out.c_str());
+      return 0;
+    };
+  });
+}
+
+}  // namespace tcpfinger::cli

@@ -1,0 +1,76 @@
+// tcpfinger fit: identify config parameters from measured experiments (docs/fit.md).
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "cli.hpp"
+#include "tcpfinger/analysis/fit.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger::cli {
+
+namespace {
+
+struct FitArgs {
+  std::string config;
+  std::string output;
+  std::string report;
+  std::string residuals;
+  int starts = 0;   // 0 = from the [fit] table
+  int threads = -1;  // -1 = from the [fit] table
+  bool quiet = false;
+};
+
+}  // namespace
+
+void AddFit(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "fit", "Fit config parameters to measured experiments (the config's [fit] table; docs/fit.md)");
+  auto a = std::make_shared<FitArgs>();
+  cmd->add_option("config", a->config, "Config file with a [fit] table")->required();
+  cmd->add_option("-o,--output", a->output, "Write the fitted config (a complete TOML that simulate runs)");
+  cmd->add_option("--report", a->report, "Write a JSON report: values, standard errors, intervals, "
+                                        "covariance, correlations, costs, warnings");
+  cmd->add_option("--residuals", a->residuals, "Write measured vs simulated signals as CSV "
+                                              "(experiment,signal,unit,t,measured,simulated,residual)");
+  cmd->add_option("--starts", a->starts, "Number of starts (overrides fit.starts)")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", a->threads, "Threads for the simulations, 0 = all (overrides fit.threads)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");
+  cmd->callback([&action, a]() {
+    action = [a]() {
+      analysis::FitProblem problem = analysis::LoadFitProblem(a->config);
+      if (a->starts > 0) problem.options.starts = a->starts;
+      if (a->threads >= 0) problem.options.threads = a->threads;
+      const bool tty = StderrIsTerminal();
+      analysis::FitCallback progress;
+      if (tty) {
+        progress = [](const analysis::FitIteration& it) {
+          std::fprintf(stderr, "\rfit: start %d/%d, iteration %3d: cost %.6e, |gradient| %.3e   ",
+                       it.start + 1, it.starts, it.iteration, it.cost, it.gradient_max_norm);
+          std::fflush(stderr);
+        };
+      }
+      const analysis::FitResult result = analysis::Fit(problem, progress);
+      if (tty) std::fprintf(stderr, "\n");
+      const std::string command = CommandLine();
+      if (!a->output.empty())
+        WriteFileAtomic(a->output, analysis::FittedConfigToml(problem, result, command));
+      if (!a->report.empty())
+        WriteFileAtomic(a->report, analysis::FitReportJson(problem, result, command));
+      if (!a->residuals.empty())
+        WriteFileAtomic(a->residuals, analysis::FitResidualsCsv(problem, result));
+      if (!a->quiet) {
+        const std::string table = analysis::FitSummary(problem, result);
+        std::fwrite(table.data(), 1, table.size(), stdout);
+        std::fflush(stdout);
+      }
+      for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+      return 0;
+    };
+  });
+}
+
+}  // namespace tcpfinger::cli

@@ -1,0 +1,54 @@
+#pragma once
+/// @file compare.hpp
+/// `tcpfinger compare SIM.csv MEASURED.csv`: both tables resampled onto a common time grid
+/// (stats::CommonGrid: the overlap of the time ranges, on the measured times or every dt), then
+/// per signal (column) RMSE, NRMSE, max error, R^2, Pearson r, peak value and time-to-peak errors.
+/// docs/analysis.md lists the output columns.
+
+#include <string>
+#include <vector>
+
+#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/stats.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger::analysis {
+
+struct CompareOptions {
+  /// Columns to compare; empty = every column of the measured table (but its time) that the
+  /// simulated table also has.
+  std::vector<std::string> signals;
+  std::string sim_time_column = "t";
+  std::string measured_time_column = "t";
+  /// Unit of q1..q3 (dq1..dq3 in unit/s) in the measured table. With kDeg the simulated angles
+  /// (rad) are converted to degrees and those metrics are reported in degrees.
+  AngleUnit measured_angle_unit = AngleUnit::kRad;
+  double dt = 0.0;  ///< s; 0 = the grid is the measured times inside the overlap
+};
+
+struct SignalComparison {
+  std::string signal;
+  std::string unit;  ///< of the values and errors ("" if the column is not a known output)
+  stats::Metrics metrics;
+};
+
+struct Comparison {
+  std::string sim_source, measured_source;
+  double t_begin = 0.0, t_end = 0.0;  ///< the common grid's range, s
+  std::size_t points = 0;             ///< grid points
+  std::vector<SignalComparison> signals;
+};
+
+/// Compares the tables. Throws InputError naming the file (and line) for a missing column, a
+/// time column that does not increase, fewer than 2 rows, or no overlap in time.
+Comparison Compare(const CsvTable& sim, const CsvTable& measured, const CompareOptions& options);
+
+/// A fixed-width table for the terminal.
+std::string ComparisonText(const Comparison& c);
+/// CSV: signal,unit,n,rmse,nrmse,max_error,r2,pearson_r,peak_sim,peak_measured,peak_error,
+/// t_peak_sim,t_peak_measured,t_peak_error (NaN as "nan").
+std::string ComparisonCsv(const Comparison& c);
+/// JSON object with the grid and one entry per signal (NaN as null).
+std::string ComparisonJson(const Comparison& c);
+
+}  // namespace tcpfinger::analysis

@@ -1,0 +1,182 @@
+#pragma once
+/// @file fit.hpp
+/// System identification (`tcpfinger fit`): find the config parameters that reproduce measured
+/// experiments, by bounded nonlinear least squares (Ceres Solver, Levenberg-Marquardt), and say
+/// how good the fit is and how sure the parameters are (docs/fit.md is the reference).
+///
+/// Residuals: r = w_s (y_sim(t_k) - y_meas(t_k)) for every sample k of every signal s of every
+/// experiment, in SI units and radians (degrees in a file are converted on reading). The
+/// simulation runs at the measured sample times, so nothing is interpolated.
+///
+/// Parameters are optimised in a scaled variable z: z = ln p ("log", the default when min > 0)
+/// or z = p / s with s = |start| (or (max - min) / 2 when start = 0) ("linear"). Derivatives
+/// are central finite differences in z with step `fd_step` (a relative step of 1e-3 for log
+/// parameters), one-sided at a bound (optionally forward differences during the iterations);
+/// the 2n + 1 simulations of every experiment run in parallel (OpenMP).
+///
+/// Covariance at the optimum: C_z = s^2 (J^T J)^-1 with s^2 = 2 cost / (m - n) and J the
+/// central-difference Jacobian in z; C_p = G C_z G with G = diag(dp/dz) (delta method).
+/// Intervals: p +- t_{dof, (1 + confidence)/2} se_p (Student t quantile, dof = m - n).
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tcpfinger/params/config.hpp"
+
+namespace tcpfinger::analysis {
+
+/// One measured signal of an experiment.
+struct FitSignal {
+  std::string name;     ///< q1 q2 q3 (rad), dq1 dq2 dq3 (rad/s), F (N), T (deg C), P (W)
+  std::string column;   ///< the CSV column it was read from
+  std::string unit;     ///< its unit in the file ("deg", "rad", "deg/s", "N", "W", "deg C")
+  double to_si = 1.0;   ///< file unit -> SI / rad factor (pi/180 for degrees)
+  double weight = 1.0;  ///< residual weight, 1 / (SI unit of the signal)
+  std::vector<double> measured;  ///< one value per sample, SI / rad / deg C
+};
+
+/// One measured experiment: its own input (and overrides) on the shared model.
+struct FitExperiment {
+  std::string name;           ///< for reports (default: the file's stem)
+  std::string file;           ///< the measured CSV, resolved path
+  std::vector<double> times;  ///< sample times, s (>= 0, strictly increasing)
+  std::vector<FitSignal> signals;
+  Config config;              ///< base config + this experiment's input and `set` overrides
+  std::string origin;         ///< "file:line:col" of its [[fit.experiment]] table (messages)
+};
+
+enum class FitScale {
+  kLog,     ///< z = ln p (needs min > 0)
+  kLinear,  ///< z = p / s
+};
+
+/// A free parameter: a numeric config path (GetConfigValue) with start and bounds.
+struct FitParameter {
+  std::string name;  ///< e.g. "finger.stiffness[0]" (kt1) or "finger.damping" (all three)
+  double start = 0.0;
+  double min = 0.0;
+  double max = 0.0;
+  FitScale scale = FitScale::kLog;
+  std::string origin;  ///< "file:line:col" of its entry in fit.parameters (messages)
+};
+
+struct FitOptions {
+  int starts = 1;            ///< 1 = the given start; more: seeded random starts within bounds
+  unsigned long seed = 1;    ///< seed of the extra starts
+  int max_iterations = 100;  ///< Levenberg-Marquardt iterations per start
+  double function_tolerance = 1e-10;   ///< Ceres: stop when |d cost| / cost is below
+  double gradient_tolerance = 1e-14;   ///< Ceres: stop when the max-norm of the gradient is below
+  double parameter_tolerance = 1e-10;  ///< Ceres: stop when |dz| / (|z| + tol) is below
+  double fd_step = 1e-3;               ///< finite-difference step in the scaled variable z
+  /// Jacobians during the iterations: central (2n simulations per experiment) or forward (n);
+  /// the guard at the start and the covariance at the optimum always use central differences
+  bool forward_differences = false;
+  double rtol = 1e-10;                 ///< simulation tolerances of the fit runs
+  double atol = 1e-12;
+  double confidence = 0.95;            ///< level of the reported intervals
+  int threads = 0;                     ///< OpenMP threads for the simulations; 0 = all cores
+};
+
+struct FitProblem {
+  Config base;  ///< the model the parameters are written into (start values applied)
+  std::vector<FitParameter> parameters;
+  std::vector<FitExperiment> experiments;
+  FitOptions options;
+  std::filesystem::path source;  ///< the config file
+};
+
+/// Reads a config file with a [fit] table (and the experiment CSVs it names). Throws InputError
+/// "<file>:<line>:<col>: fit.<key>: <what is wrong>" for a bad table.
+FitProblem LoadFitProblem(const std::filesystem::path& path);
+/// As LoadFitProblem from TOML text; `source` names it and anchors relative paths.
+FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source);
+
+/// Progress of the solver, reported once per iteration.
+struct FitIteration {
+  int start = 0;       ///< which start (0-based)
+  int starts = 1;
+  int iteration = 0;   ///< 0 = the start point
+  double cost = 0.0;   ///< 1/2 sum r^2
+  double gradient_max_norm = 0.0;
+  double step_norm = 0.0;  ///< in z
+  bool step_successful = false;
+};
+using FitCallback = std::function<void(const FitIteration&)>;
+
+/// Result of one start.
+struct FitStart {
+  Eigen::VectorXd start;   ///< parameter values it started from
+  Eigen::VectorXd values;  ///< where it ended
+  double initial_cost = 0.0, final_cost = 0.0;
+  int iterations = 0;
+  std::string termination;
+};
+
+/// The simulated and measured signals of one experiment at the fitted values.
+struct FitExperimentResult {
+  std::vector<std::vector<double>> simulated;  ///< per signal, SI / rad (as FitSignal::measured)
+  std::vector<double> rmse;  ///< per signal, in the file's unit (deg if the file is in deg)
+  std::vector<double> r2;    ///< per signal: 1 - SS_res / SS_tot (NaN for a constant signal)
+  double cost = 0.0;         ///< this experiment's part of the final cost
+};
+
+struct FitResult {
+  std::vector<std::string> names;
+  Eigen::VectorXd start;            ///< the given start values
+  Eigen::VectorXd values;           ///< fitted values (best start)
+  Eigen::VectorXd standard_errors;  ///< +inf for a parameter that is not identifiable
+  Eigen::VectorXd lower, upper;     ///< the confidence intervals
+  Eigen::MatrixXd covariance;       ///< of the parameters (NaN rows for non-identifiable ones)
+  Eigen::MatrixXd correlation;
+  double confidence = 0.95;
+  double quantile = 0.0;     ///< the Student t quantile the intervals use
+  long dof = 0;              ///< m - n
+  long num_residuals = 0;    ///< m
+  double initial_cost = 0.0;  ///< 1/2 sum r^2 at the given start
+  double final_cost = 0.0;    ///< at the fitted values
+  double residual_variance = 0.0;  ///< s^2 = 2 cost / (m - n)
+  int iterations = 0;        ///< of the best start
+  std::string termination;   ///< Ceres' termination type and message (best start)
+  bool converged = false;
+  double condition_number = 0.0;  ///< of the column-scaled J^T J at the optimum
+  std::vector<bool> at_bound;      ///< per parameter
+  std::vector<bool> identifiable;  ///< per parameter (false: in a near-null direction of J)
+  Eigen::VectorXd start_sensitivity;  ///< ||dr/dz_j|| at the given start (the zero-gradient guard)
+  std::vector<FitStart> starts;
+  int best_start = 0;
+  std::vector<FitExperimentResult> experiments;
+  std::vector<std::string> warnings;
+  long simulations = 0;  ///< simulations run in total
+  double seconds = 0.0;  ///< wall time of Fit
+  Config fitted;         ///< problem.base with the fitted values
+};
+
+/// Runs the fit. First checks that every free parameter changes the simulated signals at the
+/// start (InputError naming the parameter if one does not: a zero gradient is an error, not a
+/// silent 0-iteration fit). Throws SimulationError if a simulation fails at the start.
+FitResult Fit(const FitProblem& problem, const FitCallback& callback = {});
+
+/// The simulated signals of an experiment with `config` (its free parameters already set):
+/// one vector per signal of the experiment, SI / rad, at the experiment's sample times.
+std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& experiment,
+                                                    const Config& config,
+                                                    const FitOptions& options);
+
+/// Outputs. `command` is recorded in the files.
+std::string FitReportJson(const FitProblem& problem, const FitResult& result,
+                          const std::string& command);
+/// Long format, one row per sample and signal:
+/// experiment,signal,unit,t,measured,simulated,residual (file units; residual = sim - meas).
+std::string FitResidualsCsv(const FitProblem& problem, const FitResult& result);
+/// The fitted config as a complete TOML that `simulate` runs: the first experiment's input and
+/// duration, and a comment header with the version, the command and the fit summary.
+std::string FittedConfigToml(const FitProblem& problem, const FitResult& result,
+                             const std::string& command);
+/// A table for the terminal: parameters, intervals, costs, per-signal RMSE, correlations (the
+/// warnings are in result.warnings).
+std::string FitSummary(const FitProblem& problem, const FitResult& result);
+
+}  // namespace tcpfinger::analysis

@@ -1,0 +1,68 @@
+#pragma once
+/// @file sensitivity.hpp
+/// One-at-a-time sensitivity: each parameter p is moved to p (1 - h) and p (1 + h),
+/// h = percent / 100, the others held at nominal, and each output Y gives the normalised
+/// (logarithmic) sensitivity by central difference
+///     S = (dY / Y) / (dp / p) ~= (Y+ - Y-) / (2 h Y0),
+/// and the plain derivative dY/dp ~= (Y+ - Y-) / (2 h p0). The [sensitivity] TOML table is
+/// documented in docs/analysis.md.
+///
+/// Runs: run 0 is nominal, run 2j+1 is parameter j at -percent, run 2j+2 at +percent; the runs
+/// go through RunPlan (parallel, shardable, kind "sensitivity"), and Sensitivities() turns a
+/// complete run table (a whole run or merged shards) into the ranked table.
+///
+/// An array path without an index (e.g. "finger.damping") scales all its elements by the same
+/// factor, so S is the sensitivity to a common scale of the array.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tcpfinger/analysis/runs.hpp"
+
+namespace tcpfinger::analysis {
+
+struct SensitivitySpec {
+  std::vector<std::string> parameters;  ///< config paths
+  double percent = 5.0;                 ///< relative perturbation, % (0 < percent < 100)
+  std::vector<std::string> outputs;
+  std::filesystem::path experiment;     ///< resolved; empty if none
+  std::string experiment_time_column = "t";
+  AngleUnit experiment_angle_unit = AngleUnit::kRad;
+};
+
+/// Reads the [sensitivity] table; throws InputError "file:line:col: sensitivity.<key>: ...".
+/// A parameter whose nominal value is 0 is an error (a relative perturbation is undefined).
+SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, const Config& base);
+SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
+                                     const Config& base);
+
+/// Config of run i (0 .. 2 P) of the plan.
+Config SensitivityConfig(const Config& base, const SensitivitySpec& spec, long run);
+long SensitivityRunCount(const SensitivitySpec& spec);
+
+/// Runs the plan (or options.shard of it).
+RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
+                            const ParallelOptions& options, const std::string& context);
+
+struct SensitivityEntry {
+  std::string output;
+  std::string parameter;
+  int rank = 0;            ///< 1 = largest |S| for this output; NaN sensitivities rank last
+  double nominal = 0.0;    ///< p0 (element 0 for an array path)
+  double y0 = 0.0, y_minus = 0.0, y_plus = 0.0;
+  double dy_dp = 0.0;      ///< (Y+ - Y-) / (2 h p0), output unit per parameter unit
+  double s = 0.0;          ///< (Y+ - Y-) / (2 h Y0); NaN if Y0 = 0 or a run failed
+};
+
+/// The ranked table from a complete run table of this plan: entries grouped by output (in the
+/// spec's order), each group sorted by |S| descending. Throws InputError if the table is not
+/// this plan (parameter values differ) or runs are missing.
+std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,
+                                            const RunTable& runs);
+
+std::string SensitivityCsv(const std::vector<SensitivityEntry>& entries, double percent);
+std::string SensitivityJson(const std::vector<SensitivityEntry>& entries, double percent);
+std::string SensitivityText(const std::vector<SensitivityEntry>& entries, double percent);
+
+}  // namespace tcpfinger::analysis

@@ -1,0 +1,81 @@
+#pragma once
+/// @file sweep.hpp
+/// Parameter sweeps: a full grid, uniform random samples or a Latin hypercube over parameter
+/// ranges, one run (and one CSV row) per sample, in parallel and shardable (runs.hpp).
+/// The [sweep] TOML table is documented in docs/analysis.md.
+///
+/// Sample i depends only on (spec, i): random samples use SplitMix64 of a hash of
+/// (seed, i, parameter); the Latin hypercube uses one seeded permutation of the strata per
+/// parameter (Fisher-Yates driven by SplitMix64 of (seed, parameter)) and a SplitMix64 jitter
+/// per (seed, i, parameter). No std:: distribution is used, so the samples are the same on every
+/// platform and standard library.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tcpfinger/analysis/runs.hpp"
+
+namespace tcpfinger::analysis {
+
+enum class SweepMethod { kGrid, kRandom, kLhs };
+enum class Spacing { kLinear, kLog };
+
+struct SweepParameter {
+  std::string path;            ///< config path, e.g. "finger.stiffness[0]"
+  double min = 0.0, max = 0.0;  ///< range (in the parameter's unit)
+  long levels = 0;             ///< grid: evenly spaced levels from min to max (>= 2)
+  std::vector<double> values;  ///< grid: explicit levels instead of min/max/levels
+  Spacing spacing = Spacing::kLinear;  ///< log: even in log(value) (min > 0)
+};
+
+struct SweepSpec {
+  SweepMethod method = SweepMethod::kLhs;
+  std::vector<SweepParameter> parameters;
+  long samples = 0;         ///< random / lhs: number of runs
+  std::uint64_t seed = 1;   ///< random / lhs
+  std::vector<std::string> outputs;
+  std::filesystem::path experiment;  ///< resolved; empty if none
+  std::string experiment_time_column = "t";
+  AngleUnit experiment_angle_unit = AngleUnit::kRad;
+};
+
+const char* SweepMethodName(SweepMethod m);
+
+/// Reads the [sweep] table of a config file (the rest is LoadConfig's); `base` is the loaded
+/// config, used to check that every parameter path exists. Throws InputError
+/// "file:line:col: sweep.<key>: what was expected".
+SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& base);
+/// As above from TOML text; `source` names the file and anchors a relative experiment path.
+SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source, const Config& base);
+
+/// The sample points of a sweep. Building it costs O(samples x parameters) for a Latin
+/// hypercube (the permutations) and nothing otherwise; Sample() is thread-safe.
+class SweepDesign {
+ public:
+  explicit SweepDesign(const SweepSpec& spec);
+  long size() const { return size_; }
+  /// Parameter values of run i, 0 <= i < size(), in the order of spec.parameters.
+  std::vector<double> Sample(long i) const;
+  /// Unit-cube coordinates in [0, 1) of random / lhs run i (before the ranges are applied).
+  std::vector<double> UnitSample(long i) const;
+
+ private:
+  SweepSpec spec_;
+  long size_ = 0;
+  std::vector<std::vector<std::uint32_t>> strata_;  // lhs: strata_[j][i] = stratum of run i
+};
+
+/// SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mix.
+std::uint64_t SplitMix64(std::uint64_t x);
+
+/// `base` with the sample's values written with SetConfigValue (an array path without an index
+/// sets every element).
+Config ApplySample(const Config& base, const SweepSpec& spec, const std::vector<double>& values);
+
+/// Runs the sweep's runs in options.shard. `context` names the config in messages.
+RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptions& options,
+                  const std::string& context);
+
+}  // namespace tcpfinger::analysis

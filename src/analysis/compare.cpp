@@ -1,0 +1,153 @@
+#include "tcpfinger/analysis/compare.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tcpfinger/errors.hpp"
+
+namespace tcpfinger::analysis {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string KnownUnit(const std::string& c, AngleUnit au) {
+  const bool deg = au == AngleUnit::kDeg;
+  if (c.size() == 2 && c[0] == 'q') return deg ? "deg" : "rad";
+  if (c.size() == 3 && c[0] == 'd' && c[1] == 'q') return deg ? "deg/s" : "rad/s";
+  if (c == "F") return "N";
+  if (c == "T") return "deg C";
+  if (c == "P") return "W";
+  if (c == "V") return "V";
+  if (c == "I") return "A";
+  if (c == "R") return "ohm";
+  if (c == "s" || c.ends_with("_x") || c.ends_with("_y")) return "m";
+  if (c.rfind("tau", 0) == 0) return "N m";
+  if (c.rfind("E_", 0) == 0 || c.rfind("W_", 0) == 0) return "J";
+  return "";
+}
+
+std::string Columns(const CsvTable& t) {
+  std::string s;
+  for (const auto& c : t.columns()) s += (s.empty() ? "" : ", ") + c;
+  return s;
+}
+
+std::vector<double> Times(const CsvTable& t, const std::string& column) {
+  if (!t.Has(column))
+    throw InputError(fmt::format("{}: no time column '{}' (columns: {})", t.source(), column, Columns(t)));
+  if (t.rows() < 2) throw InputError(fmt::format("{}: expected at least 2 data rows, got {}", t.source(), t.rows()));
+  std::vector<double> v = t.Numbers(column);
+  for (std::size_t i = 1; i < v.size(); ++i)
+    if (!(v[i] > v[i - 1]))
+      throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", t.source(),
+                                   t.LineOf(i), column, FormatNumber(v[i]), FormatNumber(v[i - 1])));
+  return v;
+}
+
+std::string Json(double v) { return std::isfinite(v) ? FormatNumber(v) : "null"; }
+
+std::string JsonString(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+}  // namespace
+
+Comparison Compare(const CsvTable& sim, const CsvTable& meas, const CompareOptions& o) {
+  Comparison c;
+  c.sim_source = sim.source();
+  c.measured_source = meas.source();
+  const std::vector<double> ts = Times(sim, o.sim_time_column);
+  const std::vector<double> tm = Times(meas, o.measured_time_column);
+  std::vector<std::string> signals = o.signals;
+  if (signals.empty()) {
+    for (const auto& col : meas.columns())
+      if (col != o.measured_time_column && col != o.sim_time_column && sim.Has(col)) signals.push_back(col);
+    if (signals.empty())
+      throw InputError(fmt::format("{}: no column in common with {} (measured columns: {}; simulated: {})",
+                                   meas.source(), sim.source(), Columns(meas), Columns(sim)));
+  }
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j)
+      if (signals[j] == signals[i]) throw InputError(fmt::format("signal '{}' is listed twice", signals[i]));
+    for (const CsvTable* t : {&sim, &meas})
+      if (!t->Has(signals[i]))
+        throw InputError(fmt::format("{}: no column '{}' (columns: {})", t->source(), signals[i], Columns(*t)));
+  }
+  std::vector<double> grid;
+  try {
+    grid = stats::CommonGrid(ts, tm, o.dt);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{} vs {}: {}", sim.source(), meas.source(), e.what()));
+  }
+  c.t_begin = grid.front();
+  c.t_end = grid.back();
+  c.points = grid.size();
+  const bool deg = o.measured_angle_unit == AngleUnit::kDeg;
+  for (const auto& name : signals) {
+    std::vector<double> ys = sim.Numbers(name);
+    const std::vector<double> ym = meas.Numbers(name);
+    if (deg && IsAngleColumn(name))
+      for (double& v : ys) v *= 180.0 / kPi;
+    const std::vector<double> a = stats::Interpolate(ts, ys, grid);
+    const std::vector<double> b = stats::Interpolate(tm, ym, grid);
+    c.signals.push_back({name, KnownUnit(name, o.measured_angle_unit), stats::ComputeMetrics(grid, a, b)});
+  }
+  return c;
+}
+
+std::string ComparisonText(const Comparison& c) {
+  std::string o = fmt::format("{} (simulated) vs {} (measured): {} points on [{}, {}] s; errors are sim - measured\n",
+                              c.sim_source, c.measured_source, c.points, FormatNumber(c.t_begin), FormatNumber(c.t_end));
+  std::size_t w = 6;
+  for (const auto& s : c.signals) w = std::max(w, s.signal.size());
+  o += fmt::format("{:<{}}  {:<6} {:>11} {:>8} {:>11} {:>8} {:>8} {:>11} {:>11} {:>11} {:>9}\n", "signal", w, "unit",
+                   "RMSE", "NRMSE", "max err", "R^2", "r", "peak sim", "peak meas", "peak err", "t_pk err");
+  for (const auto& s : c.signals) {
+    const auto& m = s.metrics;
+    o += fmt::format("{:<{}}  {:<6} {:>11.4g} {:>7.2f}% {:>11.4g} {:>8.4f} {:>8.4f} {:>11.4g} {:>11.4g} {:>11.4g} {:>8.4f}s\n",
+                     s.signal, w, s.unit, m.rmse, 100 * m.nrmse, m.max_error, m.r2, m.pearson_r, m.peak_sim,
+                     m.peak_meas, m.peak_error, m.t_peak_error);
+  }
+  return o;
+}
+
+std::string ComparisonCsv(const Comparison& c) {
+  std::string o = "signal,unit,n,rmse,nrmse,max_error,r2,pearson_r,peak_sim,peak_measured,peak_error,"
+                  "t_peak_sim,t_peak_measured,t_peak_error\n";
+  for (const auto& s : c.signals) {
+    const auto& m = s.metrics;
+    o += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.signal, s.unit, m.n, FormatNumber(m.rmse),
+                     FormatNumber(m.nrmse), FormatNumber(m.max_error), FormatNumber(m.r2), FormatNumber(m.pearson_r),
+                     FormatNumber(m.peak_sim), FormatNumber(m.peak_meas), FormatNumber(m.peak_error),
+                     FormatNumber(m.t_peak_sim), FormatNumber(m.t_peak_meas), FormatNumber(m.t_peak_error));
+  }
+  return o;
+}
+
+std::string ComparisonJson(const Comparison& c) {
+  std::string o = fmt::format("{{\n  \"simulated\": {},\n  \"measured\": {},\n  \"grid\": {{\"t_begin\": {}, "
+                              "\"t_end\": {}, \"points\": {}}},\n  \"signals\": [",
+                              JsonString(c.sim_source), JsonString(c.measured_source), Json(c.t_begin),
+                              Json(c.t_end), c.points);
+  for (std::size_t i = 0; i < c.signals.size(); ++i) {
+    const auto& s = c.signals[i];
+    const auto& m = s.metrics;
+    o += fmt::format("{}\n    {{\"signal\": {}, \"unit\": {}, \"n\": {}, \"rmse\": {}, \"nrmse\": {}, "
+                     "\"max_error\": {}, \"r2\": {}, \"pearson_r\": {}, \"peak_sim\": {}, \"peak_measured\": {}, "
+                     "\"peak_error\": {}, \"t_peak_sim\": {}, \"t_peak_measured\": {}, \"t_peak_error\": {}}}",
+                     i ? "," : "", JsonString(s.signal), JsonString(s.unit), m.n, Json(m.rmse), Json(m.nrmse),
+                     Json(m.max_error), Json(m.r2), Json(m.pearson_r), Json(m.peak_sim), Json(m.peak_meas),
+                     Json(m.peak_error), Json(m.t_peak_sim), Json(m.t_peak_meas), Json(m.t_peak_error));
+  }
+  return o + "\n  ]\n}\n";
+}
+
+}  // namespace tcpfinger::analysis

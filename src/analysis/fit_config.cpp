@@ -1,0 +1,436 @@
+// The [fit] table of a config -> FitProblem: every key type- and range-checked, every error one
+// line naming the file, line, column and key (docs/fit.md lists the keys).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "../params/toml_reader.hpp"
+#include "tcpfinger/analysis/fit.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/model/system.hpp"
+
+namespace tcpfinger::analysis {
+
+namespace {
+
+const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3", "F", "T", "P"};
+
+bool IsAngle(const std::string& s) { return s.size() == 2 && s[0] == 'q'; }
+bool IsRate(const std::string& s) { return s.size() == 3 && s[0] == 'd'; }
+
+std::string SignalList() {
+  std::string out;
+  for (const auto& s : kSignals) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+std::string Where(const std::string& file, const toml::node& n) {
+  return fmt::format("{}:{}:{}", file, n.source().begin.line, n.source().begin.column);
+}
+
+std::string Describe(const toml::node& n) {
+  if (auto v = n.as_string()) return fmt::format("\"{}\"", v->get());
+  if (auto v = n.as_integer()) return std::to_string(v->get());
+  if (auto v = n.as_floating_point()) return FormatNumber(v->get());
+  if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+// One TOML table of the [fit] section; keys not read are errors.
+class Reader {
+ public:
+  Reader(const toml::table& t, std::string prefix, std::string file)
+      : t_(t), prefix_(std::move(prefix)), file_(std::move(file)) {}
+
+  std::string Path(const std::string& key) const { return prefix_ + "." + key; }
+  std::string At(const toml::node& n) const { return Where(file_, n); }
+  std::string At() const { return Where(file_, t_); }
+  [[noreturn]] void Fail(const toml::node& n, const std::string& key, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}: {}", At(n), key, what));
+  }
+  [[noreturn]] void Missing(const std::string& key, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}: missing required key: expected {}", At(), Path(key), what));
+  }
+
+  const toml::node* Get(const std::string& key) {
+    used_.insert(key);
+    return t_.get(key);
+  }
+  double Number(const std::string& key, double def, const char* unit, bool* present = nullptr) {
+    const toml::node* n = Get(key);
+    if (present) *present = n != nullptr;
+    if (!n) return def;
+    if (!n->is_number()) Fail(*n, Path(key), fmt::format("expected a number in {}, got {}", unit, Describe(*n)));
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v)) Fail(*n, Path(key), fmt::format("expected a finite number in {}, got {}", unit, Describe(*n)));
+    return v;
+  }
+  double RequiredNumber(const std::string& key, const char* unit) {
+    if (!t_.contains(key)) Missing(key, fmt::format("a number in {}", unit));
+    return Number(key, 0.0, unit);
+  }
+  long Integer(const std::string& key, long def, long min) {
+    const toml::node* n = Get(key);
+    if (!n) return def;
+    if (!n->is_integer() || n->as_integer()->get() < min)
+      Fail(*n, Path(key), fmt::format("expected an integer >= {}, got {}", min, Describe(*n)));
+    return static_cast<long>(n->as_integer()->get());
+  }
+  std::string String(const std::string& key, const std::string& def) {
+    const toml::node* n = Get(key);
+    if (!n) return def;
+    if (!n->is_string()) Fail(*n, Path(key), "expected a string, got " + Describe(*n));
+    return n->as_string()->get();
+  }
+  std::string RequiredString(const std::string& key, const std::string& what) {
+    if (!t_.contains(key)) Missing(key, what);
+    return String(key, "");
+  }
+  std::string Choice(const std::string& key, const std::string& def, const std::vector<std::string>& options) {
+    const std::string v = String(key, def);
+    for (const auto& o : options)
+      if (o == v) return v;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
+    Fail(*t_.get(key), Path(key), fmt::format("expected {}, got \"{}\"", list, v));
+  }
+  const toml::table* Table(const std::string& key) {
+    const toml::node* n = Get(key);
+    if (!n) return nullptr;
+    if (!n->is_table()) Fail(*n, Path(key), "expected a table, got " + Describe(*n));
+    return n->as_table();
+  }
+  const toml::array* Array(const std::string& key, const std::string& what) {
+    const toml::node* n = Get(key);
+    if (!n) return nullptr;
+    if (!n->is_array()) Fail(*n, Path(key), fmt::format("expected {}, got {}", what, Describe(*n)));
+    return n->as_array();
+  }
+  void Finish() const {
+    for (auto&& [k, v] : t_) {
+      const std::string key(k.str());
+      if (!used_.count(key)) Fail(v, Path(key), "unknown key (docs/fit.md lists the keys)");
+    }
+  }
+  const toml::table& table() const { return t_; }
+
+ private:
+  const toml::table& t_;
+  std::string prefix_;
+  std::string file_;
+  std::set<std::string> used_;
+};
+
+// "file:line:col: key: " + message of an InputError thrown below a key, unless it already
+// starts with the config file's name (then it carries its own position)
+[[noreturn]] void Rethrow(const InputError& e, const std::string& file, const std::string& at,
+                          const std::string& key) {
+  const std::string what = e.what();
+  if (what.rfind(file + ":", 0) == 0) throw;
+  throw InputError(fmt::format("{}: {}: {}", at, key, what));
+}
+
+// signal name -> weight, from a `weights = { q1 = 1.0, ... }` table
+void ReadWeights(Reader& parent, const std::string& key, std::map<std::string, double>& weights) {
+  const toml::table* t = parent.Table(key);
+  if (!t) return;
+  for (auto&& [k, v] : *t) {
+    const std::string name(k.str());
+    const std::string path = parent.Path(key) + "." + name;
+    if (std::find(kSignals.begin(), kSignals.end(), name) == kSignals.end())
+      parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList()));
+    if (!v.is_number() || !(v.value<double>().value() > 0) || !std::isfinite(v.value<double>().value()))
+      parent.Fail(v, path, fmt::format("expected a positive weight in 1/(signal unit, SI), got {}", Describe(v)));
+    weights[name] = v.value<double>().value();
+  }
+}
+
+FitParameter ReadParameter(const toml::node& node, std::size_t i, const std::string& file,
+                           const Config& base) {
+  const std::string prefix = fmt::format("fit.parameters[{}]", i);
+  if (!node.is_table())
+    throw InputError(fmt::format("{}: {}: expected a table {{ name = \"finger.stiffness[0]\", start = ..., min = ..., max = ... }}, got {}",
+                                 Where(file, node), prefix, Describe(node)));
+  Reader r(*node.as_table(), prefix, file);
+  FitParameter p;
+  p.origin = r.At();
+  p.name = r.RequiredString("name", "a config path, e.g. \"finger.stiffness[0]\"");
+  double current = 0.0;
+  try {
+    current = GetConfigValue(base, p.name);
+  } catch (const InputError& e) {
+    Rethrow(e, file, r.At(*r.table().get("name")), r.Path("name"));
+  }
+  bool has_start = false;
+  p.start = r.Number("start", current, "the parameter's unit", &has_start);
+  p.min = r.RequiredNumber("min", "the parameter's unit");
+  p.max = r.RequiredNumber("max", "the parameter's unit");
+  const std::string scale = r.Choice("scale", p.min > 0 ? "log" : "linear", {"log", "linear"});
+  p.scale = scale == "log" ? FitScale::kLog : FitScale::kLinear;
+  const toml::node& at_min = *r.table().get("min");
+  const toml::node& at_max = *r.table().get("max");
+  if (!(p.min < p.max))
+    r.Fail(at_max, r.Path("max"), fmt::format("expected max > min = {}, got {}", FormatNumber(p.min), FormatNumber(p.max)));
+  const std::string start_what = has_start ? "start" : "the config's value (no start given)";
+  if (p.start < p.min)
+    r.Fail(at_min, r.Path("min"), fmt::format("bound above the start: min = {} > {} = {}", FormatNumber(p.min), start_what, FormatNumber(p.start)));
+  if (p.start > p.max)
+    r.Fail(at_max, r.Path("max"), fmt::format("bound below the start: max = {} < {} = {}", FormatNumber(p.max), start_what, FormatNumber(p.start)));
+  if (p.scale == FitScale::kLog && !(p.min > 0))
+    r.Fail(at_min, r.Path("min"), fmt::format("scale = \"log\" needs min > 0, got {}; use scale = \"linear\"", FormatNumber(p.min)));
+  r.Finish();
+  return p;
+}
+
+// paths "a[i]" and "a" (all of a) overlap
+bool Overlap(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  const std::string ba = a.substr(0, a.find('[')), bb = b.substr(0, b.find('['));
+  return ba == bb && (a == ba || b == bb);
+}
+
+FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::string& file,
+                             const std::filesystem::path& source, const Config& base,
+                             const std::vector<FitParameter>& params,
+                             const std::map<std::string, double>& default_weights) {
+  const std::string prefix = fmt::format("fit.experiment[{}]", i);
+  if (!node.is_table())
+    throw InputError(fmt::format("{}: {}: expected a table ([[fit.experiment]]), got {}", Where(file, node), prefix, Describe(node)));
+  Reader r(*node.as_table(), prefix, file);
+  FitExperiment e;
+  e.origin = r.At();
+  const std::string rel = r.RequiredString("file", "the measured CSV (relative to the config)");
+  std::filesystem::path f(rel);
+  if (f.is_relative()) f = (source.has_parent_path() ? source.parent_path() : std::filesystem::path(".")) / f;
+  e.file = std::filesystem::absolute(f).lexically_normal().string();
+  e.name = r.String("name", std::filesystem::path(rel).stem().string());
+  const std::string time_column = r.String("time_column", "t");
+  const std::string angle_unit = r.Choice("angle_unit", "rad", {"rad", "deg"});
+
+  // signals and their columns
+  const toml::array* sig = r.Array("signals", "an array of signal names");
+  if (!sig || sig->empty()) {
+    if (sig) r.Fail(*r.table().get("signals"), r.Path("signals"), fmt::format("expected at least one signal ({})", SignalList()));
+    r.Missing("signals", fmt::format("an array of the signals to compare ({})", SignalList()));
+  }
+  std::vector<std::string> names;
+  std::vector<const toml::node*> name_nodes;
+  for (std::size_t k = 0; k < sig->size(); ++k) {
+    const toml::node& n = (*sig)[k];
+    const std::string path = fmt::format("{}[{}]", r.Path("signals"), k);
+    if (!n.is_string()) r.Fail(n, path, "expected a signal name, got " + Describe(n));
+    const std::string s = n.as_string()->get();
+    if (std::find(kSignals.begin(), kSignals.end(), s) == kSignals.end())
+      r.Fail(n, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList()));
+    if (std::find(names.begin(), names.end(), s) != names.end())
+      r.Fail(n, path, fmt::format("signal \"{}\" is listed twice", s));
+    names.push_back(s);
+    name_nodes.push_back(&n);
+  }
+  std::map<std::string, std::string> columns;
+  std::map<std::string, const toml::node*> column_nodes;
+  if (const toml::table* ct = r.Table("columns")) {
+    for (auto&& [k, v] : *ct) {
+      const std::string s(k.str());
+      const std::string path = r.Path("columns") + "." + s;
+      if (std::find(names.begin(), names.end(), s) == names.end())
+        r.Fail(v, path, fmt::format("\"{}\" is not one of this experiment's signals", s));
+      if (!v.is_string()) r.Fail(v, path, "expected a CSV column name, got " + Describe(v));
+      columns[s] = v.as_string()->get();
+      column_nodes[s] = &v;
+    }
+  }
+  std::map<std::string, double> weights = default_weights;
+  ReadWeights(r, "weights", weights);
+
+  // the model of this experiment
+  e.config = base;
+  if (const toml::table* in = r.Table("input")) {
+    try {
+      e.config.input = tcpfinger::detail::ReadInputTable(*in, r.Path("input"), source);
+    } catch (const InputError& err) {
+      Rethrow(err, file, r.At(*in), r.Path("input"));
+    }
+    // as ParseConfig: electric inputs drive the muscle model, a force input needs none
+    if (e.config.input.quantity == Quantity::kForce)
+      e.config.muscle.model = MuscleKind::kNone;
+    else if (e.config.muscle.model == MuscleKind::kNone)
+      e.config.muscle.model = MuscleKind::kThermal;
+  }
+  if (const toml::table* st = r.Table("set")) {
+    for (auto&& [k, v] : *st) {
+      const std::string key(k.str());
+      const std::string path = r.Path("set") + ".\"" + key + "\"";
+      if (!v.is_number() || !std::isfinite(v.value<double>().value()))
+        r.Fail(v, path, "expected a number, got " + Describe(v));
+      for (const auto& p : params)
+        if (Overlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
+      try {
+        SetConfigValue(e.config, key, v.value<double>().value());
+      } catch (const InputError& err) {
+        Rethrow(err, file, r.At(v), path);
+      }
+    }
+  }
+  r.Finish();
+  if (auto v = FindViolation(e.config))
+    throw InputError(fmt::format("{}: {}: this experiment's model is invalid: {}: {}", e.origin, prefix, v->key, v->message));
+
+  // the measured data
+  const toml::node& file_node = *r.table().get("file");
+  const std::string file_key = r.Path("file");
+  try {
+    const CsvTable csv = CsvTable::Read(e.file);
+    auto have = [&]() {
+      std::string s;
+      for (const auto& c : csv.columns()) s += (s.empty() ? "" : ", ") + c;
+      return s;
+    };
+    if (!csv.Has(time_column)) {
+      const toml::node* tn = r.table().get("time_column");
+      r.Fail(tn ? *tn : file_node, r.Path("time_column"),
+             fmt::format("{} has no time column '{}' (columns: {})", e.file, time_column, have()));
+    }
+    e.times = csv.Numbers(time_column);
+    if (e.times.size() < 2)
+      r.Fail(file_node, file_key, fmt::format("{}: expected at least 2 data rows, got {}", e.file, e.times.size()));
+    for (std::size_t k = 0; k < e.times.size(); ++k) {
+      if (e.times[k] < 0)
+        r.Fail(file_node, file_key, fmt::format("{}:{}: column '{}': expected times >= 0 s (the simulation starts at t = 0), got {}",
+                                                e.file, csv.LineOf(k), time_column, FormatNumber(e.times[k])));
+      if (k > 0 && !(e.times[k] > e.times[k - 1]))
+        r.Fail(file_node, file_key, fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", e.file,
+                                                csv.LineOf(k), time_column, FormatNumber(e.times[k]), FormatNumber(e.times[k - 1])));
+    }
+    const FingerSystem probe(e.config);
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      FitSignal s;
+      s.name = names[k];
+      s.column = columns.count(s.name) ? columns[s.name] : s.name;
+      const toml::node& at = column_nodes.count(s.name) ? *column_nodes[s.name] : *name_nodes[k];
+      const std::string at_key = column_nodes.count(s.name) ? r.Path("columns") + "." + s.name
+                                                           : fmt::format("{}[{}]", r.Path("signals"), k);
+      if (!csv.Has(s.column))
+        r.Fail(at, at_key, fmt::format("signal '{}' needs column '{}', which {} does not have (columns: {})",
+                                       s.name, s.column, e.file, have()));
+      if (s.name == "T" && !probe.has_temperature())
+        r.Fail(at, at_key, "signal 'T' needs a muscle temperature: a thermal muscle model or a temperature input");
+      if (s.name == "P" && (!probe.has_power() || e.config.input.quantity == Quantity::kTemperature))
+        r.Fail(at, at_key, "signal 'P' needs an electric input (power, voltage or current)");
+      const double deg = std::numbers::pi / 180.0;
+      if (IsAngle(s.name)) {
+        s.unit = angle_unit;
+        s.to_si = angle_unit == "deg" ? deg : 1.0;
+      } else if (IsRate(s.name)) {
+        s.unit = angle_unit + "/s";
+        s.to_si = angle_unit == "deg" ? deg : 1.0;
+      } else {
+        s.unit = s.name == "F" ? "N" : s.name == "T" ? "deg C" : "W";
+      }
+      s.weight = weights.count(s.name) ? weights[s.name] : 1.0;
+      s.measured = csv.Numbers(s.column);
+      for (double& v : s.measured) v *= s.to_si;
+      e.signals.push_back(std::move(s));
+    }
+  } catch (const InputError& err) {
+    Rethrow(err, file, r.At(file_node), file_key);
+  }
+  return e;
+}
+
+}  // namespace
+
+FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source) {
+  FitProblem p;
+  p.source = source;
+  p.base = ParseConfig(text, source);  // the model, and TOML syntax errors
+  const std::string file = source.string();
+  const toml::table root = toml::parse(text, file);
+  const toml::node* fit_node = root.get("fit");
+  if (!fit_node || !fit_node->is_table())
+    throw InputError(fmt::format("{}: fit: missing [fit] table: `tcpfinger fit` needs fit.parameters and "
+                                 "[[fit.experiment]] tables (docs/fit.md)", file));
+  Reader fit(*fit_node->as_table(), "fit", file);
+  FitOptions& o = p.options;
+  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1));
+  o.seed = static_cast<unsigned long>(fit.Integer("seed", static_cast<long>(o.seed), 0));
+  o.max_iterations = static_cast<int>(fit.Integer("max_iterations", o.max_iterations, 1));
+  o.threads = static_cast<int>(fit.Integer("threads", o.threads, 0));
+  auto positive = [&](const std::string& key, double& v, const char* unit, double upper) {
+    bool present = false;
+    v = fit.Number(key, v, unit, &present);
+    if (present && !(v > 0 && v < upper))
+      fit.Fail(*fit.table().get(key), fit.Path(key),
+               fmt::format("expected a number in (0, {}), got {}", FormatNumber(upper), FormatNumber(v)));
+  };
+  positive("function_tolerance", o.function_tolerance, "1 (relative)", 1.0);
+  positive("gradient_tolerance", o.gradient_tolerance, "cost units", 1e300);
+  positive("parameter_tolerance", o.parameter_tolerance, "1 (relative)", 1.0);
+  positive("fd_step", o.fd_step, "scaled parameter units", 1.0);
+  positive("rtol", o.rtol, "1 (relative)", 1.0);
+  positive("atol", o.atol, "state units", 1e300);
+  positive("confidence", o.confidence, "1 (fraction)", 1.0);
+  o.forward_differences = fit.Choice("derivatives", "central", {"central", "forward"}) == "forward";
+  const std::string solver = fit.Choice("solver", "", {"", "rk45", "rk4", "bdf"});
+  if (!solver.empty())
+    p.base.simulation.solver = solver == "rk4" ? Solver::kRk4 : solver == "bdf" ? Solver::kBdf : Solver::kRk45;
+
+  // free parameters
+  const toml::array* params = fit.Array("parameters", "an array of { name, start, min, max } tables");
+  if (!params || params->empty()) {
+    const std::string what = "no free parameters: list at least one, e.g. parameters = "
+                             "[{ name = \"finger.stiffness[0]\", start = 0.005, min = 1e-4, max = 0.1 }]";
+    if (params) fit.Fail(*fit.table().get("parameters"), fit.Path("parameters"), what);
+    throw InputError(fmt::format("{}: fit.parameters: {}", fit.At(), what));
+  }
+  for (std::size_t i = 0; i < params->size(); ++i) {
+    FitParameter par = ReadParameter((*params)[i], i, file, p.base);
+    for (const auto& q : p.parameters)
+      if (Overlap(q.name, par.name))
+        throw InputError(fmt::format("{}: fit.parameters[{}].name: '{}' overlaps '{}', listed before",
+                                     par.origin, i, par.name, q.name));
+    p.parameters.push_back(par);
+  }
+  for (const auto& par : p.parameters) SetConfigValue(p.base, par.name, par.start);
+  if (auto v = FindViolation(p.base))
+    throw InputError(fmt::format("{}: fit.parameters: the start values give an invalid config: {}: {}",
+                                 Where(file, *fit.table().get("parameters")), v->key, v->message));
+
+  std::map<std::string, double> weights;
+  ReadWeights(fit, "weights", weights);
+
+  // experiments
+  const toml::node* ex = fit.Get("experiment");
+  if (!ex) throw InputError(fmt::format("{}: fit.experiment: missing: add at least one [[fit.experiment]] table with file and signals", fit.At()));
+  if (!ex->is_array() || ex->as_array()->empty())
+    fit.Fail(*ex, "fit.experiment", "expected [[fit.experiment]] tables (an array of tables)");
+  std::set<std::string> used_names;
+  for (std::size_t i = 0; i < ex->as_array()->size(); ++i) {
+    FitExperiment e = ReadExperiment((*ex->as_array())[i], i, file, source, p.base, p.parameters, weights);
+    if (used_names.count(e.name)) e.name = fmt::format("{}_{}", e.name, i);
+    used_names.insert(e.name);
+    p.experiments.push_back(std::move(e));
+  }
+  fit.Finish();
+  return p;
+}
+
+FitProblem LoadFitProblem(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseFitProblem(ss.str(), path);
+}
+
+}  // namespace tcpfinger::analysis

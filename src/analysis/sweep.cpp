@@ -1,0 +1,257 @@
+#include "tcpfinger/analysis/sweep.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "toml_reader.hpp"
+
+namespace tcpfinger::analysis {
+
+namespace {
+
+constexpr long kMaxRuns = 1'000'000'000;
+
+double ToUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+
+// a well-mixed 64-bit word for (seed, stream, i, j); distinct streams for random and lhs
+std::uint64_t Hash(std::uint64_t seed, std::uint64_t stream, std::uint64_t i, std::uint64_t j) {
+  std::uint64_t h = SplitMix64(seed ^ (stream * 0xD1B54A32D192ED03ull));
+  h = SplitMix64(h ^ i);
+  return SplitMix64(h ^ (j * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull));
+}
+
+// u in [0, 1) -> value in the parameter's range
+double FromUnit(const SweepParameter& p, double u) {
+  if (p.spacing == Spacing::kLog) {
+    const double a = std::log(p.min), b = std::log(p.max);
+    return std::clamp(std::exp(a + (b - a) * u), p.min, p.max);
+  }
+  return std::clamp(p.min + (p.max - p.min) * u, p.min, p.max);
+}
+
+double GridLevel(const SweepParameter& p, long k) {
+  if (!p.values.empty()) return p.values[static_cast<std::size_t>(k)];
+  if (k == 0) return p.min;
+  if (k == p.levels - 1) return p.max;
+  const double f = static_cast<double>(k) / static_cast<double>(p.levels - 1);
+  if (p.spacing == Spacing::kLog) {
+    const double a = std::log(p.min), b = std::log(p.max);
+    return std::exp(a + (b - a) * f);
+  }
+  // weighted sum then one division: levels such as 0, 0.1, ..., 1 come out as the nearest doubles
+  const auto lo = static_cast<double>(p.levels - 1 - k), hi = static_cast<double>(k);
+  return (p.min * lo + p.max * hi) / static_cast<double>(p.levels - 1);
+}
+
+long Levels(const SweepParameter& p) {
+  return p.values.empty() ? p.levels : static_cast<long>(p.values.size());
+}
+
+std::string PlanMetadata(const Config& base, const SweepSpec& spec) {
+  std::string plan = std::string(SweepMethodName(spec.method)) + ";" + detail::ConfigFingerprint(base);
+  for (const auto& p : spec.parameters) {
+    plan += fmt::format("{}:{}:{}:{}:{}", p.path, FormatNumber(p.min), FormatNumber(p.max), p.levels,
+                        static_cast<int>(p.spacing));
+    for (double v : p.values) {
+      plan += ',';
+      plan += FormatNumber(v);
+    }
+    plan += ";";
+  }
+  for (const auto& o : spec.outputs) plan += o + ";";
+  plan += fmt::format("{};{};", spec.experiment.filename().string(), static_cast<int>(spec.experiment_angle_unit));
+  std::string meta = fmt::format("method={}", SweepMethodName(spec.method));
+  if (spec.method != SweepMethod::kGrid) meta += fmt::format(" samples={} seed={}", spec.samples, spec.seed);
+  return meta + fmt::format(" plan={:016x}", detail::Fnv1a(plan + std::to_string(spec.seed) + std::to_string(spec.samples)));
+}
+
+}  // namespace
+
+std::uint64_t SplitMix64(std::uint64_t x) {
+  std::uint64_t z = x + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+const char* SweepMethodName(SweepMethod m) {
+  switch (m) {
+    case SweepMethod::kGrid: return "grid";
+    case SweepMethod::kRandom: return "random";
+    case SweepMethod::kLhs: return "lhs";
+  }
+  return "?";
+}
+
+SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source, const Config& base) {
+  const std::string file = source.string();
+  const toml::table root = detail::ParseToml(text, file);
+  const toml::node* node = root.get("sweep");
+  if (!node)
+    throw InputError(fmt::format("{}: missing [sweep] table: expected method, [[sweep.parameters]] and "
+                                 "outputs (docs/analysis.md)", file));
+  if (!node->is_table())
+    throw InputError(fmt::format("{}:{}:{}: sweep: expected a table, got {}", file, node->source().begin.line,
+                                 node->source().begin.column, detail::DescribeNode(*node)));
+  detail::Reader r(*node->as_table(), "sweep", file);
+  SweepSpec spec;
+  const std::string method = r.Choice("method", "", {"grid", "random", "lhs"}, true);
+  spec.method = method == "grid" ? SweepMethod::kGrid : method == "random" ? SweepMethod::kRandom : SweepMethod::kLhs;
+  const bool grid = spec.method == SweepMethod::kGrid;
+  if (!grid) {
+    if (!r.Has("samples")) r.Missing("samples", fmt::format("the number of runs for method \"{}\" (an integer >= 1)", method));
+    spec.samples = r.Integer("samples", 0, 1, kMaxRuns, "a number of runs");
+    spec.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, std::numeric_limits<long>::max(), "a seed"));
+  }
+  std::shared_ptr<const Experiment> experiment;
+  const detail::ExperimentKeys ek = detail::ReadExperimentKeys(r, source, &experiment);
+  spec.experiment = ek.path;
+  spec.experiment_time_column = ek.time_column;
+  spec.experiment_angle_unit = ek.unit;
+  spec.outputs = detail::ReadOutputs(r, base, experiment);
+
+  const toml::node* pn = r.Node("parameters");
+  if (!pn) r.Missing("parameters", "one or more [[sweep.parameters]] tables with path, min, max");
+  const toml::array* arr = pn->as_array();
+  if (!arr || arr->empty() || !arr->is_array_of_tables())
+    r.Fail(pn->source(), "sweep.parameters",
+           "expected one or more [[sweep.parameters]] tables (path = \"...\", min = ..., max = ...)");
+  long total = 1;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const toml::table& t = *(*arr)[i].as_table();
+    const std::string key = fmt::format("sweep.parameters[{}]", i);
+    detail::Reader pr(t, key, file);
+    SweepParameter p;
+    p.path = pr.RequiredString("path", "a numeric config path such as \"finger.stiffness[0]\"");
+    detail::CheckParameterPath(pr, t.get("path")->source(), pr.Path("path"), p.path, base);
+    for (std::size_t j = 0; j < spec.parameters.size(); ++j)
+      if (detail::PathsOverlap(spec.parameters[j].path, p.path))
+        pr.FailKey("path", fmt::format("\"{}\" sets the same value as sweep.parameters[{}] (\"{}\")", p.path, j,
+                                       spec.parameters[j].path));
+    p.spacing = pr.Choice("spacing", "linear", {"linear", "log"}) == "log" ? Spacing::kLog : Spacing::kLinear;
+    if (grid && pr.Has("values")) {
+      p.values = pr.Numbers("values", "the parameter's unit");
+      if (p.values.empty()) pr.FailKey("values", "expected at least one value");
+      pr.Finish({"min", "max", "levels", "spacing"}, "together with values (give values, or min, max and levels)");
+    } else {
+      p.min = pr.RequiredNumber("min", "the parameter's unit");
+      p.max = pr.RequiredNumber("max", "the parameter's unit");
+      if (!(p.max > p.min)) pr.FailKey("max", fmt::format("expected a value above min = {}, got {}", FormatNumber(p.min), FormatNumber(p.max)));
+      if (p.spacing == Spacing::kLog && !(p.min > 0))
+        pr.FailKey("min", fmt::format("expected min > 0 for spacing = \"log\", got {}", FormatNumber(p.min)));
+      if (grid) {
+        if (!pr.Has("levels")) pr.Missing("levels", "the number of grid levels from min to max (an integer >= 2), or values = [...]");
+        p.levels = pr.Integer("levels", 0, 2, kMaxRuns, "a number of levels");
+        pr.Finish();
+      } else {
+        pr.Finish({"levels", "values"}, fmt::format("to method \"{}\" (grid only)", method));
+      }
+    }
+    if (grid) {
+      if (total > kMaxRuns / Levels(p))
+        pr.Fail(t.source(), key, fmt::format("the grid has more than {} runs", kMaxRuns));
+      total *= Levels(p);
+    }
+    spec.parameters.push_back(std::move(p));
+  }
+  r.Finish(grid ? std::set<std::string>{"samples", "seed"} : std::set<std::string>{},
+           "to method \"grid\" (the grid has one run per combination of levels)");
+  return spec;
+}
+
+SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& base) {
+  return ParseSweepSpec(detail::ReadText(config_file), config_file, base);
+}
+
+SweepDesign::SweepDesign(const SweepSpec& spec) : spec_(spec) {
+  if (spec_.parameters.empty()) throw InputError("sweep: no parameters");
+  if (spec_.method == SweepMethod::kGrid) {
+    size_ = 1;
+    for (const auto& p : spec_.parameters) size_ *= Levels(p);
+    return;
+  }
+  size_ = spec_.samples;
+  if (spec_.method != SweepMethod::kLhs) return;
+  if (size_ > std::numeric_limits<std::uint32_t>::max())
+    throw InputError("sweep: a Latin hypercube has at most 2^32 - 1 samples");
+  // one permutation of the strata per parameter (Fisher-Yates, SplitMix64 counter stream)
+  const auto n = static_cast<std::size_t>(size_);
+  strata_.resize(spec_.parameters.size());
+  for (std::size_t j = 0; j < strata_.size(); ++j) {
+    auto& perm = strata_[j];
+    perm.resize(n);
+    for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = n; i-- > 1;) {
+      const double u = ToUnit(Hash(spec_.seed, 2, i, j));
+      const auto k = std::min(i, static_cast<std::size_t>(u * static_cast<double>(i + 1)));
+      std::swap(perm[i], perm[k]);
+    }
+  }
+}
+
+std::vector<double> SweepDesign::UnitSample(long i) const {
+  std::vector<double> u(spec_.parameters.size());
+  const auto ui = static_cast<std::uint64_t>(i);
+  for (std::size_t j = 0; j < u.size(); ++j) {
+    if (spec_.method == SweepMethod::kRandom) {
+      u[j] = ToUnit(Hash(spec_.seed, 1, ui, j));
+    } else if (spec_.method == SweepMethod::kLhs) {
+      // stratum s of n, jittered uniformly inside it; nudged so that floor(u n) == s exactly
+      const double n = static_cast<double>(size_);
+      const double s = strata_[j][static_cast<std::size_t>(i)];
+      double v = (s + ToUnit(Hash(spec_.seed, 3, ui, j))) / n;
+      while (v > 0 && std::floor(v * n) > s) v = std::nextafter(v, 0.0);
+      while (std::floor(v * n) < s) v = std::nextafter(v, 1.0);
+      u[j] = v;
+    } else {
+      u[j] = 0.0;
+    }
+  }
+  return u;
+}
+
+std::vector<double> SweepDesign::Sample(long i) const {
+  if (i < 0 || i >= size_) throw InputError(fmt::format("sweep: sample {} out of range [0, {})", i, size_));
+  std::vector<double> v(spec_.parameters.size());
+  if (spec_.method == SweepMethod::kGrid) {
+    long rest = i;  // the last parameter varies fastest
+    for (std::size_t j = v.size(); j-- > 0;) {
+      const long levels = Levels(spec_.parameters[j]);
+      v[j] = GridLevel(spec_.parameters[j], rest % levels);
+      rest /= levels;
+    }
+    return v;
+  }
+  const std::vector<double> u = UnitSample(i);
+  for (std::size_t j = 0; j < v.size(); ++j) v[j] = FromUnit(spec_.parameters[j], u[j]);
+  return v;
+}
+
+Config ApplySample(const Config& base, const SweepSpec& spec, const std::vector<double>& values) {
+  Config c = base;
+  for (std::size_t j = 0; j < spec.parameters.size(); ++j) SetConfigValue(c, spec.parameters[j].path, values[j]);
+  return c;
+}
+
+RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptions& options,
+                  const std::string& context) {
+  const SweepDesign design(spec);
+  std::shared_ptr<const Experiment> experiment;
+  if (!spec.experiment.empty())
+    experiment = std::make_shared<const Experiment>(
+        LoadExperiment(spec.experiment, spec.experiment_time_column, spec.experiment_angle_unit));
+  std::vector<OutputSpec> outputs;
+  for (const auto& o : spec.outputs) outputs.push_back(ParseOutput(o));
+  const OutputEvaluator evaluator(base, outputs, experiment);
+  std::vector<std::string> names;
+  for (const auto& p : spec.parameters) names.push_back(p.path);
+  return RunPlan(
+      "sweep", PlanMetadata(base, spec), design.size(), names,
+      [&](long i) { return ApplySample(base, spec, design.Sample(i)); },
+      [&](long i) { return design.Sample(i); }, evaluator, context + ": [sweep]", options);
+}
+
+}  // namespace tcpfinger::analysis

@@ -1,0 +1,265 @@
+// The compare / sensitivity / sweep / merge-shards commands: bad [sweep] and [sensitivity]
+// tables and bad compare inputs exit with code 2 and a message naming the file (with line and
+// column for TOML) and the key; the shard -> merge-shards workflow gives the whole run's file.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "tcpfinger/io/csv.hpp"
+#include "test_support.hpp"
+
+namespace tcpfinger {
+namespace {
+
+using testing::ReadFile;
+using testing::RunCli;
+using testing::TempDir;
+using testing::WriteFile;
+
+std::string BaseToml() {
+  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
+  const std::string from = "duration = 5.0";
+  s.replace(s.find(from), from.size(), "duration = 0.6");
+  return s;
+}
+
+// 1-based line of the first occurrence of `needle` in `text`
+int LineOf(const std::string& text, const std::string& needle) {
+  const auto pos = text.find(needle);
+  EXPECT_NE(pos, std::string::npos) << needle;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n'));
+}
+
+const char* kSweep = R"(
+[sweep]
+method = "lhs"
+samples = 8
+seed = 11
+outputs = ["peak_q1", "t90_q1", "final_q2"]
+
+[[sweep.parameters]]
+path = "finger.stiffness[0]"
+min = 0.006
+max = 0.015
+
+[[sweep.parameters]]
+path = "tendon.offset"
+min = 0.004
+max = 0.005
+)";
+
+struct BadCase {
+  std::string name;
+  std::string from, to;  // replace `from` in kSweep by `to` (from empty: append `to`)
+  std::string key;       // the key the message must name
+  std::string marker;    // text whose line the message must point at ("" = no line check)
+  std::string what;      // part of the explanation
+};
+
+TEST(AnalysisCli, BadSweepTablesExit2NamingFileLineAndKey) {
+  const auto dir = TempDir("cli_bad_sweep");
+  WriteFile(dir / "bad_time.csv", "t,q1\n0,0\n0.2,0.1\n0.1,0.2\n");
+  const std::vector<BadCase> cases = {
+      {"unknown", "", "bogus = 1\n", "sweep.bogus", "bogus = 1", "unknown key"},
+      {"method", "method = \"lhs\"", "method = \"sobol\"", "sweep.method", "method = \"sobol\"", "expected \"grid\" | \"random\" | \"lhs\""},
+      {"nosamples", "samples = 8\n", "", "sweep.samples", "", "missing required key"},
+      {"fraction", "samples = 8", "samples = 8.5", "sweep.samples", "samples = 8.5", "integer"},
+      {"path", "finger.stiffness[0]", "finger.stiffnes[0]", "sweep.parameters[0].path", "finger.stiffnes[0]", "unknown config path"},
+      {"index", "finger.stiffness[0]", "finger.stiffness[3]", "sweep.parameters[0].path", "finger.stiffness[3]", "out of range"},
+      {"levels", "max = 0.015\n", "max = 0.015\nlevels = 4\n", "sweep.parameters[0].levels", "levels = 4", "does not apply"},
+      {"range", "max = 0.015", "max = 0.001", "sweep.parameters[0].max", "max = 0.001", "above min"},
+      {"output", "\"peak_q1\"", "\"peak_q9\"", "sweep.outputs[0]", "peak_q9", "no column 'q9'"},
+      {"metric", "\"peak_q1\"", "\"best_q1\"", "sweep.outputs[0]", "best_q1", "<metric>_<column>"},
+      {"noexp", "\"peak_q1\"", "\"rmse_q1\"", "sweep.outputs[0]", "rmse_q1", "experiment"},
+      {"badexp", "seed = 11\n", "seed = 11\nexperiment = \"bad_time.csv\"\n", "sweep.experiment", "experiment =", "bad_time.csv:4: column 't': time must increase"},
+      {"overlap", "path = \"tendon.offset\"", "path = \"finger.stiffness\"", "sweep.parameters[1].path", "path = \"finger.stiffness\"", "same value"},
+      {"log", "min = 0.004", "min = -0.004\nspacing = \"log\"", "sweep.parameters[1].min", "min = -0.004", "min > 0"},
+  };
+  for (const auto& c : cases) {
+    std::string table = kSweep;
+    if (c.from.empty()) {
+      table.insert(table.find("outputs"), c.to);
+    } else {
+      ASSERT_NE(table.find(c.from), std::string::npos) << c.name;
+      table.replace(table.find(c.from), c.from.size(), c.to);
+    }
+    const std::string text = BaseToml() + table;
+    const auto file = dir / (c.name + ".toml");
+    WriteFile(file, text);
+    const auto r = RunCli("sweep '" + file.string() + "' -o '" + (dir / "out.csv").string() + "'", dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(file.string() + ":"), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.key + ":"), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.what), std::string::npos) << c.name << ": " << r.err;
+    if (!c.marker.empty()) {
+      const std::string at = fmt::format("{}:{}:", file.string(), LineOf(text, c.marker));
+      EXPECT_NE(r.err.find(at), std::string::npos) << c.name << ": expected " << at << " in " << r.err;
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.csv")) << c.name;
+  }
+  // no [sweep] table at all
+  WriteFile(dir / "none.toml", BaseToml());
+  auto r = RunCli("sweep '" + (dir / "none.toml").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing [sweep] table"), std::string::npos) << r.err;
+  // a bad --shard and a --seed for a grid
+  WriteFile(dir / "ok.toml", BaseToml() + kSweep);
+  r = RunCli("sweep '" + (dir / "ok.toml").string() + "' --shard 3/2", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--shard 3/2"), std::string::npos) << r.err;
+  // a sample that breaks a physical constraint: named by run and key
+  std::string neg = kSweep;
+  neg.replace(neg.find("min = 0.006"), 11, "min = -0.01");
+  WriteFile(dir / "neg.toml", BaseToml() + neg);
+  r = RunCli("sweep '" + (dir / "neg.toml").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("[sweep] run "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("finger.stiffness[0]: expected a stiffness >= 0"), std::string::npos) << r.err;
+}
+
+TEST(AnalysisCli, BadSensitivityTablesExit2) {
+  const auto dir = TempDir("cli_bad_sens");
+  const std::string good = "\n[sensitivity]\nparameters = [\"finger.stiffness[0]\", \"tendon.offset\"]\n"
+                           "percent = 5\noutputs = [\"peak_q1\"]\n";
+  const std::vector<BadCase> cases = {
+      {"percent", "percent = 5", "percent = 150", "sensitivity.percent", "percent = 150", "(0, 100)"},
+      {"path", "\"tendon.offset\"", "\"tendon.ofset\"", "sensitivity.parameters[1]", "parameters =", "unknown config path"},
+      {"zero", "\"tendon.offset\"", "\"initial.q[1]\"", "sensitivity.parameters[1]", "parameters =", "is 0"},
+      {"unknown", "percent = 5", "percent = 5\nmethod = \"central\"", "sensitivity.method", "method =", "unknown key"},
+      {"nooutputs", "outputs = [\"peak_q1\"]\n", "", "sensitivity.outputs", "", "missing required key"},
+      {"string", "percent = 5", "percent = \"5\"", "sensitivity.percent", "percent =", "expected a number"},
+  };
+  for (const auto& c : cases) {
+    std::string table = good;
+    table.replace(table.find(c.from), c.from.size(), c.to);
+    const std::string text = BaseToml() + table;
+    const auto file = dir / (c.name + ".toml");
+    WriteFile(file, text);
+    const auto r = RunCli("sensitivity '" + file.string() + "'", dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.key + ":"), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.what), std::string::npos) << c.name << ": " << r.err;
+    if (!c.marker.empty()) {
+      const std::string at = fmt::format("{}:{}:", file.string(), LineOf(text, c.marker));
+      EXPECT_NE(r.err.find(at), std::string::npos) << c.name << ": expected " << at << " in " << r.err;
+    }
+  }
+  WriteFile(dir / "ok.toml", BaseToml() + good);
+  const auto r = RunCli("sensitivity '" + (dir / "ok.toml").string() + "' --shard 1/2", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--runs-output"), std::string::npos) << r.err;
+}
+
+TEST(AnalysisCli, BadCompareInputsExit2NamingFileAndLine) {
+  const auto dir = TempDir("cli_bad_compare");
+  const std::string sim = (dir / "sim.csv").string();
+  WriteFile(sim, "t,q1,q2,F\n0,0,0,0\n0.1,0.1,0.05,0.5\n0.2,0.2,0.1,1\n0.3,0.25,0.12,1\n");
+  struct Case {
+    std::string name, measured, args, want;
+  };
+  const std::vector<Case> cases = {
+      {"time", "t,q1\n0,0\n0.2,0.1\n0.1,0.2\n", "", "time.csv:4: column 't': time must increase"},
+      {"field", "t,q1\n0,0\n0.1,abc\n", "", "field.csv:3: column 'q1': expected a finite number, got 'abc'"},
+      {"column", "t,q1\n0,0\n0.1,0.1\n", "--signals q1,q3", "sim.csv: no column 'q3'"},
+      {"nocommon", "t,angle\n0,0\n0.1,0.1\n", "", "no column in common"},
+      {"notime", "time,q1\n0,0\n0.1,0.1\n", "", "notime.csv: no time column 't'"},
+      {"overlap", "t,q1\n1,0\n2,0.1\n", "", "do not overlap"},
+      {"rows", "t,q1\n0,0\n", "", "rows.csv: expected at least 2 data rows"},
+      {"fields", "t,q1\n0,0\n0.1\n", "", "fields.csv:3: expected 2 fields"},
+      {"unit", "t,q1\n0,0\n0.1,0.1\n", "--angle-unit furlong", "--angle-unit: expected \"rad\" | \"deg\""},
+  };
+  for (const auto& c : cases) {
+    const auto m = dir / (c.name + ".csv");
+    WriteFile(m, c.measured);
+    const auto r = RunCli("compare '" + sim + "' '" + m.string() + "' " + c.args, dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.want), std::string::npos) << c.name << ": " << r.err;
+  }
+  const auto r = RunCli("compare '" + sim + "' '" + (dir / "absent.csv").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("absent.csv: cannot open"), std::string::npos) << r.err;
+}
+
+TEST(AnalysisCli, CompareSimulationWithItselfInDegrees) {
+  const auto dir = TempDir("cli_compare");
+  WriteFile(dir / "f.toml", BaseToml());
+  auto r = RunCli("simulate '" + (dir / "f.toml").string() + "' -o '" + (dir / "sim.csv").string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // the "measurement": every 5th sample of q1, q2 in degrees
+  const CsvTable sim = CsvTable::Read(dir / "sim.csv");
+  const auto t = sim.Numbers("t"), q1 = sim.Numbers("q1"), q2 = sim.Numbers("q2");
+  std::string m = "t,q1,q2\n";
+  for (std::size_t i = 0; i < t.size(); i += 5)
+    m += fmt::format("{},{},{}\n", t[i], q1[i] * 180.0 / M_PI, q2[i] * 180.0 / M_PI);
+  WriteFile(dir / "meas.csv", m);
+  r = RunCli("compare '" + (dir / "sim.csv").string() + "' '" + (dir / "meas.csv").string() +
+                 "' --angle-unit deg -o '" + (dir / "m.csv").string() + "' --json '" + (dir / "m.json").string() + "'",
+             dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("q1"), std::string::npos) << r.out;
+  const CsvTable metrics = CsvTable::Read(dir / "m.csv");
+  ASSERT_EQ(metrics.rows(), 2u);
+  for (double v : metrics.Numbers("rmse")) EXPECT_LT(v, 1e-12);  // deg; only rad->deg rounding
+  for (double v : metrics.Numbers("r2")) EXPECT_NEAR(v, 1.0, 1e-12);
+  for (double v : metrics.Numbers("t_peak_error")) EXPECT_EQ(v, 0.0);
+  EXPECT_NE(ReadFile(dir / "m.json").find("\"unit\": \"deg\""), std::string::npos);
+}
+
+TEST(AnalysisCli, ShardedSweepMergedEqualsWholeRun) {
+  const auto dir = TempDir("cli_shards");
+  const std::string cfg = (dir / "s.toml").string();
+  WriteFile(cfg, BaseToml() + kSweep);
+  auto p = [&](const std::string& f) { return fmt::format("'{}'", (dir / f).string()); };
+  auto r = RunCli("sweep '" + cfg + "' --threads 2 -o " + p("whole.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");  // quiet when stderr is not a terminal
+  r = RunCli("sweep '" + cfg + "' --threads 1 -o " + p("one.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "whole.csv"), ReadFile(dir / "one.csv"));
+  for (int k = 1; k <= 3; ++k) {
+    r = RunCli(fmt::format("sweep '{}' --shard {}/3 -o {}", cfg, k, p(fmt::format("s{}.csv", k))), dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  r = RunCli("merge-shards " + p("merged.csv") + " " + p("s3.csv") + " " + p("s1.csv") + " " + p("s2.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "merged.csv"), ReadFile(dir / "whole.csv"));
+  // a missing shard
+  r = RunCli("merge-shards " + p("bad.csv") + " " + p("s1.csv") + " " + p("s3.csv"), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing"), std::string::npos) << r.err;
+  // the table: 8 rows, header run, parameters, outputs, status
+  const CsvTable t = CsvTable::Read(dir / "whole.csv");
+  EXPECT_EQ(t.rows(), 8u);
+  EXPECT_EQ(t.columns(), (std::vector<std::string>{"run", "finger.stiffness[0]", "tendon.offset", "peak_q1",
+                                                   "t90_q1", "final_q2", "status"}));
+  // --seed changes the samples
+  r = RunCli("sweep '" + cfg + "' --seed 12 -o " + p("seed12.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadFile(dir / "seed12.csv"), ReadFile(dir / "whole.csv"));
+}
+
+TEST(AnalysisCli, ShardedSensitivityMergedEqualsWholeRun) {
+  const auto dir = TempDir("cli_sens");
+  const std::string cfg = (dir / "s.toml").string();
+  WriteFile(cfg, BaseToml() + "\n[sensitivity]\nparameters = [\"finger.stiffness[0]\", \"finger.damping\", "
+                              "\"tendon.offset\"]\noutputs = [\"peak_q1\", \"final_q3\"]\n");
+  auto p = [&](const std::string& f) { return fmt::format("'{}'", (dir / f).string()); };
+  auto r = RunCli("sensitivity '" + cfg + "' -o " + p("whole.csv") + " --json " + p("whole.json"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("finger.damping"), std::string::npos) << r.out;
+  for (int k = 1; k <= 2; ++k) {
+    r = RunCli(fmt::format("sensitivity '{}' --shard {}/2 --runs-output {}", cfg, k, p(fmt::format("r{}.csv", k))), dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  r = RunCli("merge-shards " + p("runs.csv") + " " + p("r1.csv") + " " + p("r2.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("sensitivity '" + cfg + "' --from-runs " + p("runs.csv") + " -o " + p("merged.csv"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "merged.csv"), ReadFile(dir / "whole.csv"));
+  const CsvTable t = CsvTable::Read(dir / "whole.csv");
+  EXPECT_EQ(t.rows(), 6u);  // 2 outputs x 3 parameters
+}
+
+}  // namespace
+}  // namespace tcpfinger

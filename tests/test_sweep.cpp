@@ -1,0 +1,272 @@
+// Sweeps: sample designs (grid order, Latin-hypercube strata, seeded counter-based samples),
+// determinism (1 vs 2 threads bit for bit; shards 1/3, 2/3, 3/3 merged == the whole run), the
+// merge checks, and a bad sample named with its run and key.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "tcpfinger/analysis/sweep.hpp"
+#include "tcpfinger/errors.hpp"
+#include "test_support.hpp"
+
+namespace tcpfinger::analysis {
+namespace {
+
+using testing::ReadFile;
+using testing::TempDir;
+using testing::WriteFile;
+
+std::string BaseToml(double duration) {
+  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
+  const std::string from = "duration = 5.0";
+  s.replace(s.find(from), from.size(), fmt::format("duration = {}", duration));
+  return s;
+}
+
+SweepSpec Spec(const std::string& sweep_table, const Config** base_out = nullptr) {
+  static Config base;
+  const std::string text = BaseToml(0.6) + "\n" + sweep_table;
+  base = ParseConfig(text, "sweep.toml");
+  if (base_out) *base_out = &base;
+  return ParseSweepSpec(text, "sweep.toml", base);
+}
+
+const char* kLhs = R"(
+[sweep]
+method = "lhs"
+samples = 50
+seed = 7
+outputs = ["peak_q1", "final_q3", "t90_q2"]
+[[sweep.parameters]]
+path = "finger.stiffness[0]"
+min = 0.005
+max = 0.02
+[[sweep.parameters]]
+path = "finger.damping"
+min = 1e-4
+max = 1e-3
+spacing = "log"
+[[sweep.parameters]]
+path = "tendon.offset"
+min = 0.003
+max = 0.006
+)";
+
+TEST(Sweep, LatinHypercubeHitsEveryStratumOnce) {
+  const SweepSpec spec = Spec(kLhs);
+  const SweepDesign d(spec);
+  ASSERT_EQ(d.size(), 50);
+  for (std::size_t j = 0; j < spec.parameters.size(); ++j) {
+    std::vector<int> hits(50, 0);
+    for (long i = 0; i < 50; ++i) {
+      const double u = d.UnitSample(i)[j];
+      ASSERT_GE(u, 0.0);
+      ASSERT_LT(u, 1.0);
+      hits[static_cast<std::size_t>(std::floor(u * 50))]++;
+      const double v = d.Sample(i)[j];
+      EXPECT_GE(v, spec.parameters[j].min);
+      EXPECT_LE(v, spec.parameters[j].max);
+    }
+    for (int s = 0; s < 50; ++s) EXPECT_EQ(hits[static_cast<std::size_t>(s)], 1) << "parameter " << j << " stratum " << s;
+  }
+  // log spacing: the strata are even in log(value)
+  const auto& p = spec.parameters[1];
+  std::set<long> strata;
+  for (long i = 0; i < 50; ++i) {
+    const double v = d.Sample(i)[1];
+    strata.insert(static_cast<long>(std::floor((std::log(v) - std::log(p.min)) / (std::log(p.max) - std::log(p.min)) * 50)));
+  }
+  EXPECT_EQ(strata.size(), 50u);
+}
+
+TEST(Sweep, SameSeedSameSamplesAndSampleDependsOnlyOnIndex) {
+  SweepSpec spec = Spec(kLhs);
+  const SweepDesign a(spec), b(spec);
+  for (long i = 0; i < 50; ++i) EXPECT_EQ(a.Sample(i), b.Sample(i));
+  SweepSpec other = spec;
+  other.seed = 8;
+  EXPECT_NE(SweepDesign(other).Sample(0), a.Sample(0));
+  // random: sample i is the same whatever the number of samples (counter-based)
+  spec.method = SweepMethod::kRandom;
+  SweepSpec more = spec;
+  more.samples = 5000;
+  const SweepDesign r(spec), rm(more);
+  for (long i = 0; i < 50; ++i) EXPECT_EQ(r.Sample(i), rm.Sample(i));
+  // and roughly uniform: the mean of 5000 unit samples is 0.5 +/- 4 sigma (sigma = 0.289/sqrt(5000))
+  double sum = 0;
+  for (long i = 0; i < 5000; ++i) sum += rm.UnitSample(i)[0];
+  EXPECT_NEAR(sum / 5000, 0.5, 4 * 0.2887 / std::sqrt(5000.0));
+  // the values are fixed across platforms: SplitMix64 of a known input (reference value of the
+  // published algorithm: state 0 -> first output 0xE220A8397B1DCDAF)
+  EXPECT_EQ(SplitMix64(0), 0xE220A8397B1DCDAFull);
+}
+
+TEST(Sweep, GridOrderLastParameterFastest) {
+  const SweepSpec spec = Spec(R"(
+[sweep]
+method = "grid"
+outputs = ["peak_q1"]
+[[sweep.parameters]]
+path = "finger.stiffness[0]"
+min = 0.01
+max = 0.03
+levels = 3
+[[sweep.parameters]]
+path = "tendon.offset"
+values = [0.004, 0.005]
+)");
+  const SweepDesign d(spec);
+  ASSERT_EQ(d.size(), 6);
+  const std::vector<std::vector<double>> want{{0.01, 0.004}, {0.01, 0.005}, {0.02, 0.004},
+                                              {0.02, 0.005}, {0.03, 0.004}, {0.03, 0.005}};
+  for (long i = 0; i < 6; ++i) EXPECT_EQ(d.Sample(i), want[static_cast<std::size_t>(i)]) << i;
+}
+
+// a small sweep that runs fast: 12 runs of 0.6 s
+const char* kSmall = R"(
+[sweep]
+method = "random"
+samples = 12
+seed = 3
+outputs = ["peak_q1", "tpeak_q2", "final_q3", "t90_q1", "peak_F"]
+[[sweep.parameters]]
+path = "finger.stiffness[1]"
+min = 0.003
+max = 0.012
+[[sweep.parameters]]
+path = "finger.inertias[2]"
+min = 3e-8
+max = 1.2e-7
+)";
+
+TEST(Sweep, IdenticalForOneAndTwoThreads) {
+  const Config* base = nullptr;
+  const SweepSpec spec = Spec(kSmall, &base);
+  ParallelOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const RunTable a = RunSweep(*base, spec, one, "sweep.toml");
+  const RunTable b = RunSweep(*base, spec, two, "sweep.toml");
+  ASSERT_EQ(a.rows(), 12u);
+  for (std::size_t r = 0; r < a.rows(); ++r) {
+    EXPECT_EQ(a.run[r], static_cast<long>(r));
+    EXPECT_EQ(a.outcomes[r].status, RunStatus::kOk);
+    for (std::size_t k = 0; k < a.outcomes[r].values.size(); ++k)
+      EXPECT_EQ(a.outcomes[r].values[k], b.outcomes[r].values[k]);  // bit for bit
+  }
+  EXPECT_EQ(RunTableCsv(a), RunTableCsv(b));
+  // the outputs vary with the parameters (the sweep is not a constant)
+  std::set<double> peaks;
+  for (const auto& o : a.outcomes) peaks.insert(o.values[0]);
+  EXPECT_EQ(peaks.size(), 12u);
+}
+
+TEST(Sweep, ShardsMergedEqualTheWholeRun) {
+  const Config* base = nullptr;
+  const SweepSpec spec = Spec(kSmall, &base);
+  const auto dir = TempDir("sweep_shards");
+  const std::string whole = RunTableCsv(RunSweep(*base, spec, {}, "sweep.toml"));
+  std::vector<std::filesystem::path> files;
+  long rows = 0;
+  for (long k = 1; k <= 3; ++k) {
+    ParallelOptions o;
+    o.shard = {k, 3};
+    o.threads = static_cast<int>(k % 2 + 1);  // mixed thread counts too
+    const RunTable t = RunSweep(*base, spec, o, "sweep.toml");
+    rows += static_cast<long>(t.rows());
+    files.push_back(dir / fmt::format("shard_{}.csv", k));
+    WriteFile(files.back(), RunTableCsv(t));
+  }
+  EXPECT_EQ(rows, 12);
+  // merge in any order
+  std::reverse(files.begin(), files.end());
+  EXPECT_EQ(MergeShards(files), whole);
+
+  // a shard twice: duplicate indices
+  try {
+    MergeShards({files[0], files[1], files[2], files[0]});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("appears twice"), std::string::npos) << e.what();
+  }
+  // a shard missing
+  try {
+    MergeShards({files[0], files[2]});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+  }
+  // a shard of another plan (other seed)
+  SweepSpec other = spec;
+  other.seed = 4;
+  ParallelOptions o;
+  o.shard = {2, 3};
+  WriteFile(dir / "other.csv", RunTableCsv(RunSweep(*base, other, o, "sweep.toml")));
+  try {
+    MergeShards({files[0], dir / "other.csv", files[2]});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("different plan"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Sweep, ShardRangesCoverEveryRunOnce) {
+  for (long total : {0L, 1L, 7L, 10000L}) {
+    for (long n : {1L, 2L, 3L, 8L, 13L}) {
+      long next = 0;
+      for (long k = 1; k <= n; ++k) {
+        const auto [a, b] = ShardRange(total, {k, n});
+        EXPECT_EQ(a, next);
+        EXPECT_LE(b - a, total / n + 1);
+        next = b;
+      }
+      EXPECT_EQ(next, total);
+    }
+  }
+  EXPECT_THROW(ParseShard("0/3"), InputError);
+  EXPECT_THROW(ParseShard("4/3"), InputError);
+  EXPECT_THROW(ParseShard("2-3"), InputError);
+  EXPECT_EQ(ParseShard("2/3").k, 2);
+}
+
+TEST(Sweep, BadSampleIsAnErrorNamingRunAndKey) {
+  const Config* base = nullptr;
+  const SweepSpec spec = Spec(R"(
+[sweep]
+method = "grid"
+outputs = ["peak_q1"]
+[[sweep.parameters]]
+path = "finger.stiffness[0]"
+values = [0.01, -0.002]
+)", &base);
+  try {
+    RunSweep(*base, spec, {}, "sweep.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("sweep.toml: [sweep] run 1 (finger.stiffness[0] = -0.002): finger.stiffness[0]:"),
+              std::string::npos) << msg;
+  }
+}
+
+TEST(Sweep, RunTableReadsBack) {
+  const Config* base = nullptr;
+  const SweepSpec spec = Spec(kSmall, &base);
+  const auto dir = TempDir("sweep_read");
+  const RunTable t = RunSweep(*base, spec, {}, "sweep.toml");
+  WriteFile(dir / "t.csv", RunTableCsv(t));
+  const RunTable back = ReadRunTable(dir / "t.csv");
+  EXPECT_EQ(back.parameter_names, t.parameter_names);
+  EXPECT_EQ(back.output_names, t.output_names);
+  ASSERT_EQ(back.rows(), t.rows());
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    EXPECT_EQ(back.parameters[r], t.parameters[r]);
+    EXPECT_EQ(back.outcomes[r].values, t.outcomes[r].values);
+  }
+}
+
+}  // namespace
+}  // namespace tcpfinger::analysis
