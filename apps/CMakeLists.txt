@@ -2,7 +2,10 @@ add_executable(tcpfinger
   tcpfinger/main.cpp
   tcpfinger/common.cpp
   tcpfinger/cmd_simulate.cpp
+  tcpfinger/cmd_viz.cpp
   tcpfinger/cmd_fit.cpp
   tcpfinger/cmd_analysis.cpp
 )
 target_link_libraries(tcpfinger PRIVATE tcpfinger::core CLI11::CLI11 tcpfinger_warnings)
+# plot, animate, report (issue 5)
+target_link_libraries(tcpfinger PRIVATE tcpfinger_viz)

@@ -37,3 +37,17 @@ target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
 # constructors; GCC 12 flags that inside Boost's headers. The values are written before use.
 set_source_files_properties(integration/simulate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
+# visualisation (issue 5): plots (gnuplot), animations (cairo frames, ffmpeg), HTML report.
+# A library of its own so that tcpfinger::core does not depend on cairo.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_library(tcpfinger_viz STATIC
+  output/tools.cpp
+  output/provenance.cpp
+  output/plot.cpp
+  output/animate.cpp
+  output/report.cpp
+)
+add_library(tcpfinger::viz ALIAS tcpfinger_viz)
+target_link_libraries(tcpfinger_viz PUBLIC tcpfinger_core
+                      PRIVATE PkgConfig::CAIRO $<BUILD_INTERFACE:tcpfinger_warnings>)

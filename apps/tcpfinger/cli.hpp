@@ -23,6 +23,15 @@ struct ConfigArgs {
 
 void AddSimulate(CLI::App& app, Action& action);
 void AddBatch(CLI::App& app, Action& action);
+// plot, animate, report (cmd_viz.cpp)
+void AddPlot(CLI::App& app, Action& action);
+void AddAnimate(CLI::App& app, Action& action);
+void AddReport(CLI::App& app, Action& action);
+/// simulate --plot DIR, after the CSV was written (csv_path empty: it went to stdout). Prints
+/// any error (the CSV stays) and returns 2 then, else 0.
+int PlotAfterSimulate(const std::string& csv_text, const std::string& csv_path,
+                      const std::string& record_text, const std::string& dir);
+void AddModelDiff(CLI::App& app, Action& action);
 void AddFit(CLI::App& app, Action& action);
 // analysis (issue 4, cmd_analysis.cpp): compare, sensitivity, sweep, merge-shards
 void AddCompare(CLI::App& app, Action& action);

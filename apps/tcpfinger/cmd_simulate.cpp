@@ -1,6 +1,7 @@
 // tcpfinger simulate / batch: run configs, write CSV and a run record.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -61,9 +62,20 @@ void AddSimulate(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", *out, "Output CSV (default: standard output); a run record "
                                       "OUT.config.toml is written beside it");
   cmd->add_flag("--stats", *stats, "Print solver statistics to stderr");
-  cmd->callback([&action, args, out, stats]() {
-    action = [args, out, stats]() {
-      const Config config = args->Load();
+  auto model = std::make_shared<std::string>();
+  auto solver = std::make_shared<std::string>();
+  cmd->add_option("--model", *model, "Override finger.model")->check(CLI::IsMember({"full", "paper"}));
+  cmd->add_option("--solver", *solver, "Override simulation.solver")
+      ->check(CLI::IsMember({"rk45", "rk4", "bdf"}));
+  auto plot_dir = std::make_shared<std::string>();
+  cmd->add_option("--plot", *plot_dir, "Also make the figures of `tcpfinger plot` in DIR (after the CSV is "
+                                       "written; a plot failure keeps the CSV and exits 2)");
+  cmd->callback([&action, args, out, stats, model, solver, plot_dir]() {
+    action = [args, out, stats, model, solver, plot_dir]() {
+      Config config = args->Load();
+      if (!model->empty()) config.finger.model = *model == "paper" ? ModelKind::kPaper : ModelKind::kFull;
+      if (!solver->empty())
+        config.simulation.solver = *solver == "rk4" ? Solver::kRk4 : *solver == "bdf" ? Solver::kBdf : Solver::kRk45;
       RunOutput r = RunConfig(config);
       Report(args->path, r.result, *stats);
       if (out->empty()) {
@@ -72,7 +84,56 @@ void AddSimulate(CLI::App& app, Action& action) {
       } else {
         WriteOutputs(*out, config, r.csv);
       }
-      return StopCode(r.result, args->path);
+      const int code = StopCode(r.result, args->path);
+      if (plot_dir->empty()) return code;
+      const int plot_code = PlotAfterSimulate(r.csv, *out, RunRecord(config, CommandLine()), *plot_dir);
+      return code != 0 ? code : plot_code;
+    };
+  });
+}
+
+void AddModelDiff(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "model-diff", "Run a config with the full and the paper model and report how far apart they are");
+  auto args = std::make_shared<ConfigArgs>();
+  auto out = std::make_shared<std::string>();
+  args->Add(cmd);
+  cmd->add_option("-o,--output", *out, "CSV with t, q1..q3 of both models and their difference");
+  cmd->callback([&action, args, out]() {
+    action = [args, out]() {
+      Config config = args->Load();
+      config.finger.model = ModelKind::kFull;
+      const FingerSystem full_sys(config);
+      const SimulationResult full = Simulate(full_sys);
+      config.finger.model = ModelKind::kPaper;
+      const FingerSystem paper_sys(config);
+      const SimulationResult paper = Simulate(paper_sys);
+      const std::size_t n = std::min(full.t.size(), paper.t.size());
+      std::string csv = "t,q1_full,q2_full,q3_full,q1_paper,q2_paper,q3_paper,q1_diff,q2_diff,q3_diff\n";
+      double worst[3] = {0, 0, 0}, when[3] = {0, 0, 0}, sumsq[3] = {0, 0, 0};
+      for (std::size_t i = 0; i < n; ++i) {
+        csv += FormatNumber(full.t[i]);
+        for (int j = 0; j < 3; ++j) csv += "," + FormatNumber(full.x[i][j]);
+        for (int j = 0; j < 3; ++j) csv += "," + FormatNumber(paper.x[i][j]);
+        for (int j = 0; j < 3; ++j) {
+          const double d = paper.x[i][j] - full.x[i][j];
+          csv += "," + FormatNumber(d);
+          sumsq[j] += d * d;
+          if (std::abs(d) > worst[j]) {
+            worst[j] = std::abs(d);
+            when[j] = full.t[i];
+          }
+        }
+        csv += "\n";
+      }
+      std::printf("paper model (diag D, no Coriolis) minus full model, %zu samples:\n", n);
+      std::printf("  joint  max |Δq| (rad)  max |Δq| (deg)  at t (s)  RMS Δq (deg)\n");
+      const char* names[3] = {"MCP", "PIP", "DIP"};
+      for (int j = 0; j < 3; ++j)
+        std::printf("  %-5s  %14.6g  %14.6g  %8.4f  %9.4g\n", names[j], worst[j], worst[j] * 180.0 / M_PI,
+                    when[j], std::sqrt(sumsq[j] / static_cast<double>(n)) * 180.0 / M_PI);
+      if (!out->empty()) WriteFileAtomic(*out, csv);
+      return 0;
     };
   });
 }

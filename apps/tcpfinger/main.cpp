@@ -17,6 +17,10 @@ int main(int argc, char** argv) {
   cli::Action action;
   cli::AddSimulate(app, action);
   cli::AddBatch(app, action);
+  cli::AddPlot(app, action);
+  cli::AddAnimate(app, action);
+  cli::AddReport(app, action);
+  cli::AddModelDiff(app, action);
   cli::AddFit(app, action);
   cli::AddCompare(app, action);
   cli::AddSensitivity(app, action);

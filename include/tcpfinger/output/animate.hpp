@@ -1,0 +1,91 @@
+#pragma once
+/// @file animate.hpp
+/// The finger's links and joints drawn in the plane over time, headless: frames drawn with
+/// cairo and encoded by ffmpeg (GIF, MP4), or an animated SVG (SMIL, no tool needed). Each
+/// frame shows the time stamp, the tendon force as a bar and the program version.
+///
+/// Frames: with duration D = t_last - t_first of the result, frame rate fps and playback speed
+/// s (0.25: four times slower than real time), there are ceil(D fps / s) + 1 frames: frame k
+/// shows the finger at t_first + k s / fps, the last one exactly at t_last. So a 5 s run at
+/// 25 fps gives 126 frames, the first at t = 0 and the last at t = 5 s. Between two CSV rows
+/// the joint positions and the force are interpolated linearly.
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/output/provenance.hpp"
+
+namespace tcpfinger {
+
+struct Point {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+struct AnimateOptions {
+  double fps = 25.0;  ///< frames per second of the animation
+  int width = 640;    ///< px
+  int height = 480;   ///< px
+  double speed = 1.0; ///< simulated seconds per second of animation (0.25: slow motion)
+};
+
+struct AnimationFrame {
+  double t = 0.0;                ///< simulated time, s
+  std::array<Point, 4> joints;   ///< MCP, PIP, DIP, fingertip, m (MCP at the origin)
+  std::array<Point, 4> pixels;   ///< the same in image pixels (x to the right, y down)
+  double force = 0.0;            ///< tendon force F, N
+};
+
+/// Where everything is drawn: one world-to-pixel map for the whole animation.
+struct AnimationPlan {
+  int width = 0, height = 0;
+  double fps = 0.0, speed = 1.0;
+  double scale = 0.0;      ///< px per m (equal on x and y)
+  Point origin;            ///< pixel position of the MCP joint
+  double force_max = 1.0;  ///< N, the full force bar
+  double link_width = 0.0, joint_radius = 0.0;  ///< px
+  std::vector<AnimationFrame> frames;
+  /// the fingertip's path from the CSV rows (at most 5000, evenly spaced), px, with the times
+  std::vector<Point> tip_path;
+  std::vector<double> tip_times;
+  /// pixel (x right, y down) of a point in the plane (m, y up)
+  Point ToPixel(const Point& m) const { return {origin.x + scale * m.x, origin.y - scale * m.y}; }
+};
+
+/// Colours (0xRRGGBB) of the joints (MCP, PIP, DIP, fingertip) and links.
+inline constexpr std::array<std::uint32_t, 4> kJointColours = {0x333333, 0xd62728, 0xff7f0e,
+                                                               0x2ca02c};
+inline constexpr std::uint32_t kLinkColour = 0x1f77b4;
+inline constexpr std::uint32_t kForceColour = 0x9467bd;
+
+/// Frame times, poses and the pixel map. Needs the columns t, F, pip_x .. tip_y. Throws
+/// InputError for a bad result or options.
+AnimationPlan PlanAnimation(const CsvTable& result, const AnimateOptions& options);
+
+/// An RGB image, 3 bytes a pixel, rows top to bottom.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+  /// 0xRRGGBB at pixel (x, y)
+  std::uint32_t At(int x, int y) const;
+};
+
+/// Frame k drawn with cairo.
+Image RenderFrame(const AnimationPlan& plan, std::size_t k, const Provenance& provenance);
+/// Reads a PNG file (cairo). Throws InputError.
+Image ReadPng(const std::filesystem::path& png);
+
+/// The animated SVG of a plan: one <g class="frame"> per frame, switched by SMIL animations.
+std::string AnimationSvg(const AnimationPlan& plan, const Provenance& provenance);
+
+/// Writes `out`; the format comes from its extension: .gif, .mp4 (ffmpeg, libx264; even width
+/// and height) or .svg. GIF and MP4 carry Full() provenance as a comment. Throws ToolError if
+/// ffmpeg is missing (Debian package ffmpeg) or fails, InputError for bad input.
+AnimationPlan WriteAnimation(const CsvTable& result, const Provenance& provenance,
+                             const std::filesystem::path& out, const AnimateOptions& options);
+
+}  // namespace tcpfinger

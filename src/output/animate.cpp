@@ -1,0 +1,488 @@
+#include "tcpfinger/output/animate.hpp"
+
+#include <cairo.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/output/tools.hpp"
+
+namespace tcpfinger {
+
+namespace {
+
+// layout, px: a band on top for the time stamp, one below for the force bar and the footer
+constexpr double kTopBand = 40.0, kBottomBand = 64.0, kMargin = 16.0;
+constexpr std::size_t kMaxFrames = 100000;
+
+struct Rgb {
+  double r, g, b;
+};
+Rgb ToRgb(std::uint32_t c) {
+  return {static_cast<double>((c >> 16) & 0xFFU) / 255.0, static_cast<double>((c >> 8) & 0xFFU) / 255.0,
+          static_cast<double>(c & 0xFFU) / 255.0};
+}
+void SetColour(cairo_t* cr, std::uint32_t c) {
+  const Rgb k = ToRgb(c);
+  cairo_set_source_rgb(cr, k.r, k.g, k.b);
+}
+
+std::string Hex(std::uint32_t c) { return fmt::format("#{:06x}", c); }
+
+struct SurfaceDeleter {
+  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
+};
+struct ContextDeleter {
+  void operator()(cairo_t* c) const { cairo_destroy(c); }
+};
+using Surface = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
+using Context = std::unique_ptr<cairo_t, ContextDeleter>;
+
+// the palm: a block behind the MCP joint, in m
+void PalmCorners(const AnimationPlan& p, Point& a, Point& b) {
+  (void)p;
+  a = {-0.012, -0.009};
+  b = {0.0, 0.009};
+}
+
+std::string TimeText(const AnimationPlan& p, const AnimationFrame& f) {
+  std::string s = fmt::format("t = {:.3f} s", f.t);
+  if (p.speed != 1.0) s += fmt::format("   ({:g}x speed)", p.speed);
+  return s;
+}
+
+std::string ShortProvenance(const Provenance& pr) {
+  const std::string res = std::filesystem::path(pr.result).filename().string();
+  if (pr.has_record)
+    return fmt::format("tcpfinger {} | {} | config {}", pr.version, res,
+                       std::filesystem::path(pr.record_path).filename().string());
+  return fmt::format("tcpfinger {} | {} | config not recorded", pr.version, res);
+}
+
+// bar geometry, px
+struct Bar {
+  double x0, y0, w, h;
+};
+Bar ForceBar(const AnimationPlan& p) {
+  const double x0 = 70.0, w = std::max(40.0, p.width - x0 - 110.0);
+  return {x0, p.height - kBottomBand + 12.0, w, 16.0};
+}
+
+void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& pr) {
+  const AnimationFrame& f = p.frames[k];
+  // background
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  // palm
+  Point a, b;
+  PalmCorners(p, a, b);
+  const Point pa = p.ToPixel(a), pb = p.ToPixel(b);
+  SetColour(cr, 0xcccccc);
+  cairo_rectangle(cr, std::min(pa.x, pb.x), std::min(pa.y, pb.y), std::abs(pb.x - pa.x), std::abs(pb.y - pa.y));
+  cairo_fill(cr);
+  // fingertip trace so far
+  if (k > 0 && !p.tip_path.empty()) {
+    SetColour(cr, 0xa6cee3);
+    cairo_set_line_width(cr, 2.0);
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_move_to(cr, p.tip_path[0].x, p.tip_path[0].y);
+    for (std::size_t i = 1; i < p.tip_path.size() && p.tip_times[i] <= f.t; ++i)
+      cairo_line_to(cr, p.tip_path[i].x, p.tip_path[i].y);
+    cairo_line_to(cr, f.pixels[3].x, f.pixels[3].y);
+    cairo_stroke(cr);
+  }
+  // links
+  SetColour(cr, kLinkColour);
+  cairo_set_line_width(cr, p.link_width);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_move_to(cr, f.pixels[0].x, f.pixels[0].y);
+  for (int j = 1; j < 4; ++j) cairo_line_to(cr, f.pixels[j].x, f.pixels[j].y);
+  cairo_stroke(cr);
+  // joints
+  for (int j = 0; j < 4; ++j) {
+    SetColour(cr, kJointColours[j]);
+    cairo_arc(cr, f.pixels[j].x, f.pixels[j].y, p.joint_radius, 0, 2 * std::numbers::pi);
+    cairo_fill(cr);
+  }
+  // time stamp and version
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, 18);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_move_to(cr, 14, 27);
+  cairo_show_text(cr, TimeText(p, f).c_str());
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  // force bar
+  const Bar bar = ForceBar(p);
+  cairo_set_font_size(cr, 14);
+  cairo_move_to(cr, 14, bar.y0 + 13);
+  cairo_show_text(cr, "force");
+  const double frac = std::clamp(f.force / p.force_max, 0.0, 1.0);
+  SetColour(cr, kForceColour);
+  cairo_rectangle(cr, bar.x0, bar.y0, bar.w * frac, bar.h);
+  cairo_fill(cr);
+  cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+  cairo_set_line_width(cr, 1.0);
+  cairo_rectangle(cr, bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_move_to(cr, bar.x0 + bar.w + 8, bar.y0 + 13);
+  cairo_show_text(cr, fmt::format("{:.3f} N", f.force).c_str());
+  // footer
+  cairo_set_font_size(cr, 11);
+  cairo_set_source_rgb(cr, 0.4, 0.4, 0.4);
+  cairo_move_to(cr, 14, p.height - 10);
+  cairo_show_text(cr, ShortProvenance(pr).c_str());
+}
+
+Surface DrawSurface(const AnimationPlan& p, std::size_t k, const Provenance& pr) {
+  Surface s(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, p.width, p.height));
+  if (cairo_surface_status(s.get()) != CAIRO_STATUS_SUCCESS) throw Error("cairo: cannot create a frame");
+  Context cr(cairo_create(s.get()));
+  Draw(cr.get(), p, k, pr);
+  cairo_surface_flush(s.get());
+  return s;
+}
+
+// the frame as tightly packed BGRA (cairo's ARGB32 on a little-endian machine), for ffmpeg
+void FrameBytes(const AnimationPlan& p, std::size_t k, const Provenance& pr, std::vector<unsigned char>& out) {
+  Surface s = DrawSurface(p, k, pr);
+  const int stride = cairo_image_surface_get_stride(s.get());
+  const unsigned char* data = cairo_image_surface_get_data(s.get());
+  const std::size_t row = static_cast<std::size_t>(p.width) * 4;
+  out.resize(row * static_cast<std::size_t>(p.height));
+  for (int y = 0; y < p.height; ++y)
+    std::copy_n(data + static_cast<std::ptrdiff_t>(y) * stride, row, out.data() + static_cast<std::size_t>(y) * row);
+}
+
+Image ToImage(cairo_surface_t* s) {
+  Image im;
+  im.width = cairo_image_surface_get_width(s);
+  im.height = cairo_image_surface_get_height(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  const cairo_format_t fmt_ = cairo_image_surface_get_format(s);
+  const unsigned char* data = cairo_image_surface_get_data(s);
+  im.rgb.resize(static_cast<std::size_t>(im.width) * static_cast<std::size_t>(im.height) * 3);
+  for (int y = 0; y < im.height; ++y) {
+    for (int x = 0; x < im.width; ++x) {
+      std::uint32_t v = 0;
+      if (fmt_ == CAIRO_FORMAT_ARGB32 || fmt_ == CAIRO_FORMAT_RGB24) {
+        const unsigned char* px = data + static_cast<std::ptrdiff_t>(y) * stride + 4 * x;
+        // native-endian 32-bit words: 0xAARRGGBB
+        v = static_cast<std::uint32_t>(px[0]) | (static_cast<std::uint32_t>(px[1]) << 8) |
+            (static_cast<std::uint32_t>(px[2]) << 16) | (static_cast<std::uint32_t>(px[3]) << 24);
+        if (fmt_ == CAIRO_FORMAT_RGB24) v |= 0xFF000000U;
+      }
+      const std::uint32_t alpha = v >> 24;
+      auto chan = [&](int shift) {
+        const std::uint32_t c = (v >> shift) & 0xFFU;
+        // un-premultiply over white
+        return static_cast<std::uint8_t>(std::min<std::uint32_t>(255, c + (255 - alpha)));
+      };
+      std::uint8_t* o = im.rgb.data() + (static_cast<std::size_t>(y) * static_cast<std::size_t>(im.width) +
+                                         static_cast<std::size_t>(x)) * 3;
+      o[0] = chan(16);
+      o[1] = chan(8);
+      o[2] = chan(0);
+    }
+  }
+  return im;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// a GIF comment extension with `text`, inserted after the header and the global colour table
+void AddGifComment(std::string& gif, const std::string& text) {
+  if (gif.size() < 13 || gif.compare(0, 3, "GIF") != 0) throw ToolError("ffmpeg wrote no GIF file");
+  const auto packed = static_cast<unsigned char>(gif[10]);
+  std::size_t at = 13;
+  if (packed & 0x80U) at += 3U * (1U << ((packed & 0x07U) + 1U));
+  std::string ext = "\x21\xFE";
+  for (std::size_t i = 0; i < text.size(); i += 255) {
+    const std::string part = text.substr(i, 255);
+    ext += static_cast<char>(part.size());
+    ext += part;
+  }
+  ext += '\0';
+  gif.insert(at, ext);
+}
+
+std::string AsciiOnly(const std::string& s) {
+  std::string o;
+  for (char c : s) o += (static_cast<unsigned char>(c) < 128) ? c : '?';
+  return o;
+}
+
+void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem::path& out, bool gif) {
+  const std::filesystem::path ffmpeg = FindTool("ffmpeg", "ffmpeg");
+  const std::string size = fmt::format("{}x{}", p.width, p.height);
+  const std::string rate = FormatNumber(p.fps);
+  const std::vector<std::string> input = {"-f", "rawvideo", "-pixel_format", "bgra", "-video_size", size,
+                                          "-framerate", rate, "-i", "pipe:0"};
+  std::filesystem::path partial = out;
+  partial += ".partial";
+  std::vector<unsigned char> buf;
+  auto feed_all = [&](const std::vector<std::size_t>& which) {
+    return [&, which](int fd) {
+      for (std::size_t k : which) {
+        FrameBytes(p, k, pr, buf);
+        if (!WriteAll(fd, buf.data(), buf.size())) return false;
+      }
+      return true;
+    };
+  };
+  std::vector<std::size_t> all(p.frames.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  auto fail = [&](const ToolRun& r, const std::string& what) {
+    std::error_code ec;
+    std::filesystem::remove(partial, ec);
+    throw ToolError(fmt::format("ffmpeg failed ({}, exit code {}) writing {}: {}", what, r.exit_code,
+                                out.string(), r.err));
+  };
+  const std::filesystem::path dir = out.has_parent_path() ? out.parent_path() : std::filesystem::path(".");
+  if (gif) {
+    // pass 1: a palette from frames spread over the run (they share their colours)
+    std::vector<std::size_t> sample;
+    const std::size_t n = p.frames.size(), m = std::min<std::size_t>(n, 24);
+    for (std::size_t i = 0; i < m; ++i) sample.push_back(m == 1 ? 0 : i * (n - 1) / (m - 1));
+    std::filesystem::path palette = out;
+    palette += ".palette.png";
+    std::vector<std::string> a1 = {ffmpeg.string(), "-hide_banner", "-loglevel", "error", "-y"};
+    a1.insert(a1.end(), input.begin(), input.end());
+    a1.insert(a1.end(), {"-vf", "palettegen=stats_mode=full", "-frames:v", "1", "-update", "1",
+                         "-f", "image2", palette.string()});
+    const ToolRun r1 = RunTool(a1, dir, feed_all(sample));
+    if (r1.exit_code != 0) fail(r1, "palette");
+    // pass 2: every frame through the palette
+    std::vector<std::string> a2 = {ffmpeg.string(), "-hide_banner", "-loglevel", "error", "-y"};
+    a2.insert(a2.end(), input.begin(), input.end());
+    a2.insert(a2.end(), {"-i", palette.string(), "-lavfi", "[0:v][1:v]paletteuse=dither=none",
+                         "-loop", "0", "-f", "gif", partial.string()});
+    const ToolRun r2 = RunTool(a2, dir, feed_all(all));
+    std::error_code ec;
+    std::filesystem::remove(palette, ec);
+    if (r2.exit_code != 0) fail(r2, "gif");
+    std::string bytes = ReadTextFile(partial);
+    AddGifComment(bytes, AsciiOnly(pr.Full()));
+    WriteFileAtomic(out, bytes);
+    std::filesystem::remove(partial, ec);
+  } else {
+    std::vector<std::string> a = {ffmpeg.string(), "-hide_banner", "-loglevel", "error", "-y"};
+    a.insert(a.end(), input.begin(), input.end());
+    a.insert(a.end(), {"-c:v", "libx264", "-preset", "veryfast", "-crf", "18", "-pix_fmt", "yuv420p",
+                       "-movflags", "+faststart", "-metadata", "comment=" + pr.Full(), "-metadata",
+                       "encoder=tcpfinger " + pr.version, "-f", "mp4", partial.string()});
+    const ToolRun r = RunTool(a, dir, feed_all(all));
+    if (r.exit_code != 0) fail(r, "mp4");
+    std::error_code ec;
+    std::filesystem::rename(partial, out, ec);
+    if (ec) throw InputError(fmt::format("{}: cannot write: {}", out.string(), ec.message()));
+  }
+}
+
+}  // namespace
+
+std::uint32_t Image::At(int x, int y) const {
+  const std::uint8_t* p = rgb.data() + (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                                        static_cast<std::size_t>(x)) * 3;
+  return (static_cast<std::uint32_t>(p[0]) << 16) | (static_cast<std::uint32_t>(p[1]) << 8) | p[2];
+}
+
+AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
+  if (!(o.fps > 0.0 && o.fps <= 240.0))
+    throw InputError(fmt::format("--fps {}: expected a frame rate in (0, 240]", o.fps));
+  if (!(o.speed > 0.0 && std::isfinite(o.speed)))
+    throw InputError(fmt::format("--speed {}: expected a positive playback speed", o.speed));
+  if (o.width < 160 || o.height < 120 || o.width > 8192 || o.height > 8192)
+    throw InputError(fmt::format("animation size {}x{}: expected 160x120 to 8192x8192 pixels", o.width,
+                                 o.height));
+  const char* need[] = {"t", "F", "pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"};
+  for (const char* c : need)
+    if (!res.Has(c))
+      throw InputError(fmt::format("{}: no column {}: not a tcpfinger result (animate needs t, F and the "
+                                   "joint positions)",
+                                   res.source(), c));
+  if (res.rows() == 0) throw InputError(fmt::format("{}: no rows", res.source()));
+  const std::vector<double> t = res.Numbers("t"), F = res.Numbers("F");
+  std::array<std::vector<double>, 6> xy;
+  for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[2 + i]);
+  for (std::size_t i = 1; i < t.size(); ++i)
+    if (!(t[i] > t[i - 1]))
+      throw InputError(fmt::format("{}:{}: column t is not strictly increasing", res.source(), res.LineOf(i)));
+
+  AnimationPlan p;
+  p.width = o.width;
+  p.height = o.height;
+  p.fps = o.fps;
+  p.speed = o.speed;
+  // frame times
+  const double t0 = t.front(), t1 = t.back(), duration = t1 - t0;
+  const double intervals = std::ceil(duration * o.fps / o.speed - 1e-9);
+  if (intervals + 1 > static_cast<double>(kMaxFrames))
+    throw InputError(fmt::format("animation of {} s at {} fps and speed {} would have {} frames (at most {}): "
+                                 "lower --fps or raise --speed",
+                                 duration, o.fps, o.speed, intervals + 1, kMaxFrames));
+  const std::size_t n = static_cast<std::size_t>(std::max(0.0, intervals));
+  p.frames.resize(n + 1);
+  std::size_t row = 0;
+  for (std::size_t k = 0; k <= n; ++k) {
+    AnimationFrame& f = p.frames[k];
+    f.t = k == n ? t1 : t0 + static_cast<double>(k) * o.speed / o.fps;
+    while (row + 1 < t.size() && t[row + 1] <= f.t) ++row;
+    const std::size_t r1 = std::min(row + 1, t.size() - 1);
+    const double w = r1 == row ? 0.0 : (f.t - t[row]) / (t[r1] - t[row]);
+    auto lerp = [&](const std::vector<double>& v) { return v[row] + w * (v[r1] - v[row]); };
+    f.joints[0] = {0.0, 0.0};
+    for (int j = 0; j < 3; ++j)
+      f.joints[static_cast<std::size_t>(j + 1)] = {lerp(xy[static_cast<std::size_t>(2 * j)]),
+                                                   lerp(xy[static_cast<std::size_t>(2 * j + 1)])};
+    f.force = lerp(F);
+  }
+  // the pixel map: every row's joints (and the palm) fit in the drawing area with equal scales
+  Point a, b;
+  PalmCorners(p, a, b);
+  double x_lo = a.x, x_hi = b.x, y_lo = a.y, y_hi = b.y;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    for (int j = 0; j < 3; ++j) {
+      x_lo = std::min(x_lo, xy[static_cast<std::size_t>(2 * j)][i]);
+      x_hi = std::max(x_hi, xy[static_cast<std::size_t>(2 * j)][i]);
+      y_lo = std::min(y_lo, xy[static_cast<std::size_t>(2 * j + 1)][i]);
+      y_hi = std::max(y_hi, xy[static_cast<std::size_t>(2 * j + 1)][i]);
+    }
+  p.link_width = std::max(3.0, std::round(std::min(o.width, o.height) / 60.0));
+  p.joint_radius = 0.9 * p.link_width + 1.0;
+  const double pad = kMargin + p.joint_radius;
+  const double area_w = o.width - 2 * pad, area_h = o.height - kTopBand - kBottomBand - 2 * pad;
+  if (!(area_w > 10 && area_h > 10)) throw InputError("animation size too small to draw the finger");
+  p.scale = std::min(area_w / (x_hi - x_lo), area_h / (y_hi - y_lo));
+  const double cx = 0.5 * (x_lo + x_hi), cy = 0.5 * (y_lo + y_hi);
+  p.origin = {o.width / 2.0 - p.scale * cx, kTopBand + pad + area_h / 2.0 + p.scale * cy};
+  for (auto& f : p.frames)
+    for (int j = 0; j < 4; ++j) f.pixels[static_cast<std::size_t>(j)] = p.ToPixel(f.joints[static_cast<std::size_t>(j)]);
+  const std::size_t stride = (t.size() + 4999) / 5000;
+  for (std::size_t i = 0; i < t.size(); i += stride) {
+    p.tip_path.push_back(p.ToPixel({xy[4][i], xy[5][i]}));
+    p.tip_times.push_back(t[i]);
+  }
+  double fmax = 0.0;
+  for (double v : F) fmax = std::max(fmax, v);
+  p.force_max = fmax > 0.0 ? fmax : 1.0;
+  return p;
+}
+
+Image RenderFrame(const AnimationPlan& plan, std::size_t k, const Provenance& provenance) {
+  if (k >= plan.frames.size()) throw InputError(fmt::format("frame {} of {}", k, plan.frames.size()));
+  Surface s = DrawSurface(plan, k, provenance);
+  return ToImage(s.get());
+}
+
+Image ReadPng(const std::filesystem::path& png) {
+  Surface s(cairo_image_surface_create_from_png(png.c_str()));
+  if (cairo_surface_status(s.get()) != CAIRO_STATUS_SUCCESS)
+    throw InputError(fmt::format("{}: cannot read PNG: {}", png.string(),
+                                 cairo_status_to_string(cairo_surface_status(s.get()))));
+  cairo_surface_flush(s.get());
+  return ToImage(s.get());
+}
+
+std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
+  const std::size_t n = p.frames.size();
+  const double total = static_cast<double>(n) / p.fps;  // s, each frame shown 1/fps
+  std::string s;
+  s += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  s += fmt::format("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" "
+                   "viewBox=\"0 0 {0} {1}\" font-family=\"DejaVu Sans, sans-serif\">\n",
+                   p.width, p.height);
+  s += fmt::format("<title>tcpfinger animation: {}</title>\n", XmlEscape(pr.result));
+  s += fmt::format("<metadata id=\"tcpfinger-provenance\">{}</metadata>\n", XmlEscape(pr.Full()));
+  s += fmt::format("<desc>{} frames at {} fps, {} s of simulated time per s</desc>\n", n, FormatNumber(p.fps),
+                   FormatNumber(p.speed));
+  s += "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n";
+  Point a, b;
+  PalmCorners(p, a, b);
+  const Point pa = p.ToPixel(a), pb = p.ToPixel(b);
+  s += fmt::format("<rect x=\"{:.2f}\" y=\"{:.2f}\" width=\"{:.2f}\" height=\"{:.2f}\" fill=\"#cccccc\"/>\n",
+                   std::min(pa.x, pb.x), std::min(pa.y, pb.y), std::abs(pb.x - pa.x), std::abs(pb.y - pa.y));
+  // the whole fingertip path, faint
+  s += "<polyline fill=\"none\" stroke=\"#a6cee3\" stroke-width=\"2\" points=\"";
+  for (std::size_t k = 0; k < p.tip_path.size(); ++k)
+    s += fmt::format("{}{:.2f},{:.2f}", k ? " " : "", p.tip_path[k].x, p.tip_path[k].y);
+  s += "\"/>\n";
+  const Bar bar = ForceBar(p);
+  s += fmt::format("<text x=\"14\" y=\"{:.1f}\" font-size=\"14\">force</text>\n", bar.y0 + 13);
+  s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" "
+                   "stroke=\"#4d4d4d\"/>\n",
+                   bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
+  s += fmt::format("<text x=\"14\" y=\"{}\" font-size=\"11\" fill=\"#666666\">{}</text>\n", p.height - 10,
+                   XmlEscape(ShortProvenance(pr)));
+  for (std::size_t k = 0; k < n; ++k) {
+    const AnimationFrame& f = p.frames[k];
+    s += fmt::format("<g class=\"frame\" id=\"frame{}\" data-t=\"{}\" display=\"{}\">", k, FormatNumber(f.t),
+                     k == 0 ? "inline" : "none");
+    // switch this frame on during [k, k+1) / n of the loop
+    const double on = static_cast<double>(k) / static_cast<double>(n);
+    const double off = static_cast<double>(k + 1) / static_cast<double>(n);
+    std::string values, times;
+    if (k == 0 && n == 1) {
+      values = "inline";
+      times = "0";
+    } else if (k == 0) {
+      values = "inline;none";
+      times = fmt::format("0;{:.6f}", off);
+    } else if (k + 1 == n) {
+      values = "none;inline";
+      times = fmt::format("0;{:.6f}", on);
+    } else {
+      values = "none;inline;none";
+      times = fmt::format("0;{:.6f};{:.6f}", on, off);
+    }
+    s += fmt::format("<animate attributeName=\"display\" values=\"{}\" keyTimes=\"{}\" dur=\"{}s\" "
+                     "calcMode=\"discrete\" repeatCount=\"indefinite\"/>",
+                     values, times, FormatNumber(total));
+    s += fmt::format("<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" stroke-linecap=\"round\" "
+                     "stroke-linejoin=\"round\" points=\"",
+                     Hex(kLinkColour), FormatNumber(p.link_width));
+    for (int j = 0; j < 4; ++j) s += fmt::format("{}{:.3f},{:.3f}", j ? " " : "", f.pixels[j].x, f.pixels[j].y);
+    s += "\"/>";
+    for (int j = 0; j < 4; ++j)
+      s += fmt::format("<circle cx=\"{:.3f}\" cy=\"{:.3f}\" r=\"{}\" fill=\"{}\"/>", f.pixels[j].x, f.pixels[j].y,
+                       FormatNumber(p.joint_radius), Hex(kJointColours[j]));
+    s += fmt::format("<text x=\"14\" y=\"27\" font-size=\"18\" font-weight=\"bold\">{}</text>",
+                     XmlEscape(TimeText(p, f)));
+    const double frac = std::clamp(f.force / p.force_max, 0.0, 1.0);
+    s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.2f}\" height=\"{:.1f}\" fill=\"{}\"/>", bar.x0,
+                     bar.y0, bar.w * frac, bar.h, Hex(kForceColour));
+    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"14\">{:.3f} N</text>", bar.x0 + bar.w + 8,
+                     bar.y0 + 13, f.force);
+    s += "</g>\n";
+  }
+  s += "</svg>\n";
+  return s;
+}
+
+AnimationPlan WriteAnimation(const CsvTable& result, const Provenance& provenance,
+                             const std::filesystem::path& out, const AnimateOptions& options) {
+  const std::string ext = Lower(out.extension().string());
+  if (ext != ".gif" && ext != ".mp4" && ext != ".svg")
+    throw InputError(fmt::format("{}: unknown animation format '{}': expected .gif, .mp4 or .svg", out.string(),
+                                 ext));
+  if (ext == ".mp4" && (options.width % 2 != 0 || options.height % 2 != 0))
+    throw InputError(fmt::format("{}: MP4 (H.264, yuv420p) needs an even width and height, not {}x{}",
+                                 out.string(), options.width, options.height));
+  AnimationPlan plan = PlanAnimation(result, options);
+  if (ext == ".svg") {
+    WriteFileAtomic(out, AnimationSvg(plan, provenance));
+  } else {
+    Encode(plan, provenance, out, ext == ".gif");
+  }
+  return plan;
+}
+
+}  // namespace tcpfinger
