@@ -1,6 +1,7 @@
 add_library(tcpfinger_core
   io/csv.cpp
   params/config.cpp
+  params/toml_reader.cpp
   model/finger_model.cpp
   model/kinematics.cpp
   model/dynamics.cpp

@@ -259,6 +259,10 @@ TEST(AnalysisCli, ShardedSensitivityMergedEqualsWholeRun) {
   EXPECT_EQ(ReadFile(dir / "merged.csv"), ReadFile(dir / "whole.csv"));
   const CsvTable t = CsvTable::Read(dir / "whole.csv");
   EXPECT_EQ(t.rows(), 6u);  // 2 outputs x 3 parameters
+  // the run table of another config (a value that is not perturbed changed) is refused
+  r = RunCli("sensitivity '" + cfg + "' --set finger.masses[2]=0.0025 --from-runs " + p("runs.csv"), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("different config"), std::string::npos) << r.err;
 }
 
 }  // namespace

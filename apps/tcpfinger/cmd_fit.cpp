@@ -35,7 +35,7 @@ void AddFit(CLI::App& app, Action& action) {
                                         "covariance, correlations, costs, warnings");
   cmd->add_option("--residuals", a->residuals, "Write measured vs simulated signals as CSV "
                                               "(experiment,signal,unit,t,measured,simulated,residual)");
-  cmd->add_option("--starts", a->starts, "Number of starts (overrides fit.starts)")->check(CLI::PositiveNumber);
+  cmd->add_option("--starts", a->starts, "Number of starts, 1 to 10000 (overrides fit.starts)")->check(CLI::Range(1, 10000));
   cmd->add_option("--threads", a->threads, "Threads for the simulations, 0 = all (overrides fit.threads)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");

@@ -5,11 +5,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "json_text.hpp"
 #include "tcpfinger/errors.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
+
+using detail::Json;
+using detail::JsonString;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -45,17 +49,6 @@ std::vector<double> Times(const CsvTable& t, const std::string& column) {
       throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", t.source(),
                                    t.LineOf(i), column, FormatNumber(v[i]), FormatNumber(v[i - 1])));
   return v;
-}
-
-std::string Json(double v) { return std::isfinite(v) ? FormatNumber(v) : "null"; }
-
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
 }
 
 }  // namespace

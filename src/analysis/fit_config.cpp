@@ -4,14 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <numbers>
 #include <set>
-#include <sstream>
 #include <toml++/toml.h>
 
 #include "../params/toml_reader.hpp"
+#include "plan_reader.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -32,104 +31,12 @@ std::string SignalList() {
   return out;
 }
 
-std::string Where(const std::string& file, const toml::node& n) {
-  return fmt::format("{}:{}:{}", file, n.source().begin.line, n.source().begin.column);
-}
+using detail::DescribeNode;
+using detail::TableReader;
+using tcpfinger::detail::Where;
 
-std::string Describe(const toml::node& n) {
-  if (auto v = n.as_string()) return fmt::format("\"{}\"", v->get());
-  if (auto v = n.as_integer()) return std::to_string(v->get());
-  if (auto v = n.as_floating_point()) return FormatNumber(v->get());
-  if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
-  if (n.is_array()) return "an array";
-  if (n.is_table()) return "a table";
-  return "a date/time";
-}
-
-// One TOML table of the [fit] section; keys not read are errors.
-class Reader {
- public:
-  Reader(const toml::table& t, std::string prefix, std::string file)
-      : t_(t), prefix_(std::move(prefix)), file_(std::move(file)) {}
-
-  std::string Path(const std::string& key) const { return prefix_ + "." + key; }
-  std::string At(const toml::node& n) const { return Where(file_, n); }
-  std::string At() const { return Where(file_, t_); }
-  [[noreturn]] void Fail(const toml::node& n, const std::string& key, const std::string& what) const {
-    throw InputError(fmt::format("{}: {}: {}", At(n), key, what));
-  }
-  [[noreturn]] void Missing(const std::string& key, const std::string& what) const {
-    throw InputError(fmt::format("{}: {}: missing required key: expected {}", At(), Path(key), what));
-  }
-
-  const toml::node* Get(const std::string& key) {
-    used_.insert(key);
-    return t_.get(key);
-  }
-  double Number(const std::string& key, double def, const char* unit, bool* present = nullptr) {
-    const toml::node* n = Get(key);
-    if (present) *present = n != nullptr;
-    if (!n) return def;
-    if (!n->is_number()) Fail(*n, Path(key), fmt::format("expected a number in {}, got {}", unit, Describe(*n)));
-    const double v = n->value<double>().value();
-    if (!std::isfinite(v)) Fail(*n, Path(key), fmt::format("expected a finite number in {}, got {}", unit, Describe(*n)));
-    return v;
-  }
-  double RequiredNumber(const std::string& key, const char* unit) {
-    if (!t_.contains(key)) Missing(key, fmt::format("a number in {}", unit));
-    return Number(key, 0.0, unit);
-  }
-  long Integer(const std::string& key, long def, long min) {
-    const toml::node* n = Get(key);
-    if (!n) return def;
-    if (!n->is_integer() || n->as_integer()->get() < min)
-      Fail(*n, Path(key), fmt::format("expected an integer >= {}, got {}", min, Describe(*n)));
-    return static_cast<long>(n->as_integer()->get());
-  }
-  std::string String(const std::string& key, const std::string& def) {
-    const toml::node* n = Get(key);
-    if (!n) return def;
-    if (!n->is_string()) Fail(*n, Path(key), "expected a string, got " + Describe(*n));
-    return n->as_string()->get();
-  }
-  std::string RequiredString(const std::string& key, const std::string& what) {
-    if (!t_.contains(key)) Missing(key, what);
-    return String(key, "");
-  }
-  std::string Choice(const std::string& key, const std::string& def, const std::vector<std::string>& options) {
-    const std::string v = String(key, def);
-    for (const auto& o : options)
-      if (o == v) return v;
-    std::string list;
-    for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
-    Fail(*t_.get(key), Path(key), fmt::format("expected {}, got \"{}\"", list, v));
-  }
-  const toml::table* Table(const std::string& key) {
-    const toml::node* n = Get(key);
-    if (!n) return nullptr;
-    if (!n->is_table()) Fail(*n, Path(key), "expected a table, got " + Describe(*n));
-    return n->as_table();
-  }
-  const toml::array* Array(const std::string& key, const std::string& what) {
-    const toml::node* n = Get(key);
-    if (!n) return nullptr;
-    if (!n->is_array()) Fail(*n, Path(key), fmt::format("expected {}, got {}", what, Describe(*n)));
-    return n->as_array();
-  }
-  void Finish() const {
-    for (auto&& [k, v] : t_) {
-      const std::string key(k.str());
-      if (!used_.count(key)) Fail(v, Path(key), "unknown key (docs/fit.md lists the keys)");
-    }
-  }
-  const toml::table& table() const { return t_; }
-
- private:
-  const toml::table& t_;
-  std::string prefix_;
-  std::string file_;
-  std::set<std::string> used_;
-};
+// every key of the [fit] tables not read is an error
+void Finish(const TableReader& r) { r.Finish({}, "", "unknown key (docs/fit.md lists the keys)"); }
 
 // "file:line:col: key: " + message of an InputError thrown below a key, unless it already
 // starts with the config file's name (then it carries its own position)
@@ -141,7 +48,7 @@ class Reader {
 }
 
 // signal name -> weight, from a `weights = { q1 = 1.0, ... }` table
-void ReadWeights(Reader& parent, const std::string& key, std::map<std::string, double>& weights) {
+void ReadWeights(TableReader& parent, const std::string& key, std::map<std::string, double>& weights) {
   const toml::table* t = parent.Table(key);
   if (!t) return;
   for (auto&& [k, v] : *t) {
@@ -150,7 +57,7 @@ void ReadWeights(Reader& parent, const std::string& key, std::map<std::string, d
     if (std::find(kSignals.begin(), kSignals.end(), name) == kSignals.end())
       parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList()));
     if (!v.is_number() || !(v.value<double>().value() > 0) || !std::isfinite(v.value<double>().value()))
-      parent.Fail(v, path, fmt::format("expected a positive weight in 1/(signal unit, SI), got {}", Describe(v)));
+      parent.Fail(v, path, fmt::format("expected a positive weight in 1/(signal unit, SI), got {}", DescribeNode(v)));
     weights[name] = v.value<double>().value();
   }
 }
@@ -160,8 +67,8 @@ FitParameter ReadParameter(const toml::node& node, std::size_t i, const std::str
   const std::string prefix = fmt::format("fit.parameters[{}]", i);
   if (!node.is_table())
     throw InputError(fmt::format("{}: {}: expected a table {{ name = \"finger.stiffness[0]\", start = ..., min = ..., max = ... }}, got {}",
-                                 Where(file, node), prefix, Describe(node)));
-  Reader r(*node.as_table(), prefix, file);
+                                 Where(file, node), prefix, DescribeNode(node)));
+  TableReader r(*node.as_table(), prefix, file);
   FitParameter p;
   p.origin = r.At();
   p.name = r.RequiredString("name", "a config path, e.g. \"finger.stiffness[0]\"");
@@ -188,15 +95,8 @@ FitParameter ReadParameter(const toml::node& node, std::size_t i, const std::str
     r.Fail(at_max, r.Path("max"), fmt::format("bound below the start: max = {} < {} = {}", FormatNumber(p.max), start_what, FormatNumber(p.start)));
   if (p.scale == FitScale::kLog && !(p.min > 0))
     r.Fail(at_min, r.Path("min"), fmt::format("scale = \"log\" needs min > 0, got {}; use scale = \"linear\"", FormatNumber(p.min)));
-  r.Finish();
+  Finish(r);
   return p;
-}
-
-// paths "a[i]" and "a" (all of a) overlap
-bool Overlap(const std::string& a, const std::string& b) {
-  if (a == b) return true;
-  const std::string ba = a.substr(0, a.find('[')), bb = b.substr(0, b.find('['));
-  return ba == bb && (a == ba || b == bb);
 }
 
 FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::string& file,
@@ -205,8 +105,8 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
                              const std::map<std::string, double>& default_weights) {
   const std::string prefix = fmt::format("fit.experiment[{}]", i);
   if (!node.is_table())
-    throw InputError(fmt::format("{}: {}: expected a table ([[fit.experiment]]), got {}", Where(file, node), prefix, Describe(node)));
-  Reader r(*node.as_table(), prefix, file);
+    throw InputError(fmt::format("{}: {}: expected a table ([[fit.experiment]]), got {}", Where(file, node), prefix, DescribeNode(node)));
+  TableReader r(*node.as_table(), prefix, file);
   FitExperiment e;
   e.origin = r.At();
   const std::string rel = r.RequiredString("file", "the measured CSV (relative to the config)");
@@ -228,7 +128,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
   for (std::size_t k = 0; k < sig->size(); ++k) {
     const toml::node& n = (*sig)[k];
     const std::string path = fmt::format("{}[{}]", r.Path("signals"), k);
-    if (!n.is_string()) r.Fail(n, path, "expected a signal name, got " + Describe(n));
+    if (!n.is_string()) r.Fail(n, path, "expected a signal name, got " + DescribeNode(n));
     const std::string s = n.as_string()->get();
     if (std::find(kSignals.begin(), kSignals.end(), s) == kSignals.end())
       r.Fail(n, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList()));
@@ -245,7 +145,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       const std::string path = r.Path("columns") + "." + s;
       if (std::find(names.begin(), names.end(), s) == names.end())
         r.Fail(v, path, fmt::format("\"{}\" is not one of this experiment's signals", s));
-      if (!v.is_string()) r.Fail(v, path, "expected a CSV column name, got " + Describe(v));
+      if (!v.is_string()) r.Fail(v, path, "expected a CSV column name, got " + DescribeNode(v));
       columns[s] = v.as_string()->get();
       column_nodes[s] = &v;
     }
@@ -272,9 +172,9 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       const std::string key(k.str());
       const std::string path = r.Path("set") + ".\"" + key + "\"";
       if (!v.is_number() || !std::isfinite(v.value<double>().value()))
-        r.Fail(v, path, "expected a number, got " + Describe(v));
+        r.Fail(v, path, "expected a number, got " + DescribeNode(v));
       for (const auto& p : params)
-        if (Overlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
+        if (detail::PathsOverlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
       try {
         SetConfigValue(e.config, key, v.value<double>().value());
       } catch (const InputError& err) {
@@ -282,7 +182,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       }
     }
   }
-  r.Finish();
+  Finish(r);
   if (auto v = FindViolation(e.config))
     throw InputError(fmt::format("{}: {}: this experiment's model is invalid: {}: {}", e.origin, prefix, v->key, v->message));
 
@@ -355,17 +255,17 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   p.source = source;
   p.base = ParseConfig(text, source);  // the model, and TOML syntax errors
   const std::string file = source.string();
-  const toml::table root = toml::parse(text, file);
+  const toml::table root = detail::ParseToml(text, file);
   const toml::node* fit_node = root.get("fit");
   if (!fit_node || !fit_node->is_table())
     throw InputError(fmt::format("{}: fit: missing [fit] table: `tcpfinger fit` needs fit.parameters and "
                                  "[[fit.experiment]] tables (docs/fit.md)", file));
-  Reader fit(*fit_node->as_table(), "fit", file);
+  TableReader fit(*fit_node->as_table(), "fit", file);
   FitOptions& o = p.options;
-  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1));
-  o.seed = static_cast<unsigned long>(fit.Integer("seed", static_cast<long>(o.seed), 0));
-  o.max_iterations = static_cast<int>(fit.Integer("max_iterations", o.max_iterations, 1));
-  o.threads = static_cast<int>(fit.Integer("threads", o.threads, 0));
+  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1, 10000, "a number of starts"));
+  o.seed = static_cast<unsigned long>(fit.IntegerAtLeast("seed", static_cast<long>(o.seed), 0));
+  o.max_iterations = static_cast<int>(fit.Integer("max_iterations", o.max_iterations, 1, 1000000, "a number of iterations"));
+  o.threads = static_cast<int>(fit.Integer("threads", o.threads, 0, 4096, "a number of threads"));
   auto positive = [&](const std::string& key, double& v, const char* unit, double upper) {
     bool present = false;
     v = fit.Number(key, v, unit, &present);
@@ -396,7 +296,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   for (std::size_t i = 0; i < params->size(); ++i) {
     FitParameter par = ReadParameter((*params)[i], i, file, p.base);
     for (const auto& q : p.parameters)
-      if (Overlap(q.name, par.name))
+      if (detail::PathsOverlap(q.name, par.name))
         throw InputError(fmt::format("{}: fit.parameters[{}].name: '{}' overlaps '{}', listed before",
                                      par.origin, i, par.name, q.name));
     p.parameters.push_back(par);
@@ -410,7 +310,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   ReadWeights(fit, "weights", weights);
 
   // experiments
-  const toml::node* ex = fit.Get("experiment");
+  const toml::node* ex = fit.Node("experiment");
   if (!ex) throw InputError(fmt::format("{}: fit.experiment: missing: add at least one [[fit.experiment]] table with file and signals", fit.At()));
   if (!ex->is_array() || ex->as_array()->empty())
     fit.Fail(*ex, "fit.experiment", "expected [[fit.experiment]] tables (an array of tables)");
@@ -421,16 +321,12 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
     used_names.insert(e.name);
     p.experiments.push_back(std::move(e));
   }
-  fit.Finish();
+  Finish(fit);
   return p;
 }
 
 FitProblem LoadFitProblem(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseFitProblem(ss.str(), path);
+  return ParseFitProblem(detail::ReadText(path), path);
 }
 
 }  // namespace tcpfinger::analysis

@@ -96,9 +96,15 @@ bool ParseMeta(const std::string& line, Meta& m) {
     if (eq == std::string::npos) continue;
     const std::string k = w.substr(0, eq), v = w.substr(eq + 1);
     long n = 0;
-    if (k == "total_runs" && ParseLong(v, n)) m.total = n;
-    if (k == "parameters" && ParseLong(v, n)) m.parameters = n;
-    if (k == "outputs" && ParseLong(v, n)) m.outputs = n;
+    if (k == "total_runs" && ParseLong(v, n)) {
+      m.total = n;
+    } else if (k == "parameters" && ParseLong(v, n)) {
+      m.parameters = n;
+    } else if (k == "outputs" && ParseLong(v, n)) {
+      m.outputs = n;
+    } else {  // the plan's own words (RunTable::metadata), in order
+      m.rest += (m.rest.empty() ? "" : " ") + w;
+    }
   }
   return m.total >= 0 && m.parameters >= 0 && m.outputs >= 0;
 }
@@ -412,6 +418,7 @@ RunTable ReadRunTable(const std::filesystem::path& path) {
                                  src, i + 1));
   t.kind = meta.kind;
   t.total_runs = meta.total;
+  t.metadata = meta.rest;
   ++i;
   for (; i < lines.size() && (lines[i].empty() || lines[i][0] == '#'); ++i) {
     if (lines[i].rfind("# shard ", 0) == 0) {

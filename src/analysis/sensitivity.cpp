@@ -8,11 +8,15 @@
 #include <limits>
 #include <numeric>
 
-#include "toml_reader.hpp"
+#include "json_text.hpp"
+#include "plan_reader.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
+
+using detail::Json;
+using detail::JsonString;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -30,31 +34,13 @@ std::vector<std::string> Elements(const std::string& path) {
   return out;
 }
 
-std::string Json(double v) { return std::isfinite(v) ? FormatNumber(v) : "null"; }
-
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
-}
-
 }  // namespace
 
 SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
                                      const Config& base) {
   const std::string file = source.string();
   const toml::table root = detail::ParseToml(text, file);
-  const toml::node* node = root.get("sensitivity");
-  if (!node)
-    throw InputError(fmt::format("{}: missing [sensitivity] table: expected parameters and outputs "
-                                 "(docs/analysis.md)", file));
-  if (!node->is_table())
-    throw InputError(fmt::format("{}:{}:{}: sensitivity: expected a table, got {}", file, node->source().begin.line,
-                                 node->source().begin.column, detail::DescribeNode(*node)));
-  detail::Reader r(*node->as_table(), "sensitivity", file);
+  detail::TableReader r(detail::PlanTable(root, "sensitivity", file, "parameters and outputs"), "sensitivity", file);
   SensitivitySpec spec;
   if (!r.Has("parameters"))
     r.Missing("parameters", "an array of config paths such as [\"finger.stiffness[0]\", \"tendon.offset\"]");
@@ -76,12 +62,7 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
   spec.percent = r.Number("percent", 5.0, "%");
   if (!(spec.percent > 0 && spec.percent < 100))
     r.FailKey("percent", fmt::format("expected a perturbation in (0, 100) %, got {}", FormatNumber(spec.percent)));
-  std::shared_ptr<const Experiment> experiment;
-  const detail::ExperimentKeys ek = detail::ReadExperimentKeys(r, source, &experiment);
-  spec.experiment = ek.path;
-  spec.experiment_time_column = ek.time_column;
-  spec.experiment_angle_unit = ek.unit;
-  spec.outputs = detail::ReadOutputs(r, base, experiment);
+  detail::ReadExperimentAndOutputs(r, source, base, spec);
   r.Finish();
   return spec;
 }
@@ -126,13 +107,7 @@ std::string PlanMetadata(const Config& base, const SensitivitySpec& spec) {
 
 RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
                             const ParallelOptions& options, const std::string& context) {
-  std::shared_ptr<const Experiment> experiment;
-  if (!spec.experiment.empty())
-    experiment = std::make_shared<const Experiment>(
-        LoadExperiment(spec.experiment, spec.experiment_time_column, spec.experiment_angle_unit));
-  std::vector<OutputSpec> outputs;
-  for (const auto& o : spec.outputs) outputs.push_back(ParseOutput(o));
-  const OutputEvaluator evaluator(base, outputs, experiment);
+  const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
   return RunPlan(
       "sensitivity", PlanMetadata(base, spec), SensitivityRunCount(spec), spec.parameters,
       [&](long i) { return SensitivityConfig(base, spec, i); },
@@ -148,6 +123,10 @@ std::vector<SensitivityEntry> Sensitivities(const Config& base, const Sensitivit
     throw InputError(fmt::format("sensitivity: the run table is not this plan (expected a sensitivity table of {} "
                                  "runs with parameters {} and outputs {})",
                                  total, fmt::join(spec.parameters, ", "), fmt::join(spec.outputs, ", ")));
+  // the plan fingerprint covers every value of the base config (not only the perturbed ones)
+  if (runs.metadata != PlanMetadata(base, spec))
+    throw InputError(fmt::format("sensitivity: the run table was made from a different config or plan (its "
+                                 "metadata '{}', this config's '{}')", runs.metadata, PlanMetadata(base, spec)));
   std::vector<long> row_of(static_cast<std::size_t>(total), -1);
   for (std::size_t r = 0; r < runs.rows(); ++r) row_of[static_cast<std::size_t>(runs.run[r])] = static_cast<long>(r);
   for (long i = 0; i < total; ++i) {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "toml_reader.hpp"
+#include "plan_reader.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -89,14 +89,8 @@ const char* SweepMethodName(SweepMethod m) {
 SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source, const Config& base) {
   const std::string file = source.string();
   const toml::table root = detail::ParseToml(text, file);
-  const toml::node* node = root.get("sweep");
-  if (!node)
-    throw InputError(fmt::format("{}: missing [sweep] table: expected method, [[sweep.parameters]] and "
-                                 "outputs (docs/analysis.md)", file));
-  if (!node->is_table())
-    throw InputError(fmt::format("{}:{}:{}: sweep: expected a table, got {}", file, node->source().begin.line,
-                                 node->source().begin.column, detail::DescribeNode(*node)));
-  detail::Reader r(*node->as_table(), "sweep", file);
+  detail::TableReader r(detail::PlanTable(root, "sweep", file, "method, [[sweep.parameters]] and outputs"), "sweep",
+                        file);
   SweepSpec spec;
   const std::string method = r.Choice("method", "", {"grid", "random", "lhs"}, true);
   spec.method = method == "grid" ? SweepMethod::kGrid : method == "random" ? SweepMethod::kRandom : SweepMethod::kLhs;
@@ -106,12 +100,7 @@ SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& s
     spec.samples = r.Integer("samples", 0, 1, kMaxRuns, "a number of runs");
     spec.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, std::numeric_limits<long>::max(), "a seed"));
   }
-  std::shared_ptr<const Experiment> experiment;
-  const detail::ExperimentKeys ek = detail::ReadExperimentKeys(r, source, &experiment);
-  spec.experiment = ek.path;
-  spec.experiment_time_column = ek.time_column;
-  spec.experiment_angle_unit = ek.unit;
-  spec.outputs = detail::ReadOutputs(r, base, experiment);
+  detail::ReadExperimentAndOutputs(r, source, base, spec);
 
   const toml::node* pn = r.Node("parameters");
   if (!pn) r.Missing("parameters", "one or more [[sweep.parameters]] tables with path, min, max");
@@ -123,7 +112,7 @@ SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& s
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const toml::table& t = *(*arr)[i].as_table();
     const std::string key = fmt::format("sweep.parameters[{}]", i);
-    detail::Reader pr(t, key, file);
+    detail::TableReader pr(t, key, file);
     SweepParameter p;
     p.path = pr.RequiredString("path", "a numeric config path such as \"finger.stiffness[0]\"");
     detail::CheckParameterPath(pr, t.get("path")->source(), pr.Path("path"), p.path, base);
@@ -239,13 +228,7 @@ Config ApplySample(const Config& base, const SweepSpec& spec, const std::vector<
 RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptions& options,
                   const std::string& context) {
   const SweepDesign design(spec);
-  std::shared_ptr<const Experiment> experiment;
-  if (!spec.experiment.empty())
-    experiment = std::make_shared<const Experiment>(
-        LoadExperiment(spec.experiment, spec.experiment_time_column, spec.experiment_angle_unit));
-  std::vector<OutputSpec> outputs;
-  for (const auto& o : spec.outputs) outputs.push_back(ParseOutput(o));
-  const OutputEvaluator evaluator(base, outputs, experiment);
+  const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
   std::vector<std::string> names;
   for (const auto& p : spec.parameters) names.push_back(p.path);
   return RunPlan(

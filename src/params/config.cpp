@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -18,172 +17,46 @@ namespace tcpfinger {
 
 namespace {
 
-// where each key path was written, for messages about values checked after parsing
-using Positions = std::map<std::string, toml::source_position>;
+using detail::Positions;
+using detail::TableReader;
 
-struct Ctx {
-  std::string file;
-  Positions positions;
-  [[noreturn]] void Fail(const toml::source_region& where, const std::string& key,
-                         const std::string& what) const {
-    throw InputError(fmt::format("{}:{}:{}: {}: {}", file, where.begin.line, where.begin.column,
-                                 key, what));
-  }
-};
-
-std::string Describe(const toml::node& n) {
-  if (auto v = n.as_string()) return fmt::format("\"{}\"", v->get());
-  if (auto v = n.as_integer()) return std::to_string(v->get());
-  if (auto v = n.as_floating_point()) return FormatNumber(v->get());
-  if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
-  if (n.is_array()) return "an array";
-  if (n.is_table()) return "a table";
-  return "a date/time";
+Eigen::Vector3d Vec3(TableReader& r, const std::string& key, const Eigen::Vector3d& def, const char* unit) {
+  bool present = false;
+  auto v = r.Numbers(key, 3, 3, unit, &present);
+  return present ? Eigen::Vector3d(v[0], v[1], v[2]) : def;
 }
 
-// Reads one TOML table, remembering which keys were used so that unknown keys are errors.
-class TableReader {
- public:
-  TableReader(const toml::table& t, std::string prefix, Ctx& ctx)
-      : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
-
-  std::string Path(const std::string& key) const {
-    return prefix_.empty() ? key : prefix_ + "." + key;
-  }
-  bool Has(const std::string& key) const { return t_.contains(key); }
-  const toml::node* Node(const std::string& key) {
-    used_.insert(key);
-    const toml::node* n = t_.get(key);
-    if (n) ctx_.positions[Path(key)] = n->source().begin;
-    return n;
-  }
-
-  double Number(const std::string& key, double def, const char* unit) {
-    const toml::node* n = Node(key);
-    return n ? AsNumber(*n, Path(key), unit) : def;
-  }
-  double RequiredNumber(const std::string& key, const char* unit) {
-    const toml::node* n = Node(key);
-    if (!n) Missing(key, fmt::format("a number in {}", unit));
-    return AsNumber(*n, Path(key), unit);
-  }
-  bool Bool(const std::string& key, bool def) {
-    const toml::node* n = Node(key);
-    if (!n) return def;
-    if (!n->is_boolean()) ctx_.Fail(n->source(), Path(key), "expected true or false, got " + Describe(*n));
-    return n->as_boolean()->get();
-  }
-  std::string String(const std::string& key, const std::string& def) {
-    const toml::node* n = Node(key);
-    if (!n) return def;
-    if (!n->is_string()) ctx_.Fail(n->source(), Path(key), "expected a string, got " + Describe(*n));
-    return n->as_string()->get();
-  }
-  std::string RequiredString(const std::string& key, const char* what) {
-    if (!Has(key)) Missing(key, what);
-    return String(key, "");
-  }
-  std::string Choice(const std::string& key, const std::string& def,
-                     const std::vector<std::string>& options) {
-    const std::string v = String(key, def);
-    for (const auto& o : options)
-      if (o == v) return v;
-    std::string list;
-    for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
-    ctx_.Fail(t_.get(key)->source(), Path(key), fmt::format("expected {}, got \"{}\"", list, v));
-  }
-  std::vector<double> Numbers(const std::string& key, std::size_t n_min, std::size_t n_max,
-                              const char* unit, bool* present = nullptr) {
-    const toml::node* n = Node(key);
-    if (present) *present = n != nullptr;
-    if (!n) return {};
-    const toml::array* a = n->as_array();
-    const std::string count = n_min == n_max ? std::to_string(n_min)
-                                             : fmt::format("{} to {}", n_min, n_max);
-    if (!a) ctx_.Fail(n->source(), Path(key), fmt::format("expected an array of {} numbers in {}, got {}", count, unit, Describe(*n)));
-    if (a->size() < n_min || a->size() > n_max)
-      ctx_.Fail(n->source(), Path(key),
-                fmt::format("expected {} numbers in {}, got {}", count, unit, a->size()));
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const std::string p = fmt::format("{}[{}]", Path(key), i);
-      ctx_.positions[p] = (*a)[i].source().begin;
-      out.push_back(AsNumber((*a)[i], p, unit));
-    }
-    return out;
-  }
-  Eigen::Vector3d Vec3(const std::string& key, const Eigen::Vector3d& def, const char* unit) {
-    bool present = false;
-    auto v = Numbers(key, 3, 3, unit, &present);
-    return present ? Eigen::Vector3d(v[0], v[1], v[2]) : def;
-  }
-  Eigen::Vector2d Vec2(const std::string& key, const Eigen::Vector2d& def, const char* unit) {
-    bool present = false;
-    auto v = Numbers(key, 2, 2, unit, &present);
-    return present ? Eigen::Vector2d(v[0], v[1]) : def;
-  }
-  const toml::table* Table(const std::string& key) {
-    const toml::node* n = Node(key);
-    if (!n) return nullptr;
-    if (!n->is_table()) ctx_.Fail(n->source(), Path(key), "expected a table, got " + Describe(*n));
-    return n->as_table();
-  }
-  /// Every key not read is an error; `allowed_extra` are keys read elsewhere.
-  void Finish(const std::set<std::string>& not_applicable = {}, const std::string& why = "") {
-    for (auto&& [k, v] : t_) {
-      const std::string key(k.str());
-      if (not_applicable.count(key))
-        ctx_.Fail(v.source(), Path(key), "does not apply " + why);
-      if (!used_.count(key)) ctx_.Fail(v.source(), Path(key), "unknown key");
-    }
-  }
-  [[noreturn]] void Missing(const std::string& key, const std::string& what) {
-    ctx_.Fail(t_.source(), Path(key), "missing required key: expected " + what);
-  }
-  void MarkUsed(const std::string& key) { used_.insert(key); }
-  const toml::table& table() const { return t_; }
-  Ctx& ctx() { return ctx_; }
-
- private:
-  double AsNumber(const toml::node& n, const std::string& path, const char* unit) {
-    if (!n.is_number())
-      ctx_.Fail(n.source(), path, fmt::format("expected a number in {}, got {}", unit, Describe(n)));
-    const double v = n.value<double>().value();
-    if (!std::isfinite(v)) ctx_.Fail(n.source(), path, fmt::format("expected a finite number in {}, got {}", unit, Describe(n)));
-    return v;
-  }
-
-  const toml::table& t_;
-  std::string prefix_;
-  Ctx& ctx_;
-  std::set<std::string> used_;
-};
+Eigen::Vector2d Vec2(TableReader& r, const std::string& key, const Eigen::Vector2d& def, const char* unit) {
+  bool present = false;
+  auto v = r.Numbers(key, 2, 2, unit, &present);
+  return present ? Eigen::Vector2d(v[0], v[1]) : def;
+}
 
 void ReadFinger(TableReader r, FingerParams& f) {
   const std::string model = r.Choice("model", "full", {"full", "paper"});
   f.model = model == "paper" ? ModelKind::kPaper : ModelKind::kFull;
-  f.lengths = r.Vec3("lengths", f.lengths, "m");
-  f.com = r.Vec3("com", f.lengths / 2.0, "m");
-  f.masses = r.Vec3("masses", f.masses, "kg");
+  f.lengths = Vec3(r, "lengths", f.lengths, "m");
+  f.com = Vec3(r, "com", f.lengths / 2.0, "m");
+  f.masses = Vec3(r, "masses", f.masses, "kg");
   Eigen::Vector3d def_inertia;
   for (int i = 0; i < 3; ++i) def_inertia[i] = f.masses[i] * f.lengths[i] * f.lengths[i] / 12.0;
-  f.inertias = r.Vec3("inertias", def_inertia, "kg m^2");
-  f.stiffness = r.Vec3("stiffness", f.stiffness, "N m/rad");
-  f.damping = r.Vec3("damping", f.damping, "N m s/rad");
-  f.rest_angles = r.Vec3("rest_angles", f.rest_angles, "rad");
-  f.gravity = r.Vec2("gravity", f.gravity, "m/s^2");
+  f.inertias = Vec3(r, "inertias", def_inertia, "kg m^2");
+  f.stiffness = Vec3(r, "stiffness", f.stiffness, "N m/rad");
+  f.damping = Vec3(r, "damping", f.damping, "N m s/rad");
+  f.rest_angles = Vec3(r, "rest_angles", f.rest_angles, "rad");
+  f.gravity = Vec2(r, "gravity", f.gravity, "m/s^2");
   r.Finish();
 }
 
 void ReadTendon(TableReader r, TendonParams& t) {
   t.offset = r.Number("offset", t.offset, "m");
-  t.torque_fractions = r.Vec3("torque_fractions", t.torque_fractions, "1 (fraction)");
+  t.torque_fractions = Vec3(r, "torque_fractions", t.torque_fractions, "1 (fraction)");
   r.Finish();
 }
 
 void ReadInitial(TableReader r, InitialState& s) {
-  s.q = r.Vec3("q", s.q, "rad");
-  s.dq = r.Vec3("dq", s.dq, "rad/s");
+  s.q = Vec3(r, "q", s.q, "rad");
+  s.dq = Vec3(r, "dq", s.dq, "rad/s");
   s.equilibrium = r.Bool("equilibrium", s.equilibrium);
   r.Finish();
 }
@@ -258,17 +131,17 @@ void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, 
     const toml::array* a = n->as_array();
     const std::string key = r.Path("points");
     if (!a || a->empty())
-      r.ctx().Fail(n->source(), key, fmt::format("expected a non-empty array of [t, value] pairs"));
+      r.Fail(n->source(), key, fmt::format("expected a non-empty array of [t, value] pairs"));
     for (std::size_t i = 0; i < a->size(); ++i) {
       const toml::array* pt = (*a)[i].as_array();
       if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
-        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
+        r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
                      fmt::format("expected a pair [t (s), value ({})]", unit));
       const double t = (*pt)[0].value<double>().value(), u = (*pt)[1].value<double>().value();
       if (!std::isfinite(t) || !std::isfinite(u))
-        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
+        r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
       if (!p.points.empty() && !(t > p.points.back()[0]))
-        r.ctx().Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
+        r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
                      fmt::format("time must increase: {} s follows {} s", FormatNumber(t),
                                  FormatNumber(p.points.back()[0])));
       p.points.emplace_back(t, u);
@@ -353,9 +226,8 @@ std::string Num(double x) { return FormatNumber(x); }
 namespace detail {
 InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix,
                          const std::filesystem::path& source) {
-  Ctx ctx{source.string(), {}};
   InputSpec in;
-  ReadInput(TableReader(table, key_prefix, ctx), in,
+  ReadInput(TableReader(table, key_prefix, source.string()), in,
             source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
   return in;
 }
@@ -504,33 +376,24 @@ void ValidateConfig(const Config& config, const std::string& context) {
 }
 
 Config ParseConfig(const std::string& text, const std::filesystem::path& source) {
-  Ctx ctx{source.string(), {}};
-  toml::table root;
-  try {
-    root = toml::parse(text, source.string());
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source.string(), e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table root = detail::ParseToml(text, source.string());
+  Positions positions;
   Config c;
   c.source = source;
   const std::filesystem::path base = source.has_parent_path() ? source.parent_path() : ".";
-  TableReader top(root, "", ctx);
-  if (auto t = top.Table("finger")) ReadFinger(TableReader(*t, "finger", ctx), c.finger);
-  if (auto t = top.Table("tendon")) ReadTendon(TableReader(*t, "tendon", ctx), c.tendon);
-  if (auto t = top.Table("initial")) ReadInitial(TableReader(*t, "initial", ctx), c.initial);
+  TableReader top(root, "", source.string(), &positions);
+  if (auto t = top.Table("finger")) ReadFinger(top.Sub(*t, "finger"), c.finger);
+  if (auto t = top.Table("tendon")) ReadTendon(top.Sub(*t, "tendon"), c.tendon);
+  if (auto t = top.Table("initial")) ReadInitial(top.Sub(*t, "initial"), c.initial);
   const toml::table* sim = top.Table("simulation");
   if (!sim) top.Missing("simulation", "a [simulation] table with at least duration (s)");
-  ReadSimulation(TableReader(*sim, "simulation", ctx), c.simulation);
+  ReadSimulation(top.Sub(*sim, "simulation"), c.simulation);
   const toml::table* in = top.Table("input");
   if (!in) top.Missing("input", "an [input] table (quantity, type, ...)");
-  {
-    TableReader r(*in, "input", ctx);
-    ReadInput(r, c.input, base);
-  }
+  ReadInput(top.Sub(*in, "input"), c.input, base);
   bool resistance_given = false;
   if (auto t = top.Table("muscle")) {
-    ReadMuscle(TableReader(*t, "muscle", ctx), c.muscle, &resistance_given);
+    ReadMuscle(top.Sub(*t, "muscle"), c.muscle, &resistance_given);
   } else if (c.input.quantity != Quantity::kForce) {
     c.muscle.model = MuscleKind::kThermal;  // the physics is the default for electric inputs
   }
@@ -540,33 +403,27 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   if ((c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
       !resistance_given) {
     const auto where = root.get("muscle") ? root.get("muscle")->source() : in->source();
-    ctx.Fail(where, "muscle.resistance",
+    top.Fail(where, "muscle.resistance",
              fmt::format("missing required key: a {} input needs the muscle's resistance R0 in ohm",
                          QuantityName(c.input.quantity)));
   }
   if (auto v = FindViolation(c)) {
     // point at the key if it was written, else at its table
     std::string k = v->key;
-    auto it = ctx.positions.find(k);
-    while (it == ctx.positions.end() && k.find('.') != std::string::npos) {
+    auto it = positions.find(k);
+    while (it == positions.end() && k.find('.') != std::string::npos) {
       const auto br = k.find('[');
       k = br != std::string::npos ? k.substr(0, br) : k.substr(0, k.rfind('.'));
-      it = ctx.positions.find(k);
+      it = positions.find(k);
     }
     const toml::source_position pos =
-        it != ctx.positions.end() ? it->second : toml::source_position{1, 1};
-    throw InputError(fmt::format("{}:{}:{}: {}: {}", source.string(), pos.line, pos.column, v->key, v->message));
+        it != positions.end() ? it->second : toml::source_position{1, 1};
+    throw InputError(fmt::format("{}: {}: {}", detail::Where(source.string(), pos), v->key, v->message));
   }
   return c;
 }
 
-Config LoadConfig(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseConfig(ss.str(), path);
-}
+Config LoadConfig(const std::filesystem::path& path) { return ParseConfig(detail::ReadText(path), path); }
 
 namespace {
 

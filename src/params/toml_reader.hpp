@@ -1,15 +1,108 @@
 #pragma once
-// Private to the library (not installed): config parsing pieces that other parts of the library
-// reuse on their own TOML tables, e.g. the fit command's per-experiment `input = {...}` tables.
-// Keeps toml++ out of the public headers.
+// Private to the library (not installed): strict reading of TOML tables with toml++, shared by
+// the config (src/params/config.cpp), the [fit] table (src/analysis/fit_config.cpp) and the
+// [sweep] / [sensitivity] tables (src/analysis/sweep.cpp, sensitivity.cpp). Every error is an
+// InputError "file:line:col: key: what was expected". Keeps toml++ out of the public headers.
 
+#include <cstddef>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <string>
 #include <toml++/toml.h>
+#include <vector>
 
 #include "tcpfinger/params/input.hpp"
 
 namespace tcpfinger::detail {
+
+/// A value as messages show it: "text" (quoted), 12, 0.5, true, "an array", "a table", ...
+std::string DescribeNode(const toml::node& n);
+
+/// "file:line:col".
+std::string Where(const std::string& file, const toml::source_position& at);
+std::string Where(const std::string& file, const toml::node& n);
+
+/// Parses a whole TOML text; a syntax error is InputError
+/// "<source>:<line>:<col>: TOML syntax error: ...".
+toml::table ParseToml(const std::string& text, const std::string& source);
+
+/// The text of a config file; InputError "<path>: cannot open config file" if it cannot be read.
+std::string ReadText(const std::filesystem::path& path);
+
+/// Where each key path was written ("finger.damping[1]" -> line, column), for messages about
+/// values checked after reading.
+using Positions = std::map<std::string, toml::source_position>;
+
+/// Reads one TOML table strictly: typed getters whose errors name the file, position and key
+/// path (`prefix`.key), and Finish(), which makes every key not read an error.
+class TableReader {
+ public:
+  /// `positions`, if given, records where each key read (and each array element) was written.
+  TableReader(const toml::table& t, std::string prefix, std::string file, Positions* positions = nullptr);
+  /// A reader of a sub-table with the same file and positions.
+  TableReader Sub(const toml::table& t, std::string prefix) const;
+
+  const std::string& file() const { return file_; }
+  const toml::table& table() const { return t_; }
+  std::string Path(const std::string& key) const;
+  bool Has(const std::string& key) const { return t_.contains(key); }
+  /// "file:line:col" of a node, or of this table.
+  std::string At(const toml::node& n) const { return Where(file_, n); }
+  std::string At() const { return Where(file_, t_); }
+
+  [[noreturn]] void Fail(const toml::source_region& where, const std::string& key, const std::string& what) const;
+  [[noreturn]] void Fail(const toml::node& n, const std::string& key, const std::string& what) const {
+    Fail(n.source(), key, what);
+  }
+  /// Fails at the key's value (or at the table if the key is absent).
+  [[noreturn]] void FailKey(const std::string& key, const std::string& what) const;
+  /// "missing required key: expected <what>", at the table.
+  [[noreturn]] void Missing(const std::string& key, const std::string& what) const;
+
+  /// The key's node (nullptr if absent); the key counts as read.
+  const toml::node* Node(const std::string& key);
+  void MarkUsed(const std::string& key) { used_.insert(key); }
+
+  double Number(const std::string& key, double def, const std::string& unit, bool* present = nullptr);
+  double RequiredNumber(const std::string& key, const std::string& unit);
+  /// An array of any number of numbers (empty if absent).
+  std::vector<double> Numbers(const std::string& key, const std::string& unit);
+  /// An array of n_min to n_max numbers (empty if absent).
+  std::vector<double> Numbers(const std::string& key, std::size_t n_min, std::size_t n_max,
+                              const std::string& unit, bool* present = nullptr);
+  /// An integer in [min, max]; `what` names it in messages ("a number of runs").
+  long Integer(const std::string& key, long def, long min, long max, const std::string& what);
+  /// An integer >= min ("expected an integer >= min, got ...").
+  long IntegerAtLeast(const std::string& key, long def, long min);
+  bool Bool(const std::string& key, bool def);
+  std::string String(const std::string& key, const std::string& def);
+  std::string RequiredString(const std::string& key, const std::string& what);
+  /// One of `options` (the default must be one of them unless `required`).
+  std::string Choice(const std::string& key, const std::string& def, const std::vector<std::string>& options,
+                     bool required = false);
+  /// An array of strings; `where` receives each element's position.
+  std::vector<std::string> Strings(const std::string& key, std::vector<toml::source_region>* where = nullptr);
+  /// A sub-table (nullptr if absent).
+  const toml::table* Table(const std::string& key);
+  /// An array (nullptr if absent); `what` names the expected value in messages.
+  const toml::array* Array(const std::string& key, const std::string& what);
+
+  /// Every key not read is an error (`unknown`); keys in `not_applicable` get
+  /// "does not apply <why>".
+  void Finish(const std::set<std::string>& not_applicable = {}, const std::string& why = "",
+              const std::string& unknown = "unknown key") const;
+
+ private:
+  double AsNumber(const toml::node& n, const std::string& path, const std::string& unit) const;
+  std::vector<double> Elements(const toml::array& a, const std::string& path, const std::string& unit);
+
+  const toml::table& t_;
+  std::string prefix_;
+  std::string file_;
+  Positions* positions_;
+  std::set<std::string> used_;
+};
 
 /// Reads an [input]-style table (quantity, type, value, file, ...) with exactly the checks of
 /// ParseConfig's [input]. `key_prefix` names the keys in messages ("fit.experiment[0].input");

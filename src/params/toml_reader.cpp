@@ -1,0 +1,215 @@
+// Strict TOML table reading shared by the config and the analysis tables (toml_reader.hpp).
+#include "toml_reader.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger::detail {
+
+std::string DescribeNode(const toml::node& n) {
+  if (auto v = n.as_string()) return fmt::format("\"{}\"", v->get());
+  if (auto v = n.as_integer()) return std::to_string(v->get());
+  if (auto v = n.as_floating_point()) return FormatNumber(v->get());
+  if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+std::string Where(const std::string& file, const toml::source_position& at) {
+  return fmt::format("{}:{}:{}", file, at.line, at.column);
+}
+
+std::string Where(const std::string& file, const toml::node& n) { return Where(file, n.source().begin); }
+
+toml::table ParseToml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: TOML syntax error: {}", Where(source, e.source().begin), e.description()));
+  }
+}
+
+std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TableReader::TableReader(const toml::table& t, std::string prefix, std::string file, Positions* positions)
+    : t_(t), prefix_(std::move(prefix)), file_(std::move(file)), positions_(positions) {}
+
+TableReader TableReader::Sub(const toml::table& t, std::string prefix) const {
+  return TableReader(t, std::move(prefix), file_, positions_);
+}
+
+std::string TableReader::Path(const std::string& key) const {
+  return prefix_.empty() ? key : prefix_ + "." + key;
+}
+
+void TableReader::Fail(const toml::source_region& where, const std::string& key, const std::string& what) const {
+  throw InputError(fmt::format("{}: {}: {}", Where(file_, where.begin), key, what));
+}
+
+void TableReader::FailKey(const std::string& key, const std::string& what) const {
+  const toml::node* n = t_.get(key);
+  Fail(n ? n->source() : t_.source(), Path(key), what);
+}
+
+void TableReader::Missing(const std::string& key, const std::string& what) const {
+  Fail(t_.source(), Path(key), "missing required key: expected " + what);
+}
+
+const toml::node* TableReader::Node(const std::string& key) {
+  used_.insert(key);
+  const toml::node* n = t_.get(key);
+  if (n && positions_) (*positions_)[Path(key)] = n->source().begin;
+  return n;
+}
+
+double TableReader::Number(const std::string& key, double def, const std::string& unit, bool* present) {
+  const toml::node* n = Node(key);
+  if (present) *present = n != nullptr;
+  return n ? AsNumber(*n, Path(key), unit) : def;
+}
+
+double TableReader::RequiredNumber(const std::string& key, const std::string& unit) {
+  if (!Has(key)) Missing(key, "a number in " + unit);
+  return Number(key, 0.0, unit);
+}
+
+std::vector<double> TableReader::Numbers(const std::string& key, const std::string& unit) {
+  const toml::node* n = Node(key);
+  if (!n) return {};
+  const toml::array* a = n->as_array();
+  if (!a) Fail(*n, Path(key), fmt::format("expected an array of numbers in {}, got {}", unit, DescribeNode(*n)));
+  return Elements(*a, Path(key), unit);
+}
+
+std::vector<double> TableReader::Numbers(const std::string& key, std::size_t n_min, std::size_t n_max,
+                                         const std::string& unit, bool* present) {
+  const toml::node* n = Node(key);
+  if (present) *present = n != nullptr;
+  if (!n) return {};
+  const toml::array* a = n->as_array();
+  const std::string count = n_min == n_max ? std::to_string(n_min) : fmt::format("{} to {}", n_min, n_max);
+  if (!a)
+    Fail(*n, Path(key), fmt::format("expected an array of {} numbers in {}, got {}", count, unit, DescribeNode(*n)));
+  if (a->size() < n_min || a->size() > n_max)
+    Fail(*n, Path(key), fmt::format("expected {} numbers in {}, got {}", count, unit, a->size()));
+  return Elements(*a, Path(key), unit);
+}
+
+long TableReader::Integer(const std::string& key, long def, long min, long max, const std::string& what) {
+  const toml::node* n = Node(key);
+  if (!n) return def;
+  if (!n->is_integer())
+    Fail(*n, Path(key), fmt::format("expected {} (an integer), got {}", what, DescribeNode(*n)));
+  const std::int64_t v = n->as_integer()->get();
+  if (v < min || v > max) Fail(*n, Path(key), fmt::format("expected {} in [{}, {}], got {}", what, min, max, v));
+  return static_cast<long>(v);
+}
+
+long TableReader::IntegerAtLeast(const std::string& key, long def, long min) {
+  const toml::node* n = Node(key);
+  if (!n) return def;
+  if (!n->is_integer() || n->as_integer()->get() < min)
+    Fail(*n, Path(key), fmt::format("expected an integer >= {}, got {}", min, DescribeNode(*n)));
+  return static_cast<long>(n->as_integer()->get());
+}
+
+bool TableReader::Bool(const std::string& key, bool def) {
+  const toml::node* n = Node(key);
+  if (!n) return def;
+  if (!n->is_boolean()) Fail(*n, Path(key), "expected true or false, got " + DescribeNode(*n));
+  return n->as_boolean()->get();
+}
+
+std::string TableReader::String(const std::string& key, const std::string& def) {
+  const toml::node* n = Node(key);
+  if (!n) return def;
+  if (!n->is_string()) Fail(*n, Path(key), "expected a string, got " + DescribeNode(*n));
+  return n->as_string()->get();
+}
+
+std::string TableReader::RequiredString(const std::string& key, const std::string& what) {
+  if (!Has(key)) Missing(key, what);
+  return String(key, "");
+}
+
+std::string TableReader::Choice(const std::string& key, const std::string& def,
+                                const std::vector<std::string>& options, bool required) {
+  std::string list;
+  for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
+  if (required && !Has(key)) Missing(key, list);
+  const std::string v = String(key, def);
+  for (const auto& o : options)
+    if (o == v) return v;
+  FailKey(key, fmt::format("expected {}, got \"{}\"", list, v));
+}
+
+std::vector<std::string> TableReader::Strings(const std::string& key, std::vector<toml::source_region>* where) {
+  const toml::node* n = Node(key);
+  if (!n) return {};
+  const toml::array* a = n->as_array();
+  if (!a) Fail(*n, Path(key), "expected an array of strings, got " + DescribeNode(*n));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = (*a)[i];
+    if (!e.is_string()) Fail(e, fmt::format("{}[{}]", Path(key), i), "expected a string, got " + DescribeNode(e));
+    out.push_back(e.as_string()->get());
+    if (where) where->push_back(e.source());
+  }
+  return out;
+}
+
+const toml::table* TableReader::Table(const std::string& key) {
+  const toml::node* n = Node(key);
+  if (!n) return nullptr;
+  if (!n->is_table()) Fail(*n, Path(key), "expected a table, got " + DescribeNode(*n));
+  return n->as_table();
+}
+
+const toml::array* TableReader::Array(const std::string& key, const std::string& what) {
+  const toml::node* n = Node(key);
+  if (!n) return nullptr;
+  if (!n->is_array()) Fail(*n, Path(key), fmt::format("expected {}, got {}", what, DescribeNode(*n)));
+  return n->as_array();
+}
+
+void TableReader::Finish(const std::set<std::string>& not_applicable, const std::string& why,
+                         const std::string& unknown) const {
+  for (auto&& [k, v] : t_) {
+    const std::string key(k.str());
+    if (not_applicable.count(key)) Fail(v, Path(key), "does not apply " + why);
+    if (!used_.count(key)) Fail(v, Path(key), unknown);
+  }
+}
+
+double TableReader::AsNumber(const toml::node& n, const std::string& path, const std::string& unit) const {
+  if (!n.is_number()) Fail(n, path, fmt::format("expected a number in {}, got {}", unit, DescribeNode(n)));
+  const double v = n.value<double>().value();
+  if (!std::isfinite(v)) Fail(n, path, fmt::format("expected a finite number in {}, got {}", unit, DescribeNode(n)));
+  return v;
+}
+
+std::vector<double> TableReader::Elements(const toml::array& a, const std::string& path, const std::string& unit) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = fmt::format("{}[{}]", path, i);
+    if (positions_) (*positions_)[p] = a[i].source().begin;
+    out.push_back(AsNumber(a[i], p, unit));
+  }
+  return out;
+}
+
+}  // namespace tcpfinger::detail
