@@ -41,6 +41,11 @@ tcpfinger_add_test(test_sweep test_sweep.cpp)
 tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
 tcpfinger_add_test(test_fit test_fit.cpp)
 # outputs: plots, animation, report
+tcpfinger_add_test(test_viz test_viz.cpp)
+target_link_libraries(test_viz PRIVATE tcpfinger::viz)
+# the report in headless Chromium (Debian package chromium; a missing browser fails the tests)
+tcpfinger_add_test(test_report_browser test_report_browser.cpp)
+target_link_libraries(test_report_browser PRIVATE tcpfinger::viz)
 
 # the exported CMake package: install into the build tree, then configure, build and run a
 # separate consumer project with find_package(tcpfinger)

@@ -12,6 +12,7 @@
 #include "tcpfinger/output/animate.hpp"
 #include "tcpfinger/output/plot.hpp"
 #include "tcpfinger/output/report.hpp"
+#include "tcpfinger/output/tools.hpp"
 
 namespace tcpfinger::cli {
 
@@ -72,14 +73,16 @@ struct FigureArgs {
   }
 };
 
-void PrintFigures(const std::vector<PlotFigure>& figures, const std::filesystem::path& dir) {
+void PrintFigures(const std::vector<PlotFigure>& figures, const std::filesystem::path& dir, const PlotOptions& o) {
   std::string names;
   for (const auto& f : figures) {
     names += (names.empty() ? "" : ", ") + f.name;
-    if (!f.messages.empty()) std::fprintf(stderr, "warning: gnuplot on %s: %s", f.gp.c_str(), f.messages.c_str());
+    if (!f.messages.empty())
+      std::fprintf(stderr, "warning: gnuplot on %s: %s\n", f.gp.c_str(), OneLine(f.messages).c_str());
   }
-  std::fprintf(stderr, "plot: %zu figures in %s: %s (each .png, .svg, .dat and an editable .gp)\n",
-               figures.size(), dir.c_str(), names.c_str());
+  const std::string formats = o.png && o.svg ? ".png, .svg" : o.png ? ".png" : ".svg";
+  std::fprintf(stderr, "plot: %zu figures in %s: %s (each %s, .dat and an editable .gp)\n", figures.size(),
+               dir.c_str(), names.c_str(), formats.c_str());
 }
 
 }  // namespace
@@ -95,12 +98,16 @@ int PlotAfterSimulate(const std::string& csv_text, const std::string& csv_path, 
     } else {
       prov = LoadProvenance(csv_path);
     }
-    const auto figures = WritePlots(table, prov, dir, PlotOptions{});
-    PrintFigures(figures, dir);
+    const PlotOptions options;
+    const auto figures = WritePlots(table, prov, dir, options);
+    PrintFigures(figures, dir, options);
     return 0;
   } catch (const Error& e) {
-    std::fprintf(stderr, "error: --plot: %s\n", e.what());
-    if (!csv_path.empty()) std::fprintf(stderr, "note: the CSV was written: %s\n", csv_path.c_str());
+    // one line, as every error; it says that the CSV is safe
+    if (csv_path.empty())
+      std::fprintf(stderr, "error: --plot: %s\n", e.what());
+    else
+      std::fprintf(stderr, "error: --plot: %s (the CSV was written whole: %s)\n", e.what(), csv_path.c_str());
     return 2;
   }
 }
@@ -125,7 +132,7 @@ void AddPlot(CLI::App& app, Action& action) {
       o.svg = format->find("svg") != std::string::npos;
       const CsvTable table = CsvTable::Read(*csv);
       const auto figures = WritePlots(table, LoadProvenance(*csv), *dir, o);
-      PrintFigures(figures, *dir);
+      PrintFigures(figures, *dir, o);
       return 0;
     };
   });

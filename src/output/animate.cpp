@@ -244,7 +244,7 @@ void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem:
     std::error_code ec;
     std::filesystem::remove(partial, ec);
     throw ToolError(fmt::format("ffmpeg failed ({}, exit code {}) writing {}: {}", what, r.exit_code,
-                                out.string(), r.err));
+                                out.string(), OneLine(r.err)));
   };
   const std::filesystem::path dir = out.has_parent_path() ? out.parent_path() : std::filesystem::path(".");
   if (gif) {

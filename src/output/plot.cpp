@@ -187,7 +187,7 @@ void RunGnuplot(const std::filesystem::path& gnuplot, PlotFigure& f, const std::
   const ToolRun run = RunTool({gnuplot.string(), f.gp.filename().string()}, dir);
   if (run.exit_code != 0)
     throw ToolError(fmt::format("gnuplot failed on {} (exit code {}): {}", f.gp.string(),
-                                run.exit_code, run.err));
+                                run.exit_code, OneLine(run.err)));
   f.messages = run.err;
 }
 

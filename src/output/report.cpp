@@ -64,7 +64,8 @@ const char* const kScript = R"JS(
   'use strict';
   var D = JSON.parse(document.getElementById('finger-data').textContent);
   var canvas = document.getElementById('finger');
-  var ctx = canvas.getContext('2d');
+  // the self-test reads pixels back: a canvas kept for reading (no console warning about it)
+  var ctx = canvas.getContext('2d', { willReadFrequently: true });
   var slider = document.getElementById('slider');
   var timeText = document.getElementById('time');
   var playButton = document.getElementById('play');

@@ -35,6 +35,21 @@ std::filesystem::path FindTool(const std::string& program, const std::string& pa
                               program, package, package));
 }
 
+std::string OneLine(const std::string& messages, std::size_t max_chars) {
+  std::string out;
+  std::istringstream in(messages);
+  for (std::string line; std::getline(in, line);) {
+    const auto a = line.find_first_not_of(" \t\r");
+    if (a == std::string::npos) continue;
+    const auto b = line.find_last_not_of(" \t\r");
+    if (!out.empty()) out += " | ";
+    out += line.substr(a, b - a + 1);
+  }
+  if (out.empty()) return "(no message)";
+  if (out.size() > max_chars) out = out.substr(0, max_chars) + "...";
+  return out;
+}
+
 bool WriteAll(int fd, const void* data, std::size_t size) {
   const char* p = static_cast<const char*>(data);
   while (size > 0) {

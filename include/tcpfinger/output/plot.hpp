@@ -64,8 +64,10 @@ struct PlotFigure {
   std::filesystem::path dat, gp, png, svg, ranges;
   std::vector<PlotCurve> curves;
   std::size_t rows_kept = 0;  ///< simulation rows written to the .dat
-  /// Axis ranges set in the script (data range plus 5 % each side; the path figure's x/y
-  /// in mm with equal scales).
+  /// Axis ranges set in the script: the time axis spans the data's times exactly; value axes
+  /// are the data range plus 5 % of it each side (a flat curve: +-5 % of its value, +-1 at
+  /// zero); the path figure's x and y (mm, MCP joint at the origin included) are both padded
+  /// and drawn with equal scales.
   double x_min = 0, x_max = 0, y_min = 0, y_max = 0, y2_min = 0, y2_max = 0;
   bool has_y2 = false;
   std::string messages;  ///< anything gnuplot printed (warnings)

@@ -25,6 +25,10 @@ struct ToolRun {
 ToolRun RunTool(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
                 const std::function<bool(int fd)>& feed = {});
 
+/// A tool's messages as one line for an error message: its lines trimmed and joined with " | ",
+/// empty ones dropped, at most `max_chars` characters (the rest cut with "...").
+std::string OneLine(const std::string& messages, std::size_t max_chars = 600);
+
 /// Writes all of `data` to fd; false if the reader has gone (EPIPE) or another error.
 bool WriteAll(int fd, const void* data, std::size_t size);
 
