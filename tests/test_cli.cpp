@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "tcpfinger/io/csv.hpp"
@@ -152,6 +153,35 @@ TEST(Cli, BatchRunsThePowerLevels) {
     last_peak = peak;
     EXPECT_TRUE(fs::exists(dir / "out" / (std::string(name) + ".config.toml")));
   }
+}
+
+
+// model-diff: its CSV holds both models' runs, and they equal separate simulate runs with
+// --model full / --model paper; the diff columns are their difference
+TEST(Cli, ModelDiffEqualsTwoSimulateRuns) {
+  const fs::path dir = TempDir("model_diff");
+  auto r = RunCli("model-diff '" + kExample.string() + "' -o diff.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("PIP"), std::string::npos) << r.out;
+  ASSERT_EQ(RunCli("simulate '" + kExample.string() + "' --model full -o full.csv", dir).exit_code, 0);
+  ASSERT_EQ(RunCli("simulate '" + kExample.string() + "' --model paper -o paper.csv", dir).exit_code, 0);
+  const CsvTable d = CsvTable::Read(dir / "diff.csv"), full = CsvTable::Read(dir / "full.csv"),
+                 paper = CsvTable::Read(dir / "paper.csv");
+  ASSERT_EQ(d.rows(), full.rows());
+  double biggest = 0.0;
+  for (const char* j : {"1", "2", "3"}) {
+    const std::string q = std::string("q") + j;
+    const auto a = d.Numbers(q + "_full"), b = d.Numbers(q + "_paper"), diff = d.Numbers(q + "_diff");
+    const auto fa = full.Numbers(q), pb = paper.Numbers(q);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i], fa[i]);
+      EXPECT_EQ(b[i], pb[i]);
+      EXPECT_NEAR(diff[i], pb[i] - fa[i], 1e-15);
+      biggest = std::max(biggest, std::abs(diff[i]));
+    }
+  }
+  // the dropped terms matter for the reference finger: the models differ by more than 1 degree
+  EXPECT_GT(biggest, 1.0 * M_PI / 180.0);
 }
 
 }  // namespace
