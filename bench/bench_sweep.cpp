@@ -5,8 +5,8 @@
 // writing the CSV (RunTableCsv is timed separately).
 //
 // Baseline in the same run: the same sweep on 1 thread; BM_Sweep/2 reports speedup_vs_1_thread.
-// Arg(1) of the second benchmark is the same sweep at rtol 1e-6 (atol 1e-8) to show how much of
-// the cost is the tolerance.
+// BM_Sweep_rtol1e6 is the same sweep at rtol 1e-6 (atol 1e-8), to show how much of the cost is
+// the tolerance; BM_Sweep_bdf the same sweep with the stiff solver (CVODE).
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
@@ -22,8 +22,9 @@ using namespace tcpfinger::analysis;
 
 constexpr long kRuns = 10'000;
 
-Config Base(double rtol) {
+Config Base(double rtol, Solver solver = Solver::kRk45) {
   Config c = LoadConfig(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
+  c.simulation.solver = solver;
   c.simulation.duration = 1.0;
   c.simulation.output_dt = 1e-3;
   c.simulation.rtol = rtol;
@@ -48,11 +49,11 @@ SweepSpec Spec() {
   return s;
 }
 
-double g_one_thread_seconds[2] = {0, 0};
+double g_one_thread_seconds[3] = {0, 0, 0};
 
-void Sweep(benchmark::State& state, double rtol, int slot) {
+void Sweep(benchmark::State& state, double rtol, int slot, Solver solver = Solver::kRk45) {
   const int threads = static_cast<int>(state.range(0));
-  const Config base = Base(rtol);
+  const Config base = Base(rtol, solver);
   const SweepSpec spec = Spec();
   ParallelOptions o;
   o.threads = threads;
@@ -71,13 +72,16 @@ void Sweep(benchmark::State& state, double rtol, int slot) {
   state.counters["failed"] = static_cast<double>(failed);
   if (threads == 1) g_one_thread_seconds[slot] = seconds;
   if (threads > 1 && g_one_thread_seconds[slot] > 0) state.counters["speedup_vs_1_thread"] = g_one_thread_seconds[slot] / seconds;
-  state.SetLabel(fmt::format("{} LHS runs, 1 s at 1 ms output, rk45 rtol {}", kRuns, rtol));
+  state.SetLabel(fmt::format("{} LHS runs, 1 s at 1 ms output, {} rtol {}", kRuns,
+                             solver == Solver::kBdf ? "bdf" : "rk45", rtol));
 }
 
 void BM_Sweep(benchmark::State& s) { Sweep(s, 1e-8, 0); }
 void BM_Sweep_rtol1e6(benchmark::State& s) { Sweep(s, 1e-6, 1); }
+void BM_Sweep_bdf(benchmark::State& s) { Sweep(s, 1e-8, 2, Solver::kBdf); }
 BENCHMARK(BM_Sweep)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Sweep_rtol1e6)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Sweep_bdf)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 // the CSV of a 10,000-row table (what the CLI adds after the runs)
 void BM_SweepCsv(benchmark::State& state) {

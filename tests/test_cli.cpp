@@ -67,6 +67,12 @@ TEST(BadInput, MissingConfigFileAndBadSet) {
   r = RunCli("simulate '" + kExample.string() + "' --set finger.masses[0]=-1", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("finger.masses[0]: expected a positive mass"), std::string::npos) << r.err;
+  r = RunCli("simulate '" + kExample.string() + "' --set simulation.output_dt=0", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("simulation.output_dt: expected a positive output interval"), std::string::npos) << r.err;
+  r = RunCli("simulate '" + kExample.string() + "' --set simulation.duration=0.01", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(CsvTable::Parse(r.out, "stdout").rows(), 11u);  // --set reaches [simulation] too
   r = RunCli("simulate", dir);  // missing argument: a usage error is bad input too
   EXPECT_EQ(r.exit_code, 2);
   r = RunCli("simulate '" + kExample.string() + "' -o '" + (dir / "no/such/dir/out.csv").string() + "'", dir);

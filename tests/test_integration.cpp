@@ -303,6 +303,20 @@ TEST(Solvers, AgreeOnTableInput) {
   }
 }
 
+// The rk45 statistics add up: Dormand-Prince is FSAL, so every tried step (accepted or
+// rejected) costs 6 evaluations plus one to start each segment. This proves the rejection
+// counter of the step-size controller; a run where stability limits the step (the fast mode
+// of the reference finger) must reject some steps, and only a few (the PI controller).
+TEST(Solvers, Rk45StatisticsAddUp) {
+  Config c = ReferenceConfig(3.0);
+  c.input.profile.kind = ProfileKind::kTable;
+  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  const SimulationResult r = Simulate(FingerSystem(c));
+  EXPECT_EQ(r.stats.rhs_evals, 6 * (r.stats.steps + r.stats.rejected) + r.stats.segments);
+  EXPECT_GT(r.stats.rejected, 0);
+  EXPECT_LT(r.stats.rejected, r.stats.steps / 20);
+}
+
 // An unstable fixed step blows up; the error says when.
 TEST(BlowUp, NonFiniteStateStopsWithTime) {
   Config c = ReferenceConfig(5.0);

@@ -122,6 +122,52 @@ Piece PieceOf(const FingerSystem& sys, double a, double b) { return sys.SegmentP
 }
 
 using Dopri = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
+
+// Step-size control for Dormand-Prince, plugged into odeint's StepAdjuster extension point: the
+// PI controller of Hairer & Wanner's DOPRI5 (Solving ODEs I, sec. II.4; beta = 0.04, safety
+// 0.9, factor limits 0.2 and 10, no growth right after a rejection) instead of odeint's
+// default, which only grows a step when the error is below 0.5 and oscillates where stability,
+// not accuracy, limits the step (the reference finger's fast mode): 17 % fewer evaluations
+// there, measured in docs/benchmarks.md. It also counts the rejected steps, which odeint's
+// dense-output stepper does not report.
+class PiStepAdjuster {
+ public:
+  using time_type = double;
+  using value_type = double;
+  PiStepAdjuster(double max_dt, long* rejected) : max_dt_(max_dt), rejected_(rejected) {}
+
+  double decrease_step(double dt, double err, int /*error_order*/) {
+    ++*rejected_;
+    last_rejected_ = true;
+    return Limit(dt * std::max(kMinFactor, kSafety * std::pow(err, -kAlpha)));
+  }
+  double increase_step(double dt, double err, int /*stepper_order*/) {
+    err = std::max(err, 1e-4);
+    double fac = kSafety * std::pow(err, -kAlpha) * std::pow(err_old_, kBeta);
+    fac = std::clamp(fac, kMinFactor, kMaxFactor);
+    if (last_rejected_) fac = std::min(fac, 1.0);
+    last_rejected_ = false;
+    err_old_ = err;
+    return Limit(dt * fac);
+  }
+  bool check_step_size_limit(double dt) const { return max_dt_ == 0.0 || std::abs(dt) <= max_dt_; }
+  double get_max_dt() const { return max_dt_; }
+
+ private:
+  static constexpr double kBeta = 0.04, kAlpha = 0.2 - 0.75 * kBeta;  // 1/5: error order 4, + 1
+  static constexpr double kSafety = 0.9, kMinFactor = 0.2, kMaxFactor = 10.0;
+  double Limit(double dt) const { return max_dt_ > 0.0 ? std::min(dt, max_dt_) : dt; }
+  double max_dt_;
+  long* rejected_;
+  double err_old_ = 1e-4;
+  bool last_rejected_ = false;
+};
+
+using DopriControlled =
+    odeint::controlled_runge_kutta<Dopri, odeint::default_error_checker<double, odeint::vector_space_algebra,
+                                                                         odeint::default_operations>,
+                                   PiStepAdjuster, odeint::initially_resizer, odeint::explicit_error_stepper_fsal_tag>;
+using DopriDense = odeint::dense_output_runge_kutta<DopriControlled, odeint::explicit_controlled_stepper_fsal_tag>;
 using Rk4 = odeint::runge_kutta4<State, double, State, double, odeint::vector_space_algebra>;
 
 void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times,
@@ -139,7 +185,8 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
       sys.Derivative(t, xs, piece, dx);
       ++st.rhs_evals;
     };
-    auto stepper = odeint::make_dense_output(o.atol, o.rtol, max_dt, Dopri());
+    DopriDense stepper(DopriControlled(DopriControlled::error_checker_type(o.atol, o.rtol),
+                                       PiStepAdjuster(max_dt, &st.rejected), Dopri()));
     stepper.initialize(x, a, std::min(dt, b - a));
     ++st.segments;
     while (stepper.current_time() < b) {

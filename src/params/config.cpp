@@ -545,51 +545,40 @@ namespace {
 
 struct PathEntry {
   const char* name;
-  int size;  // 0 = scalar, 2 or 3 = array
+  int size;       // 0 = scalar, 2 or 3 = array
+  double* first;  // the value (or the array's first element) in the config at hand
 };
 
-const PathEntry kPaths[] = {
-    {"finger.lengths", 3}, {"finger.com", 3}, {"finger.masses", 3}, {"finger.inertias", 3},
-    {"finger.stiffness", 3}, {"finger.damping", 3}, {"finger.rest_angles", 3},
-    {"finger.gravity", 2}, {"tendon.offset", 0}, {"tendon.torque_fractions", 3},
-    {"initial.q", 3}, {"initial.dq", 3}, {"muscle.heat_capacity", 0}, {"muscle.heat_loss", 0},
-    {"muscle.ambient_temperature", 0}, {"muscle.initial_temperature", 0},
-    {"muscle.stiffness", 0}, {"muscle.damping", 0}, {"muscle.thermal_coefficient", 0},
-    {"muscle.pretension", 0}, {"muscle.resistance", 0}, {"muscle.resistance_tempco", 0},
-    {"muscle.reference_temperature", 0}, {"muscle.max_temperature", 0}, {"muscle.gain", 0},
-    {"muscle.time_constant", 0}, {"muscle.dead_time", 0}, {"input.value", 0}, {"input.t0", 0},
-    {"input.t1", 0}, {"input.before", 0}, {"input.amplitude", 0}, {"input.frequency", 0},
-    {"input.phase", 0}, {"input.offset", 0}, {"input.period", 0}, {"input.duty", 0},
-};
-
-// pointer to the first element of the named value and its element count
-double* Locate(Config& c, const std::string& name) {
+// Every numeric config value that --set, fit, sensitivity and sweep can name, in one table.
+std::vector<PathEntry> Paths(Config& c) {
   auto& f = c.finger;
   auto& m = c.muscle;
   auto& p = c.input.profile;
-  const std::map<std::string, double*> table = {
-      {"finger.lengths", f.lengths.data()}, {"finger.com", f.com.data()},
-      {"finger.masses", f.masses.data()}, {"finger.inertias", f.inertias.data()},
-      {"finger.stiffness", f.stiffness.data()}, {"finger.damping", f.damping.data()},
-      {"finger.rest_angles", f.rest_angles.data()}, {"finger.gravity", f.gravity.data()},
-      {"tendon.offset", &c.tendon.offset}, {"tendon.torque_fractions", c.tendon.torque_fractions.data()},
-      {"initial.q", c.initial.q.data()}, {"initial.dq", c.initial.dq.data()},
-      {"muscle.heat_capacity", &m.heat_capacity}, {"muscle.heat_loss", &m.heat_loss},
-      {"muscle.ambient_temperature", &m.ambient_temperature},
-      {"muscle.initial_temperature", &m.initial_temperature}, {"muscle.stiffness", &m.stiffness},
-      {"muscle.damping", &m.damping}, {"muscle.thermal_coefficient", &m.thermal_coefficient},
-      {"muscle.pretension", &m.pretension}, {"muscle.resistance", &m.resistance},
-      {"muscle.resistance_tempco", &m.resistance_tempco},
-      {"muscle.reference_temperature", &m.reference_temperature},
-      {"muscle.max_temperature", &m.max_temperature}, {"muscle.gain", &m.gain},
-      {"muscle.time_constant", &m.time_constant}, {"muscle.dead_time", &m.dead_time},
-      {"input.value", &p.value}, {"input.t0", &p.t0}, {"input.t1", &p.t1},
-      {"input.before", &p.before}, {"input.amplitude", &p.amplitude},
-      {"input.frequency", &p.frequency}, {"input.phase", &p.phase}, {"input.offset", &p.offset},
-      {"input.period", &p.period}, {"input.duty", &p.duty},
+  auto& s = c.simulation;
+  return {
+      {"finger.lengths", 3, f.lengths.data()}, {"finger.com", 3, f.com.data()},
+      {"finger.masses", 3, f.masses.data()}, {"finger.inertias", 3, f.inertias.data()},
+      {"finger.stiffness", 3, f.stiffness.data()}, {"finger.damping", 3, f.damping.data()},
+      {"finger.rest_angles", 3, f.rest_angles.data()}, {"finger.gravity", 2, f.gravity.data()},
+      {"tendon.offset", 0, &c.tendon.offset}, {"tendon.torque_fractions", 3, c.tendon.torque_fractions.data()},
+      {"initial.q", 3, c.initial.q.data()}, {"initial.dq", 3, c.initial.dq.data()},
+      {"muscle.heat_capacity", 0, &m.heat_capacity}, {"muscle.heat_loss", 0, &m.heat_loss},
+      {"muscle.ambient_temperature", 0, &m.ambient_temperature},
+      {"muscle.initial_temperature", 0, &m.initial_temperature}, {"muscle.stiffness", 0, &m.stiffness},
+      {"muscle.damping", 0, &m.damping}, {"muscle.thermal_coefficient", 0, &m.thermal_coefficient},
+      {"muscle.pretension", 0, &m.pretension}, {"muscle.resistance", 0, &m.resistance},
+      {"muscle.resistance_tempco", 0, &m.resistance_tempco},
+      {"muscle.reference_temperature", 0, &m.reference_temperature},
+      {"muscle.max_temperature", 0, &m.max_temperature}, {"muscle.gain", 0, &m.gain},
+      {"muscle.time_constant", 0, &m.time_constant}, {"muscle.dead_time", 0, &m.dead_time},
+      {"input.value", 0, &p.value}, {"input.t0", 0, &p.t0}, {"input.t1", 0, &p.t1},
+      {"input.before", 0, &p.before}, {"input.amplitude", 0, &p.amplitude},
+      {"input.frequency", 0, &p.frequency}, {"input.phase", 0, &p.phase}, {"input.offset", 0, &p.offset},
+      {"input.period", 0, &p.period}, {"input.duty", 0, &p.duty},
+      {"simulation.duration", 0, &s.duration}, {"simulation.output_dt", 0, &s.output_dt},
+      {"simulation.rtol", 0, &s.rtol}, {"simulation.atol", 0, &s.atol},
+      {"simulation.step", 0, &s.step}, {"simulation.max_step", 0, &s.max_step},
   };
-  auto it = table.find(name);
-  return it == table.end() ? nullptr : it->second;
 }
 
 struct Resolved {
@@ -610,10 +599,13 @@ Resolved Resolve(Config& c, const std::string& path) {
     index = std::stoi(idx);
   }
   int size = -1;
-  for (const auto& e : kPaths)
-    if (name == e.name) size = e.size;
-  double* first = Locate(c, name);
-  if (!first || size < 0) {
+  double* first = nullptr;
+  for (const auto& e : Paths(c))
+    if (name == e.name) {
+      size = e.size;
+      first = e.first;
+    }
+  if (!first) {
     throw InputError(fmt::format("parameter '{}': unknown config path (numeric paths: finger.stiffness[0..2], finger.damping, muscle.heat_loss, ...; see docs/config.md)", path));
   }
   if (index >= 0) {
@@ -637,7 +629,8 @@ void SetConfigValue(Config& config, const std::string& path, double value) {
 
 std::vector<std::string> ConfigValuePaths() {
   std::vector<std::string> out;
-  for (const auto& e : kPaths) {
+  Config scratch;
+  for (const auto& e : Paths(scratch)) {
     out.emplace_back(e.name);
     for (int i = 0; i < e.size; ++i) out.push_back(fmt::format("{}[{}]", e.name, i));
   }

@@ -18,7 +18,7 @@ namespace tcpfinger {
 struct SolverStats {
   long steps = 0;       ///< accepted steps
   long rhs_evals = 0;   ///< right-hand-side evaluations (including Jacobian estimates)
-  long rejected = 0;    ///< error-test failures (bdf only; odeint does not report them)
+  long rejected = 0;    ///< error-test failures (rk45 and bdf)
   long jac_evals = 0;   ///< Jacobian evaluations (bdf)
   long segments = 0;    ///< smooth segments between input breakpoints
 };
