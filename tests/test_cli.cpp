@@ -75,6 +75,7 @@ TEST(BadInput, MissingConfigFileAndBadSet) {
   EXPECT_EQ(CsvTable::Parse(r.out, "stdout").rows(), 11u);  // --set reaches [simulation] too
   r = RunCli("simulate", dir);  // missing argument: a usage error is bad input too
   EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "error: config is required (see tcpfinger --help)\n");
   r = RunCli("simulate '" + kExample.string() + "' -o '" + (dir / "no/such/dir/out.csv").string() + "'", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("out.csv"), std::string::npos) << r.err;

@@ -122,7 +122,13 @@ void AddPlot(CLI::App& app, Action& action) {
   cmd->add_option("result", *csv, "Result CSV (from tcpfinger simulate)")->required();
   cmd->add_option("-o,--output", *dir, "Output folder (created if missing)")->required();
   cmd->add_option("--format", *format, "png, svg or png,svg")
-      ->check(CLI::IsMember({"png", "svg", "png,svg", "svg,png"}))
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            return v == "png" || v == "svg" || v == "png,svg" || v == "svg,png"
+                       ? std::string()
+                       : "expected png, svg or png,svg, got '" + v + "'";
+          },
+          "png|svg|png,svg"))
       ->capture_default_str();
   fig->Add(cmd);
   cmd->callback([&action, csv, dir, fig, format]() {

@@ -29,8 +29,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // a usage error is bad input: one line, exit code 2
+    std::fprintf(stderr, "error: %s (see tcpfinger --help)\n", e.what());
+    return 2;
   }
   try {
     return action ? action() : 0;
