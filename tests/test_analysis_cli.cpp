@@ -17,12 +17,7 @@ using testing::RunCli;
 using testing::TempDir;
 using testing::WriteFile;
 
-std::string BaseToml() {
-  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
-  const std::string from = "duration = 5.0";
-  s.replace(s.find(from), from.size(), "duration = 0.6");
-  return s;
-}
+std::string BaseToml() { return testing::ReferenceToml("0.6"); }
 
 // 1-based line of the first occurrence of `needle` in `text`
 int LineOf(const std::string& text, const std::string& needle) {
@@ -57,6 +52,18 @@ struct BadCase {
   std::string what;      // part of the explanation
 };
 
+// The message of a bad case names its key and its explanation, and (with a marker) the marker's
+// line of `text`, written to `file`.
+void ExpectNamesKeyAndLine(const BadCase& c, const std::filesystem::path& file, const std::string& text,
+                           const std::string& err) {
+  EXPECT_NE(err.find(c.key + ":"), std::string::npos) << c.name << ": " << err;
+  EXPECT_NE(err.find(c.what), std::string::npos) << c.name << ": " << err;
+  if (!c.marker.empty()) {
+    const std::string at = fmt::format("{}:{}:", file.string(), LineOf(text, c.marker));
+    EXPECT_NE(err.find(at), std::string::npos) << c.name << ": expected " << at << " in " << err;
+  }
+}
+
 TEST(AnalysisCli, BadSweepTablesExit2NamingFileLineAndKey) {
   const auto dir = TempDir("cli_bad_sweep");
   WriteFile(dir / "bad_time.csv", "t,q1\n0,0\n0.2,0.1\n0.1,0.2\n");
@@ -90,12 +97,7 @@ TEST(AnalysisCli, BadSweepTablesExit2NamingFileLineAndKey) {
     const auto r = RunCli("sweep '" + file.string() + "' -o '" + (dir / "out.csv").string() + "'", dir);
     EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
     EXPECT_NE(r.err.find(file.string() + ":"), std::string::npos) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.key + ":"), std::string::npos) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.what), std::string::npos) << c.name << ": " << r.err;
-    if (!c.marker.empty()) {
-      const std::string at = fmt::format("{}:{}:", file.string(), LineOf(text, c.marker));
-      EXPECT_NE(r.err.find(at), std::string::npos) << c.name << ": expected " << at << " in " << r.err;
-    }
+    ExpectNamesKeyAndLine(c, file, text, r.err);
     EXPECT_FALSE(std::filesystem::exists(dir / "out.csv")) << c.name;
   }
   // no [sweep] table at all
@@ -138,12 +140,7 @@ TEST(AnalysisCli, BadSensitivityTablesExit2) {
     WriteFile(file, text);
     const auto r = RunCli("sensitivity '" + file.string() + "'", dir);
     EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.key + ":"), std::string::npos) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.what), std::string::npos) << c.name << ": " << r.err;
-    if (!c.marker.empty()) {
-      const std::string at = fmt::format("{}:{}:", file.string(), LineOf(text, c.marker));
-      EXPECT_NE(r.err.find(at), std::string::npos) << c.name << ": expected " << at << " in " << r.err;
-    }
+    ExpectNamesKeyAndLine(c, file, text, r.err);
   }
   WriteFile(dir / "ok.toml", BaseToml() + good);
   const auto r = RunCli("sensitivity '" + (dir / "ok.toml").string() + "' --shard 1/2", dir);

@@ -19,52 +19,26 @@
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/kinematics.hpp"
-#include "test_support.hpp"
+#include "model_support.hpp"
 
 namespace tcpfinger {
 namespace {
 
-// A number for RecordProperty (std::to_string would print 1e-14 as 0.000000).
-std::string Sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
+using testing::ReferenceFinger;
+using testing::Sci;
+using testing::Uniform3;
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 constexpr double kPi = std::numbers::pi;
 
-FingerModel ReferenceFinger() {
-  const Config c = testing::ReferenceConfig();
-  return FingerModel(c.finger, c.tendon);
-}
-
 // Unequal links with lc != l/2, spring rest angles, tilted gravity and unequal tendon shares:
 // every parameter enters with its own value, so slips between them show.
 FingerModel SkewedFinger(ModelKind kind = ModelKind::kFull) {
-  FingerParams f;
-  f.model = kind;
-  f.lengths = {0.05, 0.03, 0.018};
-  f.com = {0.021, 0.017, 0.0065};
-  f.masses = {0.0072, 0.0031, 0.0014};
-  f.inertias = {1.9e-6, 2.6e-7, 5.1e-8};
-  f.stiffness = {0.012, 0.007, 0.0035};
-  f.damping = {6e-4, 2.5e-4, 1.5e-4};
-  f.rest_angles = {0.2, -0.1, 0.35};
-  f.gravity = {1.3, -9.1};
-  TendonParams t;
-  t.offset = 0.0045;
-  t.torque_fractions = {1.0, 0.8, 0.6};
-  return FingerModel(f, t);
+  return FingerModel(testing::SkewedParams(kind), testing::SkewedTendon());
 }
 
 std::vector<FingerModel> Fingers() { return {ReferenceFinger(), SkewedFinger()}; }
-
-Vec3 Uniform3(std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  return {u(rng), u(rng), u(rng)};
-}
 
 double MaxAbs(const Eigen::MatrixXd& a) { return a.cwiseAbs().maxCoeff(); }
 

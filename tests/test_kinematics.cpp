@@ -11,35 +11,19 @@
 
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/kinematics.hpp"
-#include "test_support.hpp"
+#include "model_support.hpp"
 
 namespace tcpfinger {
 namespace {
 
-// A number for RecordProperty (std::to_string would print 1e-14 as 0.000000).
-std::string Sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
+using testing::ReferenceFinger;
+using testing::Sci;
 
 using Mat23 = Eigen::Matrix<double, 2, 3>;
 constexpr double kPi = std::numbers::pi;
 
-FingerModel ReferenceFinger() {
-  const Config c = testing::ReferenceConfig();
-  return FingerModel(c.finger, c.tendon);
-}
-
 // A finger with lc != l/2 and unequal links, so that l/lc mix-ups and index slips show.
-FingerModel SkewedFinger() {
-  FingerParams f;
-  f.lengths = {0.05, 0.03, 0.018};
-  f.com = {0.021, 0.017, 0.0065};
-  f.masses = {0.0072, 0.0031, 0.0014};
-  f.inertias = {1.9e-6, 2.6e-7, 5.1e-8};
-  return FingerModel(f, TendonParams{});
-}
+FingerModel SkewedFinger() { return FingerModel(testing::SkewedGeometry(), TendonParams{}); }
 
 std::vector<FingerModel> Fingers() { return {ReferenceFinger(), SkewedFinger()}; }
 

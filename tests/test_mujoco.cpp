@@ -33,17 +33,15 @@
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/config.hpp"
-#include "test_support.hpp"
+#include "model_support.hpp"
 
 namespace tcpfinger {
 namespace {
 
-// A number for RecordProperty (std::to_string would print 1e-14 as 0.000000).
-std::string Sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
+using testing::Sci;
+using testing::SkewedParams;
+using testing::SkewedTendon;
+using testing::Uniform3;
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
@@ -116,31 +114,6 @@ ModelPtr LoadMjcf(const std::string& xml, std::string* error) {
   mj_deleteVFS(vfs.get());
   *error = err;
   return m;
-}
-
-FingerParams SkewedParams() {
-  FingerParams f;
-  f.lengths = {0.05, 0.03, 0.018};
-  f.com = {0.021, 0.017, 0.0065};
-  f.masses = {0.0072, 0.0031, 0.0014};
-  f.inertias = {1.9e-6, 2.6e-7, 5.1e-8};
-  f.stiffness = {0.012, 0.007, 0.0035};
-  f.damping = {6e-4, 2.5e-4, 1.5e-4};
-  f.rest_angles = {0.2, -0.1, 0.35};
-  f.gravity = {1.3, -9.1};
-  return f;
-}
-
-TendonParams SkewedTendon() {
-  TendonParams t;
-  t.offset = 0.0045;
-  t.torque_fractions = {1.0, 0.8, 0.6};
-  return t;
-}
-
-Vec3 Uniform3(std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  return {u(rng), u(rng), u(rng)};
 }
 
 double MaxAbs(const Eigen::MatrixXd& a) { return a.cwiseAbs().maxCoeff(); }

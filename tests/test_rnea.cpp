@@ -16,17 +16,14 @@
 
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/finger_model.hpp"
-#include "test_support.hpp"
+#include "model_support.hpp"
 
 namespace tcpfinger {
 namespace {
 
-// A number for RecordProperty (std::to_string would print 1e-14 as 0.000000).
-std::string Sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
+using testing::Sci;
+using testing::SkewedParams;
+using testing::Uniform3;
 
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
@@ -96,24 +93,6 @@ Vec3 RecursiveNewtonEuler(const FingerParams& p, const Vec3& q, const Vec3& qd, 
 }
 
 FingerParams ReferenceParams() { return testing::ReferenceConfig().finger; }
-
-FingerParams SkewedParams() {
-  FingerParams f;
-  f.lengths = {0.05, 0.03, 0.018};
-  f.com = {0.021, 0.017, 0.0065};
-  f.masses = {0.0072, 0.0031, 0.0014};
-  f.inertias = {1.9e-6, 2.6e-7, 5.1e-8};
-  f.stiffness = {0.012, 0.007, 0.0035};
-  f.damping = {6e-4, 2.5e-4, 1.5e-4};
-  f.rest_angles = {0.2, -0.1, 0.35};
-  f.gravity = {1.3, -9.1};
-  return f;
-}
-
-Vec3 Uniform3(std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  return {u(rng), u(rng), u(rng)};
-}
 
 double MaxAbs(const Vec3& v) { return v.cwiseAbs().maxCoeff(); }
 

@@ -17,17 +17,11 @@
 namespace tcpfinger::analysis {
 namespace {
 
-using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
 
 // the reference finger of examples/ (ramp to 1 N in 1 s, hold) for 1.5 s
-std::string BaseToml() {
-  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
-  const std::string from = "duration = 5.0";
-  s.replace(s.find(from), from.size(), "duration = 1.5");
-  return s;
-}
+std::string BaseToml() { return testing::ReferenceToml("1.5"); }
 
 struct Fixture {
   std::filesystem::path dir, file;

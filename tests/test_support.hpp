@@ -42,6 +42,15 @@ inline void WriteFile(const std::filesystem::path& p, const std::string& s) {
   out << s;
 }
 
+/// examples/reference_finger_fis.toml with its "duration = 5.0" replaced by
+/// "duration = <duration>".
+inline std::string ReferenceToml(const std::string& duration) {
+  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
+  const std::string from = "duration = 5.0";
+  s.replace(s.find(from), from.size(), "duration = " + duration);
+  return s;
+}
+
 /// A fresh empty folder under the build's temp area.
 inline std::filesystem::path TempDir(const std::string& name) {
   auto d = std::filesystem::temp_directory_path() / ("tcpfinger_test_" + name);

@@ -15,16 +15,10 @@
 namespace tcpfinger::analysis {
 namespace {
 
-using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
 
-std::string BaseToml(double duration) {
-  std::string s = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/reference_finger_fis.toml");
-  const std::string from = "duration = 5.0";
-  s.replace(s.find(from), from.size(), fmt::format("duration = {}", duration));
-  return s;
-}
+std::string BaseToml(double duration) { return testing::ReferenceToml(fmt::format("{}", duration)); }
 
 SweepSpec Spec(const std::string& sweep_table, const Config** base_out = nullptr) {
   static Config base;

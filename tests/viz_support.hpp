@@ -25,10 +25,9 @@ namespace tcpfinger::testing {
 
 namespace viz_fs = std::filesystem;
 
-/// The reference finger of examples/reference_finger_fis.toml, shortened to 0.5 s at 5 ms and
-/// started from a bent pose, so that the first and last poses differ in every joint.
-inline const char* const kFisConfig = R"(# short force-input run for the visualisation tests
-[finger]
+// The [finger] and [tendon] tables of the reference finger, and a [simulation] table of 0.5 s at
+// 5 ms, shared by both configs below.
+inline constexpr char kVizFingerToml[] = R"([finger]
 model = "full"
 lengths   = [0.045, 0.025, 0.020]
 com       = [0.0225, 0.0125, 0.010]
@@ -40,14 +39,8 @@ gravity   = [0.0, -9.81]
 [tendon]
 offset = 0.0045
 torque_fractions = [1.0, 1.0, 1.0]
-[initial]
-q  = [0.3, 0.2, 0.1]
-dq = [0.0, 0.0, 0.0]
-[input]
-quantity = "force"
-type = "table"
-points = [[0.0, 0.0], [1.0, 1.0]]
-[simulation]
+)";
+inline constexpr char kVizSimulationToml[] = R"([simulation]
 duration = 0.5
 output_dt = 0.005
 solver = "rk45"
@@ -55,21 +48,29 @@ rtol = 1e-8
 atol = 1e-10
 )";
 
+/// The string literals `parts` joined into one NUL-terminated array, at compile time.
+template <std::size_t... N>
+constexpr std::array<char, (N + ...) - sizeof...(N) + 1> JoinLiterals(const char (&... parts)[N]) {
+  std::array<char, (N + ...) - sizeof...(N) + 1> out{};
+  std::size_t at = 0;
+  ((std::copy(parts, parts + N - 1, out.begin() + static_cast<std::ptrdiff_t>(at)), at += N - 1), ...);
+  return out;
+}
+
+/// The reference finger of examples/reference_finger_fis.toml, shortened to 0.5 s at 5 ms and
+/// started from a bent pose, so that the first and last poses differ in every joint.
+inline constexpr auto kFisConfigText = JoinLiterals("# short force-input run for the visualisation tests\n", kVizFingerToml, R"([initial]
+q  = [0.3, 0.2, 0.1]
+dq = [0.0, 0.0, 0.0]
+[input]
+quantity = "force"
+type = "table"
+points = [[0.0, 0.0], [1.0, 1.0]]
+)", kVizSimulationToml);
+inline const char* const kFisConfig = kFisConfigText.data();
+
 /// examples/power_1.0W.toml (thermal muscle, 1 W step) shortened to 0.5 s at 5 ms.
-inline const char* const kPisConfig = R"(# short power-input run for the visualisation tests
-[finger]
-model = "full"
-lengths   = [0.045, 0.025, 0.020]
-com       = [0.0225, 0.0125, 0.010]
-masses    = [0.006, 0.003, 0.002]
-inertias  = [1.0e-6, 1.6e-7, 6.7e-8]
-stiffness = [0.01, 0.006, 0.004]
-damping   = [5e-4, 3e-4, 2e-4]
-gravity   = [0.0, -9.81]
-[tendon]
-offset = 0.0045
-torque_fractions = [1.0, 1.0, 1.0]
-[initial]
+inline constexpr auto kPisConfigText = JoinLiterals("# short power-input run for the visualisation tests\n", kVizFingerToml, R"([initial]
 equilibrium = true
 [muscle]
 model = "thermal"
@@ -87,13 +88,8 @@ type = "step"
 value = 1.0
 t0 = 0.0
 t1 = 10.0
-[simulation]
-duration = 0.5
-output_dt = 0.005
-solver = "rk45"
-rtol = 1e-8
-atol = 1e-10
-)";
+)", kVizSimulationToml);
+inline const char* const kPisConfig = kPisConfigText.data();
 
 /// Link lengths of both configs, m.
 inline constexpr std::array<double, 3> kLengths = {0.045, 0.025, 0.020};

@@ -43,6 +43,20 @@ struct RunArgs {
   }
 };
 
+// a sensitivity or sweep subcommand with its config and run options
+struct PlanCommand {
+  CLI::App* cmd;
+  std::shared_ptr<ConfigArgs> args;
+  std::shared_ptr<RunArgs> run;
+};
+
+PlanCommand AddPlanCommand(CLI::App& app, const char* name, const char* description) {
+  PlanCommand p{app.add_subcommand(name, description), std::make_shared<ConfigArgs>(), std::make_shared<RunArgs>()};
+  p.args->Add(p.cmd);
+  p.run->Add(p.cmd);
+  return p;
+}
+
 // runs a plan with a progress bar and a summary of failed / stopped runs
 template <class F>
 RunTable RunWithProgress(const char* label, long count, ParallelOptions options, int threads, F&& run) {
@@ -113,16 +127,12 @@ void AddCompare(CLI::App& app, Action& action) {
 }
 
 void AddSensitivity(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand(
-      "sensitivity", "One-at-a-time sensitivity of outputs to parameters ([sensitivity] table of the config)");
-  auto args = std::make_shared<ConfigArgs>();
-  auto run = std::make_shared<RunArgs>();
+  const auto [cmd, args, run] = AddPlanCommand(
+      app, "sensitivity", "One-at-a-time sensitivity of outputs to parameters ([sensitivity] table of the config)");
   struct Out {
     std::string out, json, runs_out, from_runs;
   };
   auto o = std::make_shared<Out>();
-  args->Add(cmd);
-  run->Add(cmd);
   cmd->add_option("-o,--output", o->out, "Write the ranked sensitivities as CSV");
   cmd->add_option("--json", o->json, "Write the ranked sensitivities as JSON");
   cmd->add_option("--runs-output", o->runs_out,
@@ -161,14 +171,10 @@ void AddSensitivity(CLI::App& app, Action& action) {
 }
 
 void AddSweep(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand(
-      "sweep", "Run a grid, random or Latin-hypercube sweep ([sweep] table of the config); one CSV row per run");
-  auto args = std::make_shared<ConfigArgs>();
-  auto run = std::make_shared<RunArgs>();
+  const auto [cmd, args, run] = AddPlanCommand(
+      app, "sweep", "Run a grid, random or Latin-hypercube sweep ([sweep] table of the config); one CSV row per run");
   auto out = std::make_shared<std::string>();
   auto seed = std::make_shared<long>(-1);
-  args->Add(cmd);
-  run->Add(cmd);
   cmd->add_option("-o,--output", *out, "Output CSV (default: standard output)");
   cmd->add_option("--seed", *seed, "Seed for method random / lhs (overrides sweep.seed)")->check(CLI::NonNegativeNumber);
   cmd->callback([&action, args, run, out, seed]() {
