@@ -306,6 +306,14 @@ std::optional<Violation> FindViolation(const Config& c) {
     return Violation{"simulation.step", fmt::format("expected a positive step in s, got {}", Num(s.step))};
   if (!(s.max_step >= 0))
     return Violation{"simulation.max_step", fmt::format("expected a step >= 0 in s (0 = no limit), got {}", Num(s.max_step))};
+  // a step so small that the run would take days is a typo, not a request
+  constexpr double kMaxSteps = 1e9;
+  if (s.solver == Solver::kRk4 && s.duration / s.step > kMaxSteps)
+    return Violation{"simulation.step", fmt::format("expected at most 1e9 steps over the duration, got {:.3g} (step {} s)",
+                                                    s.duration / s.step, Num(s.step))};
+  if (s.solver != Solver::kRk4 && s.max_step > 0 && s.duration / s.max_step > kMaxSteps)
+    return Violation{"simulation.max_step", fmt::format("expected at most 1e9 steps over the duration, got {:.3g} "
+                                                        "(max_step {} s)", s.duration / s.max_step, Num(s.max_step))};
 
   const auto& p = c.input.profile;
   const Quantity qty = c.input.quantity;
