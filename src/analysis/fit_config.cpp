@@ -56,9 +56,9 @@ void ReadWeights(TableReader& parent, const std::string& key, std::map<std::stri
     const std::string path = parent.Path(key) + "." + name;
     if (std::find(kSignals.begin(), kSignals.end(), name) == kSignals.end())
       parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList()));
-    if (!v.is_number() || !(v.value<double>().value() > 0) || !std::isfinite(v.value<double>().value()))
+    if (!v.is_number() || !(tcpfinger::detail::NumberValue(v) > 0) || !std::isfinite(tcpfinger::detail::NumberValue(v)))
       parent.Fail(v, path, fmt::format("expected a positive weight in 1/(signal unit, SI), got {}", DescribeNode(v)));
-    weights[name] = v.value<double>().value();
+    weights[name] = tcpfinger::detail::NumberValue(v);
   }
 }
 
@@ -171,12 +171,12 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     for (auto&& [k, v] : *st) {
       const std::string key(k.str());
       const std::string path = r.Path("set") + ".\"" + key + "\"";
-      if (!v.is_number() || !std::isfinite(v.value<double>().value()))
+      if (!v.is_number() || !std::isfinite(tcpfinger::detail::NumberValue(v)))
         r.Fail(v, path, "expected a number, got " + DescribeNode(v));
       for (const auto& p : params)
         if (detail::PathsOverlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
       try {
-        SetConfigValue(e.config, key, v.value<double>().value());
+        SetConfigValue(e.config, key, tcpfinger::detail::NumberValue(v));
       } catch (const InputError& err) {
         Rethrow(err, file, r.At(v), path);
       }

@@ -103,6 +103,18 @@ std::vector<double> SnappedBreakpoints(const FingerSystem& sys, const std::vecto
   return bp;
 }
 
+// A run that needs more steps than this stops (exit code 3) instead of crawling for hours: an
+// explicit method on a very stiff system (a huge tendon offset, a tiny heat capacity), or a
+// stiff solver that cannot get past a point. 2e7 steps are about 15 s of CPU.
+constexpr long kMaxSolverSteps = 20'000'000;
+
+[[noreturn]] void TooManySteps(double t, const char* solver, double dt) {
+  throw SimulationError(fmt::format("t = {:.6g} s: {} needed more than {:.3g} steps (the last step {:.3g} s): the "
+                                    "system is too stiff for it or the parameters are not physical; try "
+                                    "solver = \"bdf\" or check the parameters",
+                                    t, solver, static_cast<double>(kMaxSolverSteps), dt));
+}
+
 // segment boundaries: 0, breakpoints, duration
 std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,
                                   double duration) {
@@ -195,7 +207,7 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
       } catch (const odeint::step_adjustment_error& e) {
         SolverFailed(stepper.current_time(), e.what());
       }
-      ++st.steps;
+      if (++st.steps > kMaxSolverSteps) TooManySteps(stepper.current_time(), "rk45", stepper.current_time_step());
       Recorder::CheckFinite(stepper.current_time(), stepper.current_state(), sys.size());
       const double tc = std::min(stepper.current_time(), b);
       while (k < times.size() && times[k] <= tc) {
@@ -355,6 +367,13 @@ void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vect
     auto advance = [&](double tout) {
       const int flag = CVode(h.mem, tout, h.y, &tret, CV_NORMAL);
       if (flag < 0) SolverFailed(tret, data.error.empty() ? fmt::format("CVODE flag {}", flag) : data.error);
+      long segment_steps = 0;
+      CVodeGetNumSteps(h.mem, &segment_steps);
+      if (st.steps + segment_steps > kMaxSolverSteps) {
+        double last = 0.0;
+        CVodeGetLastStep(h.mem, &last);
+        TooManySteps(tret, "bdf", last);
+      }
     };
     while (k < times.size() && times[k] <= b) {
       if (times[k] > tret) advance(times[k]);

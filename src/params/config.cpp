@@ -137,7 +137,7 @@ void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, 
       if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
         r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
                      fmt::format("expected a pair [t (s), value ({})]", unit));
-      const double t = (*pt)[0].value<double>().value(), u = (*pt)[1].value<double>().value();
+      const double t = detail::NumberValue((*pt)[0]), u = detail::NumberValue((*pt)[1]);
       if (!std::isfinite(t) || !std::isfinite(u))
         r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
       if (!p.points.empty() && !(t > p.points.back()[0]))

@@ -23,6 +23,11 @@ std::string DescribeNode(const toml::node& n) {
   return "a date/time";
 }
 
+double NumberValue(const toml::node& n) {
+  if (auto i = n.as_integer()) return static_cast<double>(i->get());
+  return n.as_floating_point()->get();
+}
+
 std::string Where(const std::string& file, const toml::source_position& at) {
   return fmt::format("{}:{}:{}", file, at.line, at.column);
 }
@@ -197,7 +202,7 @@ void TableReader::Finish(const std::set<std::string>& not_applicable, const std:
 
 double TableReader::AsNumber(const toml::node& n, const std::string& path, const std::string& unit) const {
   if (!n.is_number()) Fail(n, path, fmt::format("expected a number in {}, got {}", unit, DescribeNode(n)));
-  const double v = n.value<double>().value();
+  const double v = NumberValue(n);
   if (!std::isfinite(v)) Fail(n, path, fmt::format("expected a finite number in {}, got {}", unit, DescribeNode(n)));
   return v;
 }

@@ -18,6 +18,10 @@ namespace tcpfinger::detail {
 
 /// A value as messages show it: "text" (quoted), 12, 0.5, true, "an array", "a table", ...
 std::string DescribeNode(const toml::node& n);
+/// The value of a number node (is_number() must hold) as a double. Unlike
+/// node::value<double>(), an integer too large to be exact in a double (> 2^53) is rounded,
+/// not refused.
+double NumberValue(const toml::node& n);
 
 /// "file:line:col".
 std::string Where(const std::string& file, const toml::source_position& at);
