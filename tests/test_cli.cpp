@@ -191,5 +191,35 @@ TEST(Cli, ModelDiffEqualsTwoSimulateRuns) {
   EXPECT_GT(biggest, 1.0 * M_PI / 180.0);
 }
 
+
+// found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
+TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
+  const fs::path dir = TempDir("fuzz_findings");
+  auto one_line = [](const testing::CliResult& r) {
+    return std::count(r.err.begin(), r.err.end(), '\n') == 1 && r.err.rfind("error: ", 0) == 0;
+  };
+  // a string value with a newline is shown escaped
+  WriteFile(dir / "ml.toml", "[finger]\nmodel = \"a\\nb\"\n");
+  auto r = RunCli("simulate ml.toml", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  EXPECT_NE(r.err.find("got \"a\\nb\""), std::string::npos) << r.err;
+  // an index too large for an int
+  r = RunCli("simulate '" + kExample.string() + "' --set 'finger.masses[99999999999999999999]=1'", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  // an output folder that cannot be created (below a file) is bad input, not an internal error
+  WriteFile(dir / "a_file", "x");
+  r = RunCli("batch '" + kExample.string() + "' -d a_file/sub", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  // a finger 1e308 m long overflows its energies: exit 3 naming the column, no CSV
+  r = RunCli("simulate '" + kExample.string() + "' --set 'finger.lengths[0]=1e308' -o l.csv", dir);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  EXPECT_NE(r.err.find("is not finite"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "l.csv"));
+}
+
 }  // namespace
 }  // namespace tcpfinger

@@ -2,6 +2,8 @@
 // 3 the simulation could not go on, 1 an internal error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
 #include "cli.hpp"
 #include "tcpfinger/errors.hpp"
@@ -34,19 +36,34 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s (see tcpfinger --help)\n", e.what());
     return 2;
   }
+  // every error is one line: control characters from user text (a string value or a file name
+  // with a newline, a CSV with CR line ends) are shown escaped
+  auto report = [](const char* prefix, const char* what) {
+    std::string line = std::string("error: ") + prefix;
+    for (const char* c = what; *c; ++c) {
+      if (*c == '\n') line += "\\n";
+      else if (*c == '\r') line += "\\r";
+      else line += *c;
+    }
+    std::fprintf(stderr, "%s\n", line.c_str());
+  };
   try {
     return action ? action() : 0;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report("", e.what());
     return 2;
   } catch (const ToolError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report("", e.what());
     return 2;
   } catch (const SimulationError& e) {
-    std::fprintf(stderr, "error: simulation stopped: %s\n", e.what());
+    report("simulation stopped: ", e.what());
     return 3;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a path the user gave cannot be created or written (a read-only or missing folder)
+    report("", e.what());
+    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    report("internal: ", e.what());
     return 1;
   }
 }

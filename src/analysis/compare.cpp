@@ -117,10 +117,12 @@ std::string ComparisonCsv(const Comparison& c) {
                   "t_peak_sim,t_peak_measured,t_peak_error\n";
   for (const auto& s : c.signals) {
     const auto& m = s.metrics;
-    o += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.signal, s.unit, m.n, FormatNumber(m.rmse),
-                     FormatNumber(m.nrmse), FormatNumber(m.max_error), FormatNumber(m.r2), FormatNumber(m.pearson_r),
-                     FormatNumber(m.peak_sim), FormatNumber(m.peak_meas), FormatNumber(m.peak_error),
-                     FormatNumber(m.t_peak_sim), FormatNumber(m.t_peak_meas), FormatNumber(m.t_peak_error));
+    // an undefined statistic (R^2 or r of a constant signal, NRMSE of a zero range) is an empty
+    // field, as it is null in the JSON: no NaN in an output
+    auto f = [](double v) { return std::isfinite(v) ? FormatNumber(v) : std::string(); };
+    o += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.signal, s.unit, m.n, f(m.rmse), f(m.nrmse),
+                     f(m.max_error), f(m.r2), f(m.pearson_r), f(m.peak_sim), f(m.peak_meas), f(m.peak_error),
+                     f(m.t_peak_sim), f(m.t_peak_meas), f(m.t_peak_error));
   }
   return o;
 }

@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
+#include "tcpfinger/errors.hpp"
+
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/kinematics.hpp"
@@ -98,6 +102,14 @@ Table MakeTable(const FingerSystem& sys, const SimulationResult& r) {
       if (sys.has_temperature()) put(x[idx::kWActive]);
     }
   }
+  // the states are checked during the run; a derived value (a position, an energy) can still
+  // overflow for non-physical parameters: no NaN or inf reaches an output
+  for (const auto& c : tab.columns)
+    for (std::size_t i = 0; i < c.values.size(); ++i)
+      if (!std::isfinite(c.values[i]))
+        throw SimulationError(fmt::format("t = {:.6g} s: output column '{}' is not finite ({}): the parameters "
+                                          "are not physical (check lengths, masses and the input)",
+                                          r.t[i], c.name, c.values[i]));
   return tab;
 }
 

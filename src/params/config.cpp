@@ -602,7 +602,8 @@ Resolved Resolve(Config& c, const std::string& path) {
     name = path.substr(0, br);
     const auto close = path.find(']', br);
     const std::string idx = path.substr(br + 1, close == std::string::npos ? std::string::npos : close - br - 1);
-    if (close != path.size() - 1 || idx.empty() || idx.find_first_not_of("0123456789") != std::string::npos)
+    if (close != path.size() - 1 || idx.empty() || idx.size() > 6 ||
+        idx.find_first_not_of("0123456789") != std::string::npos)
       throw InputError(fmt::format("parameter '{}': expected name or name[index] with a 0-based index", path));
     index = std::stoi(idx);
   }
