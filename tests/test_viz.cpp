@@ -1057,6 +1057,9 @@ TEST(VizTools, AFailingToolIsOneLineAndExitCode2) {
   ASSERT_EQ(Lines(r.err).size(), 1u) << r.err;
   EXPECT_NE(r.err.find("gnuplot failed"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("second line"), std::string::npos) << "the tool's own message is kept: " << r.err;
+  // a failed plot leaves none of its figure files (data and scripts included) behind
+  ASSERT_TRUE(fs::is_directory(dir / "figs"));
+  EXPECT_TRUE(fs::is_empty(dir / "figs")) << fs::directory_iterator(dir / "figs")->path();
   r = RunCli("simulate fis.toml -o again.csv --plot figs", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;

@@ -519,9 +519,14 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
   if (ec) throw InputError(fmt::format("{}: cannot create the figure folder: {}", dir.string(), ec.message()));
 
   std::vector<PlotFigure> figures;
+  // a failed plot leaves no figure files of this call behind (the files of every figure it
+  // wrote or was writing: the folder holds a whole set or none of it)
+  std::vector<std::string> touched;
+  try {
   const std::vector<FigureSpec> specs = Specs();
   for (const std::string& name : known) {
     if (!Wanted(options, name)) continue;
+    touched.push_back(name);
     if (name == "path") {
       bool ok = true;
       for (const char* c : {"pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"}) ok = ok && result.Has(c);
@@ -548,6 +553,14 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
     RunGnuplot(gnuplot, f, dir);
     if (options.png) StampPng(f.png, provenance);
     if (options.svg) StampSvg(f.svg, provenance);
+  }
+  } catch (...) {
+    for (const std::string& name : touched)
+      for (const char* ext : {".dat", ".gp", ".png", ".svg", ".ranges"}) {
+        std::error_code ignored;
+        std::filesystem::remove(dir / (name + ext), ignored);
+      }
+    throw;
   }
   return figures;
 }
