@@ -204,6 +204,11 @@ TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(one_line(r)) << r.err;
   EXPECT_NE(r.err.find("got \"a\\nb\""), std::string::npos) << r.err;
+  // the step-count check also sees a solver chosen on the command line
+  r = RunCli("simulate '" + kExample.string() + "' --solver rk4 --set simulation.step=1e-300", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  EXPECT_NE(r.err.find("simulation.step: expected at most 1e9 steps"), std::string::npos) << r.err;
   // an index too large for an int
   r = RunCli("simulate '" + kExample.string() + "' --set 'finger.masses[99999999999999999999]=1'", dir);
   EXPECT_EQ(r.exit_code, 2);

@@ -29,8 +29,8 @@ struct RunArgs {
   int threads = 0;
   std::string shard;
   void Add(CLI::App* cmd) {
-    cmd->add_option("--threads", threads, "Worker threads (default: every core, or OMP_NUM_THREADS)")
-        ->check(CLI::PositiveNumber);
+    cmd->add_option("--threads", threads, "Worker threads, 1 to 4096 (default: every core, or OMP_NUM_THREADS)")
+        ->check(CLI::Range(1, 4096));
     cmd->add_option("--shard", shard,
                     "Run only the K-th of N contiguous slices of the runs, e.g. 3/8 (1-based); join the "
                     "shard outputs with merge-shards");

@@ -76,6 +76,8 @@ void AddSimulate(CLI::App& app, Action& action) {
       if (!model->empty()) config.finger.model = *model == "paper" ? ModelKind::kPaper : ModelKind::kFull;
       if (!solver->empty())
         config.simulation.solver = *solver == "rk4" ? Solver::kRk4 : *solver == "bdf" ? Solver::kBdf : Solver::kRk45;
+      // the checks depend on the solver and model (e.g. rk4's step count): check the overridden config
+      if (!model->empty() || !solver->empty()) ValidateConfig(config, args->path + " (after --model/--solver)");
       RunOutput r = RunConfig(config);
       Report(args->path, r.result, *stats);
       if (out->empty()) {

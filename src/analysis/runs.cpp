@@ -300,7 +300,8 @@ std::pair<long, long> ShardRange(long total, Shard s) {
   return {at(s.k - 1), at(s.k)};
 }
 
-int ResolveThreads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
+// at most 4096 threads, whatever OMP_NUM_THREADS says (100000 crashed the OpenMP runtime)
+int ResolveThreads(int threads) { return std::clamp(threads > 0 ? threads : omp_get_max_threads(), 1, 4096); }
 
 RunTable RunPlan(const std::string& kind, const std::string& metadata, long total_runs,
                  const std::vector<std::string>& parameter_names,
