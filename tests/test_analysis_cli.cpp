@@ -125,7 +125,8 @@ TEST(AnalysisCli, BadSensitivityTablesExit2) {
   const std::string good = "\n[sensitivity]\nparameters = [\"finger.stiffness[0]\", \"tendon.offset\"]\n"
                            "percent = 5\noutputs = [\"peak_q1\"]\n";
   const std::vector<BadCase> cases = {
-      {"percent", "percent = 5", "percent = 150", "sensitivity.percent", "percent = 150", "(0, 100)"},
+      {"percent", "percent = 5", "percent = 150", "sensitivity.percent", "percent = 150", "[1e-6, 100)"},
+      {"tiny", "percent = 5", "percent = 1e-320", "sensitivity.percent", "percent = 1e-320", "[1e-6, 100)"},
       {"path", "\"tendon.offset\"", "\"tendon.ofset\"", "sensitivity.parameters[1]", "parameters =", "unknown config path"},
       {"zero", "\"tendon.offset\"", "\"initial.q[1]\"", "sensitivity.parameters[1]", "parameters =", "is 0"},
       {"unknown", "percent = 5", "percent = 5\nmethod = \"central\"", "sensitivity.method", "method =", "unknown key"},

@@ -60,8 +60,9 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
                                         "is undefined (sweep it instead)", Elements(p).front()));
   }
   spec.percent = r.Number("percent", 5.0, "%");
-  if (!(spec.percent > 0 && spec.percent < 100))
-    r.FailKey("percent", fmt::format("expected a perturbation in (0, 100) %, got {}", FormatNumber(spec.percent)));
+  // below 1e-6 % the perturbation drowns in rounding (1e-320 % gave 0/0)
+  if (!(spec.percent >= 1e-6 && spec.percent < 100))
+    r.FailKey("percent", fmt::format("expected a perturbation in [1e-6, 100) %, got {}", FormatNumber(spec.percent)));
   detail::ReadExperimentAndOutputs(r, source, base, spec);
   r.Finish();
   return spec;

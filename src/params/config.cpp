@@ -3,7 +3,10 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -18,6 +21,18 @@ namespace tcpfinger {
 namespace {
 
 using detail::Positions;
+
+// the largest real part of the roots of a_0 s^n + ... + a_n (highest power first), from the
+// eigenvalues of the companion matrix
+double MaxPoleRealPart(const std::vector<double>& a) {
+  const int n = static_cast<int>(a.size()) - 1;
+  Eigen::MatrixXd comp = Eigen::MatrixXd::Zero(n, n);
+  for (int j = 0; j < n; ++j) comp(0, j) = -a[static_cast<std::size_t>(j + 1)] / a[0];
+  for (int i = 1; i < n; ++i) comp(i, i - 1) = 1.0;
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(comp, false);
+  if (es.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
+  return es.eigenvalues().real().maxCoeff();
+}
 using detail::TableReader;
 
 Eigen::Vector3d Vec3(TableReader& r, const std::string& key, const Eigen::Vector3d& def, const char* unit) {
@@ -218,6 +233,19 @@ double ProfileMin(const Profile& p) {
   return 0.0;
 }
 
+// the key that holds the profile's minimum (for an error message that points at it)
+std::string ProfileMinKey(const Profile& p) {
+  switch (p.kind) {
+    case ProfileKind::kConstant: return "input.value";
+    case ProfileKind::kStep: return p.before < p.value ? "input.before" : "input.value";
+    case ProfileKind::kTable: return "input.points";
+    case ProfileKind::kCsv: return "input.file";
+    case ProfileKind::kSine: return p.before < p.offset - std::abs(p.amplitude) ? "input.before" : "input.offset";
+    case ProfileKind::kPwm: return p.before < p.amplitude ? "input.before" : "input.amplitude";
+  }
+  return "input.type";
+}
+
 std::string Num(double x) { return FormatNumber(x); }
 
 }  // namespace
@@ -300,8 +328,8 @@ std::optional<Violation> FindViolation(const Config& c) {
     return Violation{"simulation.output_dt", fmt::format("expected at most 5e7 output samples, got {:.3g}", s.duration / s.output_dt)};
   if (!(s.rtol > 0 && s.rtol < 1))
     return Violation{"simulation.rtol", fmt::format("expected a relative tolerance in (0, 1), got {}", Num(s.rtol))};
-  if (!(s.atol > 0))
-    return Violation{"simulation.atol", fmt::format("expected a positive absolute tolerance, got {}", Num(s.atol))};
+  if (!(s.atol > 0 && s.atol <= 1))
+    return Violation{"simulation.atol", fmt::format("expected an absolute tolerance in (0, 1] (state units: rad, rad/s, J, deg C), got {}", Num(s.atol))};
   if (!(s.step > 0))
     return Violation{"simulation.step", fmt::format("expected a positive step in s, got {}", Num(s.step))};
   if (!(s.max_step >= 0))
@@ -319,6 +347,8 @@ std::optional<Violation> FindViolation(const Config& c) {
   const Quantity qty = c.input.quantity;
   if (p.kind == ProfileKind::kSine && !(p.frequency > 0))
     return Violation{"input.frequency", fmt::format("expected a positive frequency in Hz, got {}", Num(p.frequency))};
+  if (p.kind == ProfileKind::kSine && p.frequency * std::min(s.duration, p.t1 - p.t0) > 1e6)
+    return Violation{"input.frequency", fmt::format("expected at most 1e6 periods in the run, got {:.3g}", p.frequency * std::min(s.duration, p.t1 - p.t0))};
   if (p.kind == ProfileKind::kPwm) {
     if (!(p.period > 0))
       return Violation{"input.period", fmt::format("expected a positive period in s, got {}", Num(p.period))};
@@ -333,9 +363,9 @@ std::optional<Violation> FindViolation(const Config& c) {
     return Violation{"input.points", "expected at most 1e7 points"};
   const double umin = ProfileMin(p);
   if ((qty == Quantity::kForce || qty == Quantity::kPower) && umin < 0)
-    return Violation{"input.type", fmt::format("expected a {} profile >= 0 {} (a tendon pulls, power heats), its minimum is {}", QuantityName(qty), QuantityUnit(qty), Num(umin))};
+    return Violation{ProfileMinKey(p), fmt::format("expected a {} profile >= 0 {} (a tendon pulls, power heats), its minimum is {}", QuantityName(qty), QuantityUnit(qty), Num(umin))};
   if (qty == Quantity::kTemperature && umin <= -273.15)
-    return Violation{"input.type", fmt::format("expected temperatures above -273.15 deg C, the minimum is {}", Num(umin))};
+    return Violation{ProfileMinKey(p), fmt::format("expected temperatures above -273.15 deg C, the minimum is {}", Num(umin))};
 
   const auto& m = c.muscle;
   if (qty == Quantity::kForce && m.model != MuscleKind::kNone)
@@ -374,6 +404,8 @@ std::optional<Violation> FindViolation(const Config& c) {
         return Violation{"muscle.denominator", "expected a polynomial of order 1 to 4 (2 to 5 coefficients)"};
       if (m.numerator.size() > m.denominator.size())
         return Violation{"muscle.numerator", fmt::format("expected a proper transfer function: at most {} coefficients", m.denominator.size())};
+      if (const double re = MaxPoleRealPart(m.denominator); !(re < 0))
+        return Violation{"muscle.denominator", fmt::format("expected a stable transfer function (every pole with a negative real part), but a pole has real part {:.4g} 1/s", re)};
     }
   }
   return std::nullopt;
