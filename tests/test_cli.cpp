@@ -191,6 +191,22 @@ TEST(Cli, ModelDiffEqualsTwoSimulateRuns) {
   EXPECT_GT(biggest, 1.0 * M_PI / 180.0);
 }
 
+// a CSV or report that could not be written to standard output is an error, not exit code 0
+TEST(BadInput, FailedWriteToStandardOutputIsAnError) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this system";
+  const fs::path dir = TempDir("stdout_full");
+  const auto err = dir / "err.txt";
+  for (const std::string cmd : {"simulate", "model-diff"}) {
+    SCOPED_TRACE(cmd);
+    const std::string line = std::string("'") + TCPFINGER_CLI + "' " + cmd + " '" + kExample.string() +
+                             "' --set simulation.duration=0.2 > /dev/full 2> '" + err.string() + "'";
+    const int status = std::system(line.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    const std::string msg = ReadFile(err);
+    EXPECT_EQ(msg, "error: standard output: write failed (No space left on device)\n");
+  }
+}
 
 // found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
 TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {

@@ -21,7 +21,6 @@ using namespace tcpfinger::analysis;
 
 void WriteStdout(const std::string& s) {
   std::fwrite(s.data(), 1, s.size(), stdout);
-  std::fflush(stdout);
 }
 
 // options shared by sensitivity and sweep

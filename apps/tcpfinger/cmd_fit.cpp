@@ -65,7 +65,6 @@ void AddFit(CLI::App& app, Action& action) {
       if (!a->quiet) {
         const std::string table = analysis::FitSummary(problem, result);
         std::fwrite(table.data(), 1, table.size(), stdout);
-        std::fflush(stdout);
       }
       for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
       return 0;

@@ -82,7 +82,6 @@ void AddSimulate(CLI::App& app, Action& action) {
       Report(args->path, r.result, *stats);
       if (out->empty()) {
         std::fwrite(r.csv.data(), 1, r.csv.size(), stdout);
-        std::fflush(stdout);
       } else {
         WriteOutputs(*out, config, r.csv);
       }

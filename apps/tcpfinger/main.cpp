@@ -1,7 +1,10 @@
 // tcpfinger: the command-line program. Exit codes: 0 ok, 2 bad input (or a missing tool),
-// 3 the simulation could not go on, 1 an internal error.
+// 3 the simulation could not go on, 1 an internal error. A failed write to standard output is
+// exit code 2.
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <string>
 
@@ -48,7 +51,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", line.c_str());
   };
   try {
-    return action ? action() : 0;
+    const int code = action ? action() : 0;
+    // a CSV or report on standard output that did not arrive (a full disk, a closed pipe
+    // reader) is a failed run, not a success
+    // (errno still holds the failed write's reason: nothing after it resets errno)
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      report("", (std::string("standard output: write failed (") +
+                  (errno ? std::strerror(errno) : "I/O error") + ")").c_str());
+      return 2;
+    }
+    return code;
   } catch (const InputError& e) {
     report("", e.what());
     return 2;
