@@ -207,6 +207,20 @@ TEST(BadInput, FailedWriteToStandardOutputIsAnError) {
     EXPECT_EQ(msg, "error: standard output: write failed (No space left on device)\n");
   }
 }
+// an output name with a newline: the run record's comment lines escape it and the record runs
+TEST(BadInput, RunRecordOfAnOutputNameWithANewlineIsValidToml) {
+  const fs::path dir = TempDir("newline_name");
+  const std::string name = "a\nb";
+  auto r = RunCli("simulate '" + kExample.string() + "' --set simulation.duration=0.1 -o '" + name + ".csv'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path record = dir / (name + ".config.toml");
+  ASSERT_TRUE(fs::exists(record));
+  const std::string text = ReadFile(record);
+  EXPECT_NE(text.find("a\\nb.csv"), std::string::npos) << text;
+  r = RunCli("simulate '" + record.string() + "' -o again.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "again.csv"), ReadFile(dir / (name + ".csv")));
+}
 
 // found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
 TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {

@@ -10,6 +10,7 @@
 
 #include "cli.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/params/config.hpp"
 #include "tcpfinger/version.hpp"
 
 int main(int argc, char** argv) {
@@ -42,13 +43,7 @@ int main(int argc, char** argv) {
   // every error is one line: control characters from user text (a string value or a file name
   // with a newline, a CSV with CR line ends) are shown escaped
   auto report = [](const char* prefix, const char* what) {
-    std::string line = std::string("error: ") + prefix;
-    for (const char* c = what; *c; ++c) {
-      if (*c == '\n') line += "\\n";
-      else if (*c == '\r') line += "\\r";
-      else line += *c;
-    }
-    std::fprintf(stderr, "%s\n", line.c_str());
+    std::fprintf(stderr, "error: %s%s\n", prefix, EscapeControl(what).c_str());
   };
   try {
     const int code = action ? action() : 0;

@@ -113,7 +113,16 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
   std::filesystem::path f(rel);
   if (f.is_relative()) f = (source.has_parent_path() ? source.parent_path() : std::filesystem::path(".")) / f;
   e.file = std::filesystem::absolute(f).lexically_normal().string();
-  e.name = r.String("name", std::filesystem::path(rel).stem().string());
+  // the name is a field of the residual CSV and of comment lines: no commas, quotes or control
+  // characters (a default from a file name has them replaced by '_')
+  auto plain = [](char ch) { return ch != ',' && ch != '"' && static_cast<unsigned char>(ch) >= 0x20 && ch != 0x7f; };
+  std::string stem = std::filesystem::path(rel).stem().string();
+  for (char& ch : stem)
+    if (!plain(ch)) ch = '_';
+  e.name = r.String("name", stem.empty() ? std::string("experiment") : stem);
+  if (e.name.empty() || !std::all_of(e.name.begin(), e.name.end(), plain))
+    r.FailKey("name", fmt::format("expected a non-empty name without commas, quotes or control characters, got {}",
+                                  TomlQuote(e.name)));
   const std::string time_column = r.String("time_column", "t");
   const std::string angle_unit = r.Choice("angle_unit", "rad", {"rad", "deg"});
 

@@ -161,10 +161,10 @@ std::string FittedConfigToml(const FitProblem& pb, const FitResult& r, const std
 
   std::ostringstream o;
   o << "# written by tcpfinger " << kVersion << ": parameters fitted by `tcpfinger fit`\n"
-    << "# command: " << command << "\n"
-    << "# source config: " << pb.source.string() << "\n"
+    << "# command: " << EscapeControl(command) << "\n"
+    << "# source config: " << EscapeControl(pb.source.string()) << "\n"
     << "# experiments:";
-  for (const auto& e : pb.experiments) o << " " << e.name << " (" << e.file << ")";
+  for (const auto& e : pb.experiments) o << " " << e.name << " (" << EscapeControl(e.file) << ")";
   o << "\n# this file runs the first experiment (" << ex.name << ") with the fitted values\n"
     << fmt::format("# cost 1/2 sum r^2: {:.6g} -> {:.6g} in {} iterations ({}), {} residuals\n",
                    r.initial_cost, r.final_cost, r.iterations, r.converged ? "converged" : "NOT converged",
@@ -177,7 +177,7 @@ std::string FittedConfigToml(const FitProblem& pb, const FitResult& r, const std
                      FormatNumber(r.values[i]), r.standard_errors[i], r.lower[i], d, r.upper[i], d,
                      FormatNumber(r.start[i]));
   }
-  for (const auto& w : r.warnings) o << "# warning: " << w << "\n";
+  for (const auto& w : r.warnings) o << "# warning: " << EscapeControl(w) << "\n";
   o << "\n" << ToToml(c);
   return o.str();
 }

@@ -135,7 +135,7 @@ std::string ToCsv(const Table& table) {
 
 std::string RunRecord(const Config& config, const std::string& command) {
   return fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n\n{}", kVersion,
-                     command, config.source.string(), ToToml(config));
+                     EscapeControl(command), EscapeControl(config.source.string()), ToToml(config));
 }
 
 }  // namespace tcpfinger

@@ -471,16 +471,36 @@ std::string Arr(const Eigen::Vector3d& v) {
   return fmt::format("[{}, {}, {}]", Num(v[0]), Num(v[1]), Num(v[2]));
 }
 
-std::string Quote(const std::string& s) {
+std::string Quote(const std::string& s) { return TomlQuote(s); }
+
+}  // namespace
+
+std::string EscapeControl(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '\n') out += "\\n";
+    else if (ch == '\r') out += "\\r";
+    else if (ch == '\t') out += "\\t";
+    else if (u < 0x20 || u == 0x7f) out += fmt::format("\\u{:04x}", u);
+    else out += ch;
+  }
+  return out;
+}
+
+std::string TomlQuote(const std::string& s) {
   std::string out = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
+  for (const char ch : s) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else {
+      out += EscapeControl(std::string(1, ch));
+    }
   }
   return out + "\"";
 }
-
-}  // namespace
 
 std::string ToToml(const Config& c) {
   std::ostringstream o;

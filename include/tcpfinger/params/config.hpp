@@ -62,6 +62,13 @@ std::optional<Violation> FindViolation(const Config& config);
 /// Throws InputError("<context>: <key>: <message>") if FindViolation finds anything.
 void ValidateConfig(const Config& config, const std::string& context);
 
+/// `s` as a TOML basic string: quotes, backslashes and control characters escaped.
+std::string TomlQuote(const std::string& s);
+
+/// `s` with its control characters shown escaped (`\n`, `\r`, `\t`, `\u001b`): for one-line
+/// messages and for comment lines in written files (a file name may hold a newline).
+std::string EscapeControl(const std::string& s);
+
 /// The complete, resolved config as TOML that LoadConfig reads back to the same values.
 std::string ToToml(const Config& config);
 
