@@ -1,6 +1,7 @@
 // Integration: conservation laws, energy balance, static equilibrium, breakpoints, convergence
 // order of each solver, output sampling and blow-up detection.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -315,6 +316,29 @@ TEST(Solvers, Rk45StatisticsAddUp) {
   EXPECT_EQ(r.stats.rhs_evals, 6 * (r.stats.steps + r.stats.rejected) + r.stats.segments);
   EXPECT_GT(r.stats.rejected, 0);
   EXPECT_LT(r.stats.rejected, r.stats.steps / 20);
+}
+
+// simulation.max_steps stops a run of every solver with exit code 3 (SimulationError): a run
+// that needs N steps stops with a budget of N - 1 and finishes with a budget of N.
+TEST(StepBudget, EverySolverStopsAtMaxSteps) {
+  for (const Solver solver : {Solver::kRk45, Solver::kRk4, Solver::kBdf}) {
+    SCOPED_TRACE(static_cast<int>(solver));
+    Config c = ReferenceConfig(0.5);
+    c.simulation.solver = solver;
+    const long need = Simulate(FingerSystem(c)).stats.steps;
+    ASSERT_GT(need, 200);
+    c.simulation.max_steps = static_cast<double>(need);
+    EXPECT_NO_THROW(Simulate(FingerSystem(c)));
+    c.simulation.max_steps = static_cast<double>(need - 1);
+    try {
+      Simulate(FingerSystem(c));
+      FAIL() << "expected a SimulationError";
+    } catch (const SimulationError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(fmt::format("needed more than {:.3g} steps (simulation.max_steps", c.simulation.max_steps)),
+                std::string::npos) << msg;
+    }
+  }
 }
 
 // An unstable fixed step blows up; the error says when.

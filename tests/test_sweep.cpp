@@ -10,6 +10,7 @@
 
 #include "tcpfinger/analysis/sweep.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/integration/simulate.hpp"
 #include "test_support.hpp"
 
 namespace tcpfinger::analysis {
@@ -117,6 +118,30 @@ values = [0.004, 0.005]
   const std::vector<std::vector<double>> want{{0.01, 0.004}, {0.01, 0.005}, {0.02, 0.004},
                                               {0.02, 0.005}, {0.03, 0.004}, {0.03, 0.005}};
   for (long i = 0; i < 6; ++i) EXPECT_EQ(d.Sample(i), want[static_cast<std::size_t>(i)]) << i;
+}
+
+// a non-physical corner (a 1000 m tendon offset: rk45 would crawl through 2e7 steps) fails
+// within the plan's step budget of 100 x the nominal run's steps (at least 1e5), the rest runs
+TEST(Sweep, NonPhysicalRunFailsWithinThePlanStepBudget) {
+  const Config* base = nullptr;
+  const SweepSpec spec = Spec(R"(
+[sweep]
+method = "grid"
+outputs = ["peak_q1"]
+[[sweep.parameters]]
+path = "tendon.offset"
+values = [0.0045, 1000.0]
+)", &base);
+  const double budget = PlanStepBudget(*base);
+  const long nominal = Simulate(FingerSystem(*base)).stats.steps;
+  EXPECT_EQ(budget, std::max(1e5, 100.0 * static_cast<double>(nominal)));
+  const RunTable t = RunSweep(*base, spec, ParallelOptions{}, "sweep.toml");
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.outcomes[0].status, RunStatus::kOk);
+  EXPECT_TRUE(std::isfinite(t.outcomes[0].values[0]));
+  EXPECT_EQ(t.outcomes[1].status, RunStatus::kFailed);
+  EXPECT_NE(t.outcomes[1].message.find(fmt::format("needed more than {:.3g} steps", budget)), std::string::npos)
+      << t.outcomes[1].message;
 }
 
 // a small sweep that runs fast: 12 runs of 0.6 s

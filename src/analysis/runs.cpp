@@ -300,6 +300,15 @@ std::pair<long, long> ShardRange(long total, Shard s) {
   return {at(s.k - 1), at(s.k)};
 }
 
+double PlanStepBudget(const Config& base) {
+  try {
+    const SimulationResult r = Simulate(FingerSystem(base));
+    return std::clamp(100.0 * static_cast<double>(r.stats.steps), 1e5, base.simulation.max_steps);
+  } catch (const SimulationError&) {
+    return 0.0;
+  }
+}
+
 // at most 4096 threads, whatever OMP_NUM_THREADS says (100000 crashed the OpenMP runtime)
 int ResolveThreads(int threads) { return std::clamp(threads > 0 ? threads : omp_get_max_threads(), 1, 4096); }
 
@@ -308,7 +317,7 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
                  const std::function<Config(long)>& make_config,
                  const std::function<std::vector<double>(long)>& params,
                  const OutputEvaluator& evaluator, const std::string& context,
-                 const ParallelOptions& options) {
+                 const ParallelOptions& options, double step_budget) {
   RunTable table;
   table.kind = kind;
   table.metadata = metadata;
@@ -361,7 +370,9 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
     try {
       table.run[slot] = i;
       table.parameters[slot] = params(i);
-      table.outcomes[slot] = evaluator.Run(make_config(i));
+      Config c = make_config(i);
+      if (step_budget > 0) c.simulation.max_steps = std::min(c.simulation.max_steps, step_budget);
+      table.outcomes[slot] = evaluator.Run(c);
       if (options.on_run) options.on_run();
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu);

@@ -113,7 +113,7 @@ RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
       "sensitivity", PlanMetadata(base, spec), SensitivityRunCount(spec), spec.parameters,
       [&](long i) { return SensitivityConfig(base, spec, i); },
       [&](long i) { return RecordedParameters(SensitivityConfig(base, spec, i), spec); }, evaluator,
-      context + ": [sensitivity]", options);
+      context + ": [sensitivity]", options, PlanStepBudget(base));
 }
 
 std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,

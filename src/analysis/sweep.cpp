@@ -234,7 +234,8 @@ RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptio
   return RunPlan(
       "sweep", PlanMetadata(base, spec), design.size(), names,
       [&](long i) { return ApplySample(base, spec, design.Sample(i)); },
-      [&](long i) { return design.Sample(i); }, evaluator, context + ": [sweep]", options);
+      [&](long i) { return design.Sample(i); }, evaluator, context + ": [sweep]", options,
+      PlanStepBudget(base));
 }
 
 }  // namespace tcpfinger::analysis

@@ -103,16 +103,16 @@ std::vector<double> SnappedBreakpoints(const FingerSystem& sys, const std::vecto
   return bp;
 }
 
-// A run that needs more steps than this stops (exit code 3) instead of crawling for hours: an
-// explicit method on a very stiff system (a huge tendon offset, a tiny heat capacity), or a
-// stiff solver that cannot get past a point. 2e7 steps are about 15 s of CPU.
-constexpr long kMaxSolverSteps = 20'000'000;
+// A run that needs more steps than simulation.max_steps stops (exit code 3) instead of crawling
+// for hours: an explicit method on a very stiff system (a huge tendon offset, a tiny heat
+// capacity), or a stiff solver that cannot get past a point.
+long StepBudget(const SimulationOptions& o) { return static_cast<long>(o.max_steps); }
 
-[[noreturn]] void TooManySteps(double t, const char* solver, double dt) {
-  throw SimulationError(fmt::format("t = {:.6g} s: {} needed more than {:.3g} steps (the last step {:.3g} s): the "
-                                    "system is too stiff for it or the parameters are not physical; try "
-                                    "solver = \"bdf\" or check the parameters",
-                                    t, solver, static_cast<double>(kMaxSolverSteps), dt));
+[[noreturn]] void TooManySteps(double t, const char* solver, double dt, long budget) {
+  throw SimulationError(fmt::format("t = {:.6g} s: {} needed more than {:.3g} steps (simulation.max_steps; the last "
+                                    "step {:.3g} s): the system is too stiff for it or the parameters are not "
+                                    "physical; try solver = \"bdf\" or check the parameters",
+                                    t, solver, static_cast<double>(budget), dt));
 }
 
 // segment boundaries: 0, breakpoints, duration
@@ -189,6 +189,7 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
   std::size_t k = 0;
   if (!rec.Emit(times[k++], x)) return;
   double dt = std::min(1e-4, o.duration);
+  const long budget = StepBudget(o);
   const double max_dt = o.max_step > 0 ? o.max_step : 0.0;
   for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
     const double a = bounds[s], b = bounds[s + 1];
@@ -207,7 +208,7 @@ void RunRk45(const FingerSystem& sys, const SimulationOptions& o, const std::vec
       } catch (const odeint::step_adjustment_error& e) {
         SolverFailed(stepper.current_time(), e.what());
       }
-      if (++st.steps > kMaxSolverSteps) TooManySteps(stepper.current_time(), "rk45", stepper.current_time_step());
+      if (++st.steps > budget) TooManySteps(stepper.current_time(), "rk45", stepper.current_time_step(), budget);
       Recorder::CheckFinite(stepper.current_time(), stepper.current_state(), sys.size());
       const double tc = std::min(stepper.current_time(), b);
       while (k < times.size() && times[k] <= tc) {
@@ -237,6 +238,7 @@ void RunRk4(const FingerSystem& sys, const SimulationOptions& o, const std::vect
   std::sort(events.begin(), events.end());
   events.erase(std::unique(events.begin(), events.end()), events.end());
   State x = sys.InitialState();
+  const long budget = StepBudget(o);
   Rk4 rk4;
   std::size_t k = 0, next_bp = 0;
   Piece piece = PieceOf(sys, 0.0, bp.empty() ? o.duration : bp.front());
@@ -255,6 +257,7 @@ void RunRk4(const FingerSystem& sys, const SimulationOptions& o, const std::vect
     };
     const long n = std::max(1L, static_cast<long>(std::ceil((b - a) / o.step - 1e-9)));
     const double h = (b - a) / static_cast<double>(n);
+    if (st.steps + n > budget) TooManySteps(a, "rk4", h, budget);
     for (long i = 0; i < n; ++i) {
       rk4.do_step(rhs, x, a + static_cast<double>(i) * h, h);
       ++st.steps;
@@ -339,7 +342,8 @@ void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vect
   h.A = SUNDenseMatrix(n, n, h.ctx);
   h.LS = SUNLinSol_Dense(h.y, h.A, h.ctx);
   CVodeSetLinearSolver(h.mem, h.LS, h.A);
-  CVodeSetMaxNumSteps(h.mem, 10'000'000);
+  const long budget = StepBudget(o);
+  CVodeSetMaxNumSteps(h.mem, budget + 1);
   if (o.max_step > 0) CVodeSetMaxStep(h.mem, o.max_step);
   // CVodeReInit resets the counters: add them up per segment
   auto collect = [&]() {
@@ -366,14 +370,14 @@ void RunBdf(const FingerSystem& sys, const SimulationOptions& o, const std::vect
     double tret = a;
     auto advance = [&](double tout) {
       const int flag = CVode(h.mem, tout, h.y, &tret, CV_NORMAL);
-      if (flag < 0) SolverFailed(tret, data.error.empty() ? fmt::format("CVODE flag {}", flag) : data.error);
       long segment_steps = 0;
       CVodeGetNumSteps(h.mem, &segment_steps);
-      if (st.steps + segment_steps > kMaxSolverSteps) {
+      if (flag == CV_TOO_MUCH_WORK || st.steps + segment_steps > budget) {
         double last = 0.0;
         CVodeGetLastStep(h.mem, &last);
-        TooManySteps(tret, "bdf", last);
+        TooManySteps(tret, "bdf", last, budget);
       }
+      if (flag < 0) SolverFailed(tret, data.error.empty() ? fmt::format("CVODE flag {}", flag) : data.error);
     };
     while (k < times.size() && times[k] <= b) {
       if (times[k] > tret) advance(times[k]);

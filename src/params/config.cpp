@@ -85,6 +85,7 @@ void ReadSimulation(TableReader r, SimulationOptions& s) {
   s.atol = r.Number("atol", s.atol, "state units");
   s.step = r.Number("step", s.step, "s");
   s.max_step = r.Number("max_step", s.max_step, "s");
+  s.max_steps = r.Number("max_steps", s.max_steps, "steps");
   s.isometric = r.Bool("isometric", s.isometric);
   r.Finish();
 }
@@ -334,6 +335,8 @@ std::optional<Violation> FindViolation(const Config& c) {
     return Violation{"simulation.step", fmt::format("expected a positive step in s, got {}", Num(s.step))};
   if (!(s.max_step >= 0))
     return Violation{"simulation.max_step", fmt::format("expected a step >= 0 in s (0 = no limit), got {}", Num(s.max_step))};
+  if (!(s.max_steps >= 100 && s.max_steps <= 1e10))
+    return Violation{"simulation.max_steps", fmt::format("expected a step budget in [100, 1e10], got {}", Num(s.max_steps))};
   // a step so small that the run would take days is a typo, not a request
   constexpr double kMaxSteps = 1e9;
   if (s.solver == Solver::kRk4 && s.duration / s.step > kMaxSteps)
@@ -597,6 +600,7 @@ std::string ToToml(const Config& c) {
     << "atol = " << Num(s.atol) << "\n"
     << "step = " << Num(s.step) << "\n"
     << "max_step = " << Num(s.max_step) << "\n"
+    << "max_steps = " << Num(s.max_steps) << "\n"
     << "isometric = " << (s.isometric ? "true" : "false") << "\n";
   return o.str();
 }
@@ -638,6 +642,7 @@ std::vector<PathEntry> Paths(Config& c) {
       {"simulation.duration", 0, &s.duration}, {"simulation.output_dt", 0, &s.output_dt},
       {"simulation.rtol", 0, &s.rtol}, {"simulation.atol", 0, &s.atol},
       {"simulation.step", 0, &s.step}, {"simulation.max_step", 0, &s.max_step},
+      {"simulation.max_steps", 0, &s.max_steps},
   };
 }
 
