@@ -4,6 +4,7 @@
 #include "tcpfinger/analysis/fit.hpp"
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 #include <fmt/format.h>
 
 #include <Eigen/SVD>
@@ -402,7 +403,12 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
   times.reserve(e.times.size() + 1);
   if (prepend) times.push_back(0.0);
   times.insert(times.end(), e.times.begin(), e.times.end());
-  const SimulationResult res = Simulate(sys, so, times);
+  SimulationResult res;
+  try {
+    res = Simulate(sys, so, times);
+  } catch (const SimulationError& err) {
+    throw SimulationError(fmt::format("experiment '{}' ({}): {}", e.name, e.file, err.what()));
+  }
   if (res.x.size() != times.size())
     throw SimulationError(fmt::format("experiment '{}': the simulation ended early", e.name));
   bool need_signals = false;
@@ -496,7 +502,14 @@ FitResult Fit(const FitProblem& pb, const FitCallback& callback) {
     Progress progress(callback, s, pb.options.starts);
     so.callbacks.push_back(&progress);
     ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
+    {
+      // Ceres reports a failed evaluation through glog besides the summary, as "W1214 ..." lines
+      // on stderr; the summary (and our one-line errors) say it: keep only fatal glog lines
+      const int saved = FLAGS_minloglevel;
+      FLAGS_minloglevel = google::GLOG_FATAL;
+      ceres::Solve(so, &problem, &summary);
+      FLAGS_minloglevel = saved;
+    }
     const Eigen::VectorXd zf = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
     st.values = sc.ToP(zf);
     st.initial_cost = summary.initial_cost;

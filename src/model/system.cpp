@@ -73,8 +73,9 @@ State FingerSystem::InitialState() const {
       converged = step.norm() < 1e-13 || qdd(q).norm() < 1e-12;
     }
     if (!converged || !q.allFinite())
-      throw InputError("initial.equilibrium: no static equilibrium found from initial.q under the "
-                       "t = 0 input (Newton did not converge); give initial.q instead");
+      throw InputError(fmt::format("{}initial.equilibrium: no static equilibrium found from initial.q under the "
+                                   "t = 0 input (Newton did not converge); give initial.q instead",
+                                   config_.source.empty() ? std::string() : config_.source.string() + ": "));
     x.segment<3>(idx::kQ) = q;
   }
   return x;
