@@ -162,6 +162,30 @@ TEST(Cli, BatchRunsThePowerLevels) {
   }
 }
 
+// two configs that would write the same DIR/<name>.csv are refused before any run; a run that
+// blows up names its config
+TEST(Cli, BatchRefusesOutputNameClashesAndNamesTheConfigThatFailed) {
+  const fs::path dir = TempDir("batch_clash");
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  const std::string text = testing::ReferenceToml("0.1");
+  WriteFile(dir / "a" / "run.toml", text);
+  WriteFile(dir / "b" / "run.toml", text);
+  auto r = RunCli("batch a/run.toml b/run.toml -d out", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("batch: a/run.toml and b/run.toml would both write out/run.csv"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "run.csv"));
+  // an rk4 step far beyond the stability limit blows up: exit 3, the message names the config
+  std::string unstable = testing::ReferenceToml("5.0\nstep = 0.02");
+  unstable.replace(unstable.find("\"rk45\""), 6, "\"rk4\"");
+  unstable.replace(unstable.find("output_dt = 0.001"), 17, "output_dt = 0.02");
+  WriteFile(dir / "b" / "unstable.toml", unstable);
+  r = RunCli("batch a/run.toml b/unstable.toml -d out", dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("a/run.toml -> out/run.csv\nerror: simulation stopped: b/unstable.toml: t = "),
+            std::string::npos) << r.err;
+}
+
 
 // model-diff: its CSV holds both models' runs, and they equal separate simulate runs with
 // --model full / --model paper; the diff columns are their difference

@@ -151,14 +151,26 @@ void AddBatch(CLI::App& app, Action& action) {
       std::filesystem::create_directories(*dir);
       // load everything first: a bad config fails the batch before any run
       std::vector<Config> loaded;
-      for (const auto& c : *configs) loaded.push_back(LoadConfig(c));
+      std::vector<std::filesystem::path> outputs;
+      for (const auto& c : *configs) {
+        loaded.push_back(LoadConfig(c));
+        outputs.push_back(std::filesystem::path(*dir) / (std::filesystem::path(c).stem().string() + ".csv"));
+        for (std::size_t j = 0; j + 1 < outputs.size(); ++j)
+          if (outputs[j] == outputs.back())
+            throw InputError(fmt::format("batch: {} and {} would both write {}: give the configs different names",
+                                         (*configs)[j], c, outputs.back().string()));
+      }
       Progress progress("batch", static_cast<long>(loaded.size()));
       int code = 0;
       for (std::size_t i = 0; i < loaded.size(); ++i) {
-        RunOutput r = RunConfig(loaded[i]);
+        RunOutput r;
+        try {
+          r = RunConfig(loaded[i]);
+        } catch (const SimulationError& e) {
+          throw SimulationError(fmt::format("{}: {}", (*configs)[i], e.what()));
+        }
         Report((*configs)[i], r.result, false);
-        const auto out = std::filesystem::path(*dir) /
-                         (std::filesystem::path((*configs)[i]).stem().string() + ".csv");
+        const auto& out = outputs[i];
         WriteOutputs(out, loaded[i], r.csv);
         if (!StderrIsTerminal()) std::fprintf(stderr, "%s -> %s\n", (*configs)[i].c_str(), out.c_str());
         code = std::max(code, StopCode(r.result, (*configs)[i]));
