@@ -310,6 +310,37 @@ TEST(VizPlot, SizeAndFormatOptionsAreHonoured) {
   EXPECT_NE(r.err.find("nosuch"), std::string::npos) << r.err;
 }
 
+// a result whose time does not increase (a hand-edited or concatenated CSV) and a negative
+// --max-points (it wrapped to 2^64 - 1) are bad input for plot, animate and report
+TEST(VizPlot, NonIncreasingTimeAndNegativeCountsAreBadInput) {
+  const fs::path dir = TempDir("viz_bad_time");
+  MakeResult(dir, "fis", kFisConfig);
+  const std::vector<std::string> lines = Lines(ReadFile(dir / "fis.csv"));
+  std::string text;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    text += lines[i] + "\n";
+    if (i == 5) text += lines[i] + "\n";  // data row 5 twice: t stands still at line 7
+  }
+  WriteFile(dir / "twice.csv", text);
+  for (const std::string cmd : {"plot twice.csv -o figs", "animate twice.csv -o a.svg",
+                                "report twice.csv -o r.html --no-figures"}) {
+    SCOPED_TRACE(cmd);
+    const auto r = RunCli(cmd, dir);
+    EXPECT_EQ(r.exit_code, 2);
+    ASSERT_EQ(Lines(r.err).size(), 1u) << r.err;
+    EXPECT_NE(r.err.find("twice.csv:7: column 't': time must increase"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "a.svg"));
+  EXPECT_FALSE(fs::exists(dir / "r.html"));
+  for (const std::string cmd : {"plot fis.csv -o figs --max-points -1", "report fis.csv -o r.html --max-samples -1"}) {
+    SCOPED_TRACE(cmd);
+    const auto r = RunCli(cmd, dir);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+    EXPECT_NE(r.err.find("not in range"), std::string::npos) << r.err;
+  }
+}
+
 // every curve of every figure: its data in the .dat file equals the CSV's column in plotting
 // units, and gnuplot drew it (one SVG plot group per curve, whose points are the data under one
 // linear map per axis)

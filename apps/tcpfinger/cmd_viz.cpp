@@ -43,6 +43,7 @@ struct FigureArgs {
     cmd->add_option("--height", height, "Figure height, px")->capture_default_str();
     cmd->add_option("--max-points", max_points,
                     "Rows per figure before thinning (extremes kept); 0 keeps every row")
+        ->check(CLI::Range(0L, 1000000000L))
         ->capture_default_str();
     cmd->add_option("--only", only, "Make only these figures: angles, velocities, torques, muscle, path, energy")
         ->delimiter(',');
@@ -183,7 +184,9 @@ void AddReport(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", *out, "Output HTML file")->required();
   cmd->add_option("--figures", *keep, "Keep the figure files (PNG, SVG, .dat, .gp) in this folder");
   cmd->add_flag("--no-figures", *no_figures, "No figures (gnuplot not needed)");
-  cmd->add_option("--max-samples", *samples, "Rows embedded for the animation slider")->capture_default_str();
+  cmd->add_option("--max-samples", *samples, "Rows embedded for the animation slider")
+      ->check(CLI::Range(1L, 10000000L))
+      ->capture_default_str();
   fig->Add(cmd);
   cmd->callback([&action, csv, out, fig, keep, no_figures, samples]() {
     action = [csv, out, fig, keep, no_figures, samples]() {

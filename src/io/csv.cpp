@@ -118,6 +118,15 @@ std::vector<double> CsvTable::Numbers(const std::string& name) const {
   return out;
 }
 
+std::vector<double> CsvTable::Times(const std::string& name) const {
+  std::vector<double> t = Numbers(name);
+  for (std::size_t r = 1; r < t.size(); ++r)
+    if (!(t[r] > t[r - 1]))
+      throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", source_, lines_[r],
+                                   name, FormatNumber(t[r]), FormatNumber(t[r - 1])));
+  return t;
+}
+
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   const std::filesystem::path tmp =

@@ -310,7 +310,7 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
                                    "joint positions)",
                                    res.source(), c));
   if (res.rows() == 0) throw InputError(fmt::format("{}: no rows", res.source()));
-  const std::vector<double> t = res.Numbers("t"), F = res.Numbers("F");
+  const std::vector<double> t = res.Times("t"), F = res.Numbers("F");
   std::array<std::vector<double>, 6> xy;
   for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[2 + i]);
   for (std::size_t i = 1; i < t.size(); ++i)

@@ -499,6 +499,7 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
                                  options.height));
   if (!result.Has("t") || result.rows() == 0)
     throw InputError(fmt::format("{}: no column t or no rows: not a tcpfinger result", result.source()));
+  (void)result.Times("t");
   if (options.experiment) {
     const Experiment& e = *options.experiment;
     if (!e.table.Has(e.time_column))

@@ -298,7 +298,7 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
       throw InputError(fmt::format("{}: no column {}: not a tcpfinger result", r.source(), c));
   if (r.rows() == 0) throw InputError(fmt::format("{}: no rows", r.source()));
   ReportSummary s;
-  const std::vector<double> t = r.Numbers("t");
+  const std::vector<double> t = r.Times("t");
   const std::size_t last = t.size() - 1;
   s.rows = t.size();
   s.t_first = t.front();

@@ -172,16 +172,10 @@ void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, 
     if (f.is_relative()) f = base / f;
     p.file_resolved = std::filesystem::absolute(f).lexically_normal().string();
     const CsvTable csv = CsvTable::Read(p.file_resolved);
-    const std::vector<double> t = csv.Numbers(p.time_column);
+    const std::vector<double> t = csv.Times(p.time_column);
     const std::vector<double> u = csv.Numbers(p.value_column);
     if (t.empty()) throw InputError(fmt::format("{}: no data rows", p.file_resolved));
-    for (std::size_t i = 0; i < t.size(); ++i) {
-      if (i > 0 && !(t[i] > t[i - 1]))
-        throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s",
-                                     p.file_resolved, csv.LineOf(i), p.time_column,
-                                     FormatNumber(t[i]), FormatNumber(t[i - 1])));
-      p.points.emplace_back(t[i], u[i]);
-    }
+    for (std::size_t i = 0; i < t.size(); ++i) p.points.emplace_back(t[i], u[i]);
     mine = {"file", "time_column", "value_column"};
   } else if (type == "sine") {
     p.kind = ProfileKind::kSine;

@@ -26,6 +26,9 @@ class CsvTable {
   /// The named column as numbers; throws InputError naming file, column and line if the column
   /// is absent or a field is not a finite number.
   std::vector<double> Numbers(const std::string& name) const;
+  /// Numbers(name), which must also increase strictly (a time column): throws InputError
+  /// "<file>:<line>: column '<name>': time must increase: <t> s follows <t0> s".
+  std::vector<double> Times(const std::string& name) const;
   /// Line number (1-based) of data row i in the source.
   int LineOf(std::size_t row) const { return lines_[row]; }
 
