@@ -246,6 +246,23 @@ TEST(BadInput, RunRecordOfAnOutputNameWithANewlineIsValidToml) {
   EXPECT_EQ(ReadFile(dir / "again.csv"), ReadFile(dir / (name + ".csv")));
 }
 
+// a spreadsheet's CSV (UTF-8 byte-order mark, CRLF line ends) and a config saved with a BOM
+// read like plain files: the same CSV comes out
+TEST(Cli, ByteOrderMarkAndCrlfAreRead) {
+  const fs::path dir = TempDir("bom");
+  const std::string cfg = "[input]\ntype = \"csv\"\nfile = \"force.csv\"\ntime_column = \"t\"\nvalue_column = \"F\"\n"
+                          "[simulation]\nduration = 0.2\noutput_dt = 0.01\n";
+  WriteFile(dir / "plain.toml", cfg);
+  WriteFile(dir / "force.csv", "t,F\n0,0\n0.1,1\n0.2,1\n");
+  auto r = RunCli("simulate plain.toml -o plain.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  WriteFile(dir / "bom.toml", "\xEF\xBB\xBF" + cfg);
+  WriteFile(dir / "force.csv", "\xEF\xBB\xBFt,F\r\n0,0\r\n0.1,1\r\n0.2,1\r\n");
+  r = RunCli("simulate bom.toml -o bom.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "bom.csv"), ReadFile(dir / "plain.csv"));
+}
+
 // found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
 TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   const fs::path dir = TempDir("fuzz_findings");

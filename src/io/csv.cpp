@@ -63,7 +63,9 @@ CsvTable CsvTable::Read(const std::filesystem::path& path) {
 CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
   CsvTable t;
   t.source_ = source;
-  std::istringstream in(text);
+  // a UTF-8 byte-order mark (a CSV saved by a spreadsheet) is not part of the first column name
+  const bool bom = text.rfind("\xEF\xBB\xBF", 0) == 0;
+  std::istringstream in(bom ? text.substr(3) : text);
   std::string line;
   int lineno = 0;
   bool have_header = false;
