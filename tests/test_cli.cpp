@@ -289,11 +289,12 @@ TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   r = RunCli("batch '" + kExample.string() + "' -d a_file/sub", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(one_line(r)) << r.err;
-  // a finger 1e308 m long overflows its energies: exit 3 naming the column, no CSV
+  // a finger 1e308 m long overflows its inertia (and its energies): exit 3 saying so, no CSV
   r = RunCli("simulate '" + kExample.string() + "' --set 'finger.lengths[0]=1e308' -o l.csv", dir);
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_TRUE(one_line(r)) << r.err;
-  EXPECT_NE(r.err.find("is not finite"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.err.find("is not finite") != std::string::npos || r.err.find("became non-finite") != std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists(dir / "l.csv"));
 }
 
