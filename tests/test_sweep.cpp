@@ -77,6 +77,33 @@ TEST(Sweep, LatinHypercubeHitsEveryStratumOnce) {
   EXPECT_EQ(strata.size(), 50u);
 }
 
+// the strata permutation is a bijection of [0, n) for every n (odd sizes, powers of 2 and one
+// more), differs between keys, and needs no table: a 1e9-sample Latin hypercube is built at once
+// and its last run has a stratum in range
+TEST(Sweep, StrataPermutationIsABijectionForEverySize) {
+  for (const std::uint64_t n : {1ull, 2ull, 3ull, 5ull, 64ull, 65ull, 100ull, 1000ull, 4097ull}) {
+    SCOPED_TRACE(n);
+    std::vector<int> hits(n, 0);
+    for (std::uint64_t i = 0; i < n; ++i) {
+      const std::uint64_t p = PermuteIndex(i, n, 7, 0);
+      ASSERT_LT(p, n);
+      ++hits[p];
+    }
+    EXPECT_EQ(std::count(hits.begin(), hits.end(), 1), static_cast<long>(n));
+  }
+  int same = 0;
+  for (std::uint64_t i = 0; i < 1000; ++i) same += PermuteIndex(i, 1000, 7, 0) == PermuteIndex(i, 1000, 7, 1);
+  EXPECT_LT(same, 10);  // two parameters get (nearly) independent permutations
+  SweepSpec spec = Spec(kLhs);
+  spec.samples = 1'000'000'000;
+  const SweepDesign d(spec);
+  const std::vector<double> u = d.UnitSample(999'999'999);
+  for (double v : u) {
+    EXPECT_GE(v, 0.0);
+    EXPECT_LT(v, 1.0);
+  }
+}
+
 TEST(Sweep, SameSeedSameSamplesAndSampleDependsOnlyOnIndex) {
   SweepSpec spec = Spec(kLhs);
   const SweepDesign a(spec), b(spec);

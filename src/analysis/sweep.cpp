@@ -163,22 +163,25 @@ SweepDesign::SweepDesign(const SweepSpec& spec) : spec_(spec) {
     return;
   }
   size_ = spec_.samples;
-  if (spec_.method != SweepMethod::kLhs) return;
-  if (size_ > std::numeric_limits<std::uint32_t>::max())
-    throw InputError("sweep: a Latin hypercube has at most 2^32 - 1 samples");
-  // one permutation of the strata per parameter (Fisher-Yates, SplitMix64 counter stream)
-  const auto n = static_cast<std::size_t>(size_);
-  strata_.resize(spec_.parameters.size());
-  for (std::size_t j = 0; j < strata_.size(); ++j) {
-    auto& perm = strata_[j];
-    perm.resize(n);
-    for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<std::uint32_t>(i);
-    for (std::size_t i = n; i-- > 1;) {
-      const double u = ToUnit(Hash(spec_.seed, 2, i, j));
-      const auto k = std::min(i, static_cast<std::size_t>(u * static_cast<double>(i + 1)));
-      std::swap(perm[i], perm[k]);
+}
+
+std::uint64_t PermuteIndex(std::uint64_t i, std::uint64_t n, std::uint64_t seed, std::uint64_t key) {
+  int bits = 2;
+  while (bits < 62 && (std::uint64_t{1} << bits) < n) bits += 2;
+  const int half = bits / 2;
+  const std::uint64_t mask = (std::uint64_t{1} << half) - 1;
+  std::uint64_t x = i;
+  do {  // the Feistel map permutes [0, 2^bits): walking its cycle from i < n returns below n
+    std::uint64_t l = x >> half, r = x & mask;
+    for (std::uint64_t round = 0; round < 4; ++round) {
+      const std::uint64_t f = Hash(seed, 4 + round, r, key) & mask;
+      const std::uint64_t next = l ^ f;
+      l = r;
+      r = next;
     }
-  }
+    x = (l << half) | r;
+  } while (x >= n);
+  return x;
 }
 
 std::vector<double> SweepDesign::UnitSample(long i) const {
@@ -190,7 +193,7 @@ std::vector<double> SweepDesign::UnitSample(long i) const {
     } else if (spec_.method == SweepMethod::kLhs) {
       // stratum s of n, jittered uniformly inside it; nudged so that floor(u n) == s exactly
       const double n = static_cast<double>(size_);
-      const double s = strata_[j][static_cast<std::size_t>(i)];
+      const double s = static_cast<double>(PermuteIndex(ui, static_cast<std::uint64_t>(size_), spec_.seed, j));
       double v = (s + ToUnit(Hash(spec_.seed, 3, ui, j))) / n;
       while (v > 0 && std::floor(v * n) > s) v = std::nextafter(v, 0.0);
       while (std::floor(v * n) < s) v = std::nextafter(v, 1.0);

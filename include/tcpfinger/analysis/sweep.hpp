@@ -64,11 +64,15 @@ class SweepDesign {
  private:
   SweepSpec spec_;
   long size_ = 0;
-  std::vector<std::vector<std::uint32_t>> strata_;  // lhs: strata_[j][i] = stratum of run i
 };
 
 /// SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mix.
 std::uint64_t SplitMix64(std::uint64_t x);
+
+/// A keyed pseudo-random permutation of [0, n), evaluated at one index in O(1) memory: a
+/// 4-round Feistel network on the smallest even number of bits that covers n, keyed by (seed,
+/// key), cycle-walking until the image falls in [0, n). The Latin hypercube's strata.
+std::uint64_t PermuteIndex(std::uint64_t i, std::uint64_t n, std::uint64_t seed, std::uint64_t key);
 
 /// `base` with the sample's values written with SetConfigValue (an array path without an index
 /// sets every element).
