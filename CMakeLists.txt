@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(tcpfinger VERSION 0.1.0 LANGUAGES CXX
+project(tcpfinger VERSION 0.2.0 LANGUAGES CXX
         DESCRIPTION "Simulator for robotic fingers driven by TCP (nylon) artificial muscles")
 
 option(TCPFINGER_WERROR "Treat compiler warnings as errors" OFF)

@@ -15,6 +15,7 @@
 #include "../params/toml_reader.hpp"
 #include "tcpfinger/analysis/runs.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/version.hpp"
 #include "tcpfinger/io/csv.hpp"
 
 namespace tcpfinger::analysis::detail {
@@ -110,7 +111,9 @@ OutputEvaluator MakeEvaluator(const Config& base, const Spec& spec) {
 /// that shards of different configs are not merged. Paths are left out: they differ between
 /// machines.
 inline std::string ConfigFingerprint(const Config& c) {
-  std::string s;
+  // the program version too: shards of different versions (other samples, other numerics) do
+  // not merge
+  std::string s = std::string("tcpfinger ") + kVersion + ";";
   for (const auto& p : ConfigValuePaths()) s += p + "=" + FormatNumber(GetConfigValue(c, p)) + ";";
   s += fmt::format("model={};muscle={};quantity={};profile={};", static_cast<int>(c.finger.model),
                    static_cast<int>(c.muscle.model), static_cast<int>(c.input.quantity),
