@@ -263,6 +263,18 @@ TEST(Cli, ByteOrderMarkAndCrlfAreRead) {
   EXPECT_EQ(ReadFile(dir / "bom.csv"), ReadFile(dir / "plain.csv"));
 }
 
+// a --set that cannot change the run is a warning line (the run goes on); one that can, none
+TEST(Cli, SetWithoutEffectIsAWarning) {
+  const fs::path dir = TempDir("set_unused");
+  auto r = RunCli("simulate '" + kExample.string() + "' --set simulation.duration=0.05 --set muscle.heat_loss=0.1 -o a.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "warning: --set muscle.heat_loss=0.1 has no effect: the config has no muscle model (a force input "
+                   "drives the tendon)\n");
+  r = RunCli("simulate '" + kExample.string() + "' --set simulation.duration=0.05 --solver rk4 --set simulation.step=1e-4 -o b.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
 // found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
 TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   const fs::path dir = TempDir("fuzz_findings");

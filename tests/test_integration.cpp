@@ -341,6 +341,79 @@ TEST(StepBudget, EverySolverStopsAtMaxSteps) {
   }
 }
 
+// UnusedConfigValue (the --set "has no effect" warning) against the truth: for five configs
+// (force table, thermal power step, transfer function under a voltage sine, temperature PWM,
+// rk4 from equilibrium), every numeric path it calls unused leaves the whole output table
+// unchanged, bit for bit, when its value changes by 7 %; and a few paths it calls used do
+// change it (the check is not vacuous).
+TEST(UnusedConfigValue, UnusedValuesDoNotChangeTheRun) {
+  std::vector<Config> configs;
+  Config c = ReferenceConfig(0.05);
+  c.simulation.output_dt = 0.005;
+  c.input.profile.kind = ProfileKind::kTable;
+  c.input.profile.points = {{0.0, 0.0}, {0.02, 1.0}, {0.05, 0.5}};
+  configs.push_back(c);
+  c = ReferenceConfig(0.05);
+  c.simulation.output_dt = 0.005;
+  c.input.quantity = Quantity::kPower;
+  c.muscle.model = MuscleKind::kThermal;
+  c.input.profile.kind = ProfileKind::kStep;
+  c.input.profile.value = 1.0;
+  c.input.profile.t0 = 0.01;
+  c.input.profile.t1 = 0.04;
+  configs.push_back(c);
+  Config tf = c;
+  tf.input.quantity = Quantity::kVoltage;
+  tf.muscle.model = MuscleKind::kTransferFunction;
+  tf.muscle.resistance = 5.0;
+  tf.muscle.dead_time = 0.002;
+  tf.input.profile.kind = ProfileKind::kSine;
+  tf.input.profile.amplitude = 1.0;
+  tf.input.profile.offset = 1.5;
+  tf.input.profile.frequency = 20.0;
+  configs.push_back(tf);
+  Config temp = c;
+  temp.input.quantity = Quantity::kTemperature;
+  temp.input.profile.kind = ProfileKind::kPwm;
+  temp.input.profile.amplitude = 60.0;
+  temp.input.profile.before = 25.0;
+  temp.input.profile.period = 0.02;
+  temp.input.profile.duty = 0.5;
+  configs.push_back(temp);
+  Config rk4 = ReferenceConfig(0.05);
+  rk4.simulation.output_dt = 0.005;
+  rk4.simulation.solver = Solver::kRk4;
+  rk4.initial.equilibrium = true;
+  configs.push_back(rk4);
+
+  auto run = [](const Config& cfg) {
+    const FingerSystem sys(cfg);
+    return ToCsv(MakeTable(sys, Simulate(sys)));
+  };
+  int unused = 0, used_changed = 0;
+  for (std::size_t k = 0; k < configs.size(); ++k) {
+    ASSERT_FALSE(FindViolation(configs[k]).has_value()) << k << ": " << FindViolation(configs[k])->message;
+    const std::string reference = run(configs[k]);
+    for (const std::string& path : ConfigValuePaths()) {
+      Config changed = configs[k];
+      const double v = GetConfigValue(changed, path);
+      if (!std::isfinite(v)) continue;
+      SetConfigValue(changed, path, v == 0.0 ? 0.01 : v * 1.07);
+      if (FindViolation(changed)) continue;
+      const bool says_unused = UnusedConfigValue(configs[k], path).has_value();
+      const std::string out = run(changed);
+      if (says_unused) {
+        ++unused;
+        EXPECT_EQ(out, reference) << "config " << k << ": " << path << " is called unused but changes the run";
+      } else if (out != reference) {
+        ++used_changed;
+      }
+    }
+  }
+  EXPECT_GT(unused, 50);
+  EXPECT_GT(used_changed, 100);
+}
+
 // An unstable fixed step blows up; the error says when.
 TEST(BlowUp, NonFiniteStateStopsWithTime) {
   Config c = ReferenceConfig(5.0);

@@ -19,6 +19,9 @@ struct ConfigArgs {
   void Add(CLI::App* cmd);
   /// Loads the file, applies "--set key=value" overrides, validates.
   Config Load() const;
+  /// One warning line on stderr for each --set that cannot change a run of `final_config` (the
+  /// config after every override), e.g. a muscle value with a force input.
+  void WarnUnused(const Config& final_config) const;
 };
 
 void AddSimulate(CLI::App& app, Action& action);

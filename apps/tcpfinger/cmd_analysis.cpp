@@ -19,6 +19,14 @@ namespace {
 
 using namespace tcpfinger::analysis;
 
+// a plan parameter that cannot change a run (all its outputs would be equal) is most likely a
+// mistake in the plan: one warning line each
+void WarnUnusedParameters(const char* what, const Config& base, const std::vector<std::string>& paths) {
+  for (const auto& p : paths)
+    if (const auto why = UnusedConfigValue(base, p))
+      std::fprintf(stderr, "warning: %s parameter %s has no effect: %s\n", what, p.c_str(), why->c_str());
+}
+
 void WriteStdout(const std::string& s) {
   std::fwrite(s.data(), 1, s.size(), stdout);
 }
@@ -141,7 +149,9 @@ void AddSensitivity(CLI::App& app, Action& action) {
   cmd->callback([&action, args, run, o]() {
     action = [args, run, o]() {
       const Config base = args->Load();
+      args->WarnUnused(base);
       const SensitivitySpec spec = ReadSensitivitySpec(args->path, base);
+      WarnUnusedParameters("sensitivity", base, spec.parameters);
       const ParallelOptions options = run->Options();
       if (!o->from_runs.empty() && (!run->shard.empty() || !o->runs_out.empty()))
         throw InputError("--from-runs: does not go with --shard or --runs-output (it runs nothing)");
@@ -179,7 +189,11 @@ void AddSweep(CLI::App& app, Action& action) {
   cmd->callback([&action, args, run, out, seed]() {
     action = [args, run, out, seed]() {
       const Config base = args->Load();
+      args->WarnUnused(base);
       SweepSpec spec = ReadSweepSpec(args->path, base);
+      std::vector<std::string> paths;
+      for (const auto& sp : spec.parameters) paths.push_back(sp.path);
+      WarnUnusedParameters("sweep", base, paths);
       if (*seed >= 0) {
         if (spec.method == SweepMethod::kGrid)
           throw InputError("--seed: does not apply to sweep.method = \"grid\" (a grid has no random samples)");

@@ -78,6 +78,7 @@ void AddSimulate(CLI::App& app, Action& action) {
         config.simulation.solver = *solver == "rk4" ? Solver::kRk4 : *solver == "bdf" ? Solver::kBdf : Solver::kRk45;
       // the checks depend on the solver and model (e.g. rk4's step count): check the overridden config
       if (!model->empty() || !solver->empty()) ValidateConfig(config, args->path + " (after --model/--solver)");
+      args->WarnUnused(config);
       RunOutput r = RunConfig(config);
       Report(args->path, r.result, *stats);
       if (out->empty()) {
@@ -103,6 +104,7 @@ void AddModelDiff(CLI::App& app, Action& action) {
   cmd->callback([&action, args, out]() {
     action = [args, out]() {
       Config config = args->Load();
+      args->WarnUnused(config);
       config.finger.model = ModelKind::kFull;
       const FingerSystem full_sys(config);
       const SimulationResult full = Simulate(full_sys);

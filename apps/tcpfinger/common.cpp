@@ -41,6 +41,14 @@ Config ConfigArgs::Load() const {
   return c;
 }
 
+void ConfigArgs::WarnUnused(const Config& final_config) const {
+  for (const std::string& s : sets) {
+    const std::string key = s.substr(0, s.find('='));
+    if (const auto why = UnusedConfigValue(final_config, key))
+      std::fprintf(stderr, "warning: --set %s has no effect: %s\n", EscapeControl(s).c_str(), why->c_str());
+  }
+}
+
 bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }
 
 struct Progress::Impl {

@@ -687,6 +687,60 @@ void SetConfigValue(Config& config, const std::string& path, double value) {
   for (int i = 0; i < r.count; ++i) r.first[i] = value;
 }
 
+std::optional<std::string> UnusedConfigValue(const Config& c, const std::string& path) {
+  const std::string name = path.substr(0, path.find('['));
+  auto is = [&](std::initializer_list<const char*> names) {
+    for (const char* n : names)
+      if (name == n) return true;
+    return false;
+  };
+  const auto& m = c.muscle;
+  const Quantity qty = c.input.quantity;
+  const bool electric = qty == Quantity::kVoltage || qty == Quantity::kCurrent;
+  if (name.rfind("muscle.", 0) == 0) {
+    if (m.model == MuscleKind::kNone) return "the config has no muscle model (a force input drives the tendon)";
+    const bool tf = m.model == MuscleKind::kTransferFunction;
+    if (tf && !is({"muscle.pretension", "muscle.resistance", "muscle.gain", "muscle.time_constant", "muscle.dead_time"}))
+      return "muscle.model = \"transfer_function\" does not use it (it is a thermal-model value)";
+    if (!tf && is({"muscle.gain", "muscle.time_constant", "muscle.dead_time"}))
+      return "muscle.model = \"thermal\" does not use it (it is a transfer-function value)";
+    if (tf && !m.denominator.empty() && is({"muscle.gain", "muscle.time_constant"}))
+      return "muscle.numerator/denominator replace gain and time_constant";
+    if (!electric && is({"muscle.resistance", "muscle.resistance_tempco", "muscle.reference_temperature"}))
+      return fmt::format("input.quantity = \"{}\" needs no electrical resistance", QuantityName(qty));
+    if (qty == Quantity::kTemperature && is({"muscle.heat_capacity", "muscle.heat_loss", "muscle.initial_temperature"}))
+      return "input.quantity = \"temperature\" sets the temperature directly (no heat balance)";
+    return std::nullopt;
+  }
+  if (name.rfind("input.", 0) == 0) {
+    const ProfileKind k = c.input.profile.kind;
+    const char* type = k == ProfileKind::kConstant ? "constant" : k == ProfileKind::kStep ? "step"
+                       : k == ProfileKind::kTable  ? "table"    : k == ProfileKind::kCsv  ? "csv"
+                       : k == ProfileKind::kSine   ? "sine"     : "pwm";
+    bool used = false;
+    switch (k) {
+      case ProfileKind::kConstant: used = is({"input.value"}); break;
+      case ProfileKind::kStep: used = is({"input.value", "input.t0", "input.t1", "input.before"}); break;
+      case ProfileKind::kTable:
+      case ProfileKind::kCsv: used = false; break;
+      case ProfileKind::kSine:
+        used = is({"input.amplitude", "input.frequency", "input.phase", "input.offset", "input.t0", "input.t1", "input.before"});
+        break;
+      case ProfileKind::kPwm:
+        used = is({"input.amplitude", "input.period", "input.duty", "input.t0", "input.t1", "input.before"});
+        break;
+    }
+    if (!used) return fmt::format("input.type = \"{}\" does not read it", type);
+    return std::nullopt;
+  }
+  const Solver sv = c.simulation.solver;
+  if (name == "simulation.step" && sv != Solver::kRk4) return "only solver = \"rk4\" uses a fixed step";
+  if (is({"simulation.rtol", "simulation.atol", "simulation.max_step"}) && sv == Solver::kRk4)
+    return "solver = \"rk4\" has a fixed step (no tolerances)";
+  if (name == "initial.dq" && c.initial.equilibrium) return "initial.equilibrium = true starts at rest";
+  return std::nullopt;
+}
+
 std::vector<std::string> ConfigValuePaths() {
   std::vector<std::string> out;
   Config scratch;

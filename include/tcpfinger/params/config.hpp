@@ -80,6 +80,12 @@ std::string ToToml(const Config& config);
 double GetConfigValue(const Config& config, const std::string& path);
 void SetConfigValue(Config& config, const std::string& path, double value);
 
+/// Why the value at `path` cannot change a simulation of `config` (a muscle key with a force
+/// input, a transfer-function key on a thermal muscle, an input key that the profile type does
+/// not read, rk4's step with an adaptive solver, ...), or nullopt if it can. For warnings on
+/// --set and on sweep and sensitivity parameters.
+std::optional<std::string> UnusedConfigValue(const Config& config, const std::string& path);
+
 /// Every numeric path that ConfigValue accepts (for messages and docs).
 std::vector<std::string> ConfigValuePaths();
 
