@@ -125,21 +125,31 @@ void ReadMuscle(TableReader r, MuscleParams& m, bool* resistance_given) {
   }
 }
 
+// the keys of [input] that each profile type reads (the reader and UnusedConfigValue share it)
+const std::set<std::string>& ProfileKeys(ProfileKind kind) {
+  static const std::map<ProfileKind, std::set<std::string>> keys = {
+      {ProfileKind::kConstant, {"value"}},
+      {ProfileKind::kStep, {"value", "t0", "t1", "before"}},
+      {ProfileKind::kTable, {"points"}},
+      {ProfileKind::kCsv, {"file", "time_column", "value_column"}},
+      {ProfileKind::kSine, {"amplitude", "frequency", "phase", "offset", "t0", "t1", "before"}},
+      {ProfileKind::kPwm, {"amplitude", "period", "duty", "t0", "t1", "before"}},
+  };
+  return keys.at(kind);
+}
+
 void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, const char* unit) {
   const std::string type = r.Choice("type", "constant", {"constant", "step", "table", "csv", "sine", "pwm"});
   if (!r.Has("type")) r.Missing("type", "\"constant\" | \"step\" | \"table\" | \"csv\" | \"sine\" | \"pwm\"");
   const std::set<std::string> all = {"value", "t0", "t1", "before", "points", "file", "time_column",
                                      "value_column", "amplitude", "frequency", "phase", "offset",
                                      "period", "duty"};
-  std::set<std::string> mine;
   if (type == "constant") {
     p.kind = ProfileKind::kConstant;
     p.value = r.RequiredNumber("value", unit);
-    mine = {"value"};
   } else if (type == "step") {
     p.kind = ProfileKind::kStep;
     p.value = r.RequiredNumber("value", unit);
-    mine = {"value", "t0", "t1", "before"};
   } else if (type == "table") {
     p.kind = ProfileKind::kTable;
     const toml::node* n = r.Node("points");
@@ -162,7 +172,6 @@ void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, 
                                  FormatNumber(p.points.back()[0])));
       p.points.emplace_back(t, u);
     }
-    mine = {"points"};
   } else if (type == "csv") {
     p.kind = ProfileKind::kCsv;
     p.file = r.RequiredString("file", "a CSV file path (relative to the config)");
@@ -176,21 +185,19 @@ void ReadProfile(TableReader& r, Profile& p, const std::filesystem::path& base, 
     const std::vector<double> u = csv.Numbers(p.value_column);
     if (t.empty()) throw InputError(fmt::format("{}: no data rows", p.file_resolved));
     for (std::size_t i = 0; i < t.size(); ++i) p.points.emplace_back(t[i], u[i]);
-    mine = {"file", "time_column", "value_column"};
   } else if (type == "sine") {
     p.kind = ProfileKind::kSine;
     p.amplitude = r.RequiredNumber("amplitude", unit);
     p.frequency = r.RequiredNumber("frequency", "Hz");
     p.phase = r.Number("phase", 0.0, "rad");
     p.offset = r.Number("offset", 0.0, unit);
-    mine = {"amplitude", "frequency", "phase", "offset", "t0", "t1", "before"};
   } else {
     p.kind = ProfileKind::kPwm;
     p.amplitude = r.RequiredNumber("amplitude", unit);
     p.period = r.RequiredNumber("period", "s");
     p.duty = r.Number("duty", 0.5, "1 (fraction of the period)");
-    mine = {"amplitude", "period", "duty", "t0", "t1", "before"};
   }
+  const std::set<std::string>& mine = ProfileKeys(p.kind);
   if (mine.count("t0")) {
     p.t0 = r.Number("t0", 0.0, "s");
     p.t1 = r.Number("t1", p.t1, "s");
@@ -274,18 +281,6 @@ const char* QuantityUnit(Quantity q) {
     case Quantity::kVoltage: return "V";
     case Quantity::kCurrent: return "A";
     case Quantity::kTemperature: return "deg C";
-  }
-  return "?";
-}
-
-const char* ProfileKindName(ProfileKind k) {
-  switch (k) {
-    case ProfileKind::kConstant: return "constant";
-    case ProfileKind::kStep: return "step";
-    case ProfileKind::kTable: return "table";
-    case ProfileKind::kCsv: return "csv";
-    case ProfileKind::kSine: return "sine";
-    case ProfileKind::kPwm: return "pwm";
   }
   return "?";
 }
@@ -714,23 +709,8 @@ std::optional<std::string> UnusedConfigValue(const Config& c, const std::string&
   }
   if (name.rfind("input.", 0) == 0) {
     const ProfileKind k = c.input.profile.kind;
-    const char* type = k == ProfileKind::kConstant ? "constant" : k == ProfileKind::kStep ? "step"
-                       : k == ProfileKind::kTable  ? "table"    : k == ProfileKind::kCsv  ? "csv"
-                       : k == ProfileKind::kSine   ? "sine"     : "pwm";
-    bool used = false;
-    switch (k) {
-      case ProfileKind::kConstant: used = is({"input.value"}); break;
-      case ProfileKind::kStep: used = is({"input.value", "input.t0", "input.t1", "input.before"}); break;
-      case ProfileKind::kTable:
-      case ProfileKind::kCsv: used = false; break;
-      case ProfileKind::kSine:
-        used = is({"input.amplitude", "input.frequency", "input.phase", "input.offset", "input.t0", "input.t1", "input.before"});
-        break;
-      case ProfileKind::kPwm:
-        used = is({"input.amplitude", "input.period", "input.duty", "input.t0", "input.t1", "input.before"});
-        break;
-    }
-    if (!used) return fmt::format("input.type = \"{}\" does not read it", type);
+    if (!ProfileKeys(k).count(name.substr(6)))
+      return fmt::format("input.type = \"{}\" does not read it", ProfileKindName(k));
     return std::nullopt;
   }
   const Solver sv = c.simulation.solver;
@@ -739,6 +719,18 @@ std::optional<std::string> UnusedConfigValue(const Config& c, const std::string&
     return "solver = \"rk4\" has a fixed step (no tolerances)";
   if (name == "initial.dq" && c.initial.equilibrium) return "initial.equilibrium = true starts at rest";
   return std::nullopt;
+}
+
+const char* ProfileKindName(ProfileKind k) {
+  switch (k) {
+    case ProfileKind::kConstant: return "constant";
+    case ProfileKind::kStep: return "step";
+    case ProfileKind::kTable: return "table";
+    case ProfileKind::kCsv: return "csv";
+    case ProfileKind::kSine: return "sine";
+    case ProfileKind::kPwm: return "pwm";
+  }
+  return "?";
 }
 
 std::vector<std::string> ConfigValuePaths() {
