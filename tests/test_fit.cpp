@@ -435,6 +435,27 @@ TEST(FitCli, EndToEnd) {
   for (double v : resid) EXPECT_LT(std::abs(v), 1e-5);  // degrees
 }
 
+// fit --set changes the model before the [fit] table is read: a wrong damping the fit does not
+// free leaves a residual (the fitted stiffnesses move to compensate); a bad --set is exit 2
+TEST(FitCli, SetOverridesTheModel) {
+  const auto dir = MakeMeasurement("fit_set");
+  testing::WriteFile(dir / "fit.toml", FitConfig(kThreeKt));
+  auto r = testing::RunCli("fit fit.toml -o plain.toml -q", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::RunCli("fit fit.toml -o damped.toml -q --set finger.damping[0]=2e-3", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Config plain = LoadConfig(dir / "plain.toml"), damped = LoadConfig(dir / "damped.toml");
+  EXPECT_DOUBLE_EQ(damped.finger.damping[0], 2e-3);
+  EXPECT_NE(plain.finger.damping[0], 2e-3);
+  EXPECT_GT(Rel(damped.finger.stiffness[0], 0.01), 1e-6);  // off the truth: the model is wrong now
+  r = testing::RunCli("fit fit.toml -q --set finger.damping[0]=-1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("fit.toml (after --set): finger.damping[0]: expected a damping >= 0"), std::string::npos) << r.err;
+  r = testing::RunCli("fit fit.toml -q --set finger.dampin=1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown config path"), std::string::npos) << r.err;
+}
+
 // The example of examples/fit/ runs and recovers its truth.
 TEST(FitCli, Example) {
   const auto dir = testing::TempDir("fit_example");

@@ -17,6 +17,8 @@ struct ConfigArgs {
   std::string path;
   std::vector<std::string> sets;
   void Add(CLI::App* cmd);
+  /// The --set overrides as (path, value); throws InputError for one that is not key=number.
+  std::vector<std::pair<std::string, double>> Overrides() const;
   /// Loads the file, applies "--set key=value" overrides, validates.
   Config Load() const;
   /// One warning line on stderr for each --set that cannot change a run of `final_config` (the

@@ -14,7 +14,7 @@ namespace tcpfinger::cli {
 namespace {
 
 struct FitArgs {
-  std::string config;
+  ConfigArgs config;
   std::string output;
   std::string report;
   std::string residuals;
@@ -29,7 +29,7 @@ void AddFit(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "fit", "Fit config parameters to measured experiments (the config's [fit] table; docs/fit.md)");
   auto a = std::make_shared<FitArgs>();
-  cmd->add_option("config", a->config, "Config file with a [fit] table")->required();
+  a->config.Add(cmd);
   cmd->add_option("-o,--output", a->output, "Write the fitted config (a complete TOML that simulate runs)");
   cmd->add_option("--report", a->report, "Write a JSON report: values, standard errors, intervals, "
                                         "covariance, correlations, costs, warnings");
@@ -41,7 +41,8 @@ void AddFit(CLI::App& app, Action& action) {
   cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");
   cmd->callback([&action, a]() {
     action = [a]() {
-      analysis::FitProblem problem = analysis::LoadFitProblem(a->config);
+      analysis::FitProblem problem = analysis::LoadFitProblem(a->config.path, a->config.Overrides());
+      a->config.WarnUnused(problem.base);
       if (a->starts > 0) problem.options.starts = a->starts;
       if (a->threads >= 0) problem.options.threads = a->threads;
       const bool tty = StderrIsTerminal();

@@ -28,15 +28,21 @@ void ConfigArgs::Add(CLI::App* cmd) {
                   "Override a numeric config value, e.g. --set finger.stiffness[0]=0.02 (repeatable)");
 }
 
-Config ConfigArgs::Load() const {
-  Config c = LoadConfig(path);
+std::vector<std::pair<std::string, double>> ConfigArgs::Overrides() const {
+  std::vector<std::pair<std::string, double>> out;
   for (const std::string& s : sets) {
     const auto eq = s.find('=');
     double v = 0;
     if (eq == std::string::npos || !ParseDouble(s.substr(eq + 1), v))
       throw InputError(fmt::format("--set {}: expected key=number, e.g. finger.damping[0]=1e-4", s));
-    SetConfigValue(c, s.substr(0, eq), v);
+    out.emplace_back(s.substr(0, eq), v);
   }
+  return out;
+}
+
+Config ConfigArgs::Load() const {
+  Config c = LoadConfig(path);
+  for (const auto& [key, value] : Overrides()) SetConfigValue(c, key, value);
   if (!sets.empty()) ValidateConfig(c, path + " (after --set)");
   return c;
 }

@@ -259,10 +259,13 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
 
 }  // namespace
 
-FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source) {
+FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
+                           const std::vector<std::pair<std::string, double>>& overrides) {
   FitProblem p;
   p.source = source;
   p.base = ParseConfig(text, source);  // the model, and TOML syntax errors
+  for (const auto& [path, value] : overrides) SetConfigValue(p.base, path, value);
+  if (!overrides.empty()) ValidateConfig(p.base, source.string() + " (after --set)");
   const std::string file = source.string();
   const toml::table root = detail::ParseToml(text, file);
   const toml::node* fit_node = root.get("fit");
@@ -334,8 +337,9 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   return p;
 }
 
-FitProblem LoadFitProblem(const std::filesystem::path& path) {
-  return ParseFitProblem(detail::ReadText(path), path);
+FitProblem LoadFitProblem(const std::filesystem::path& path,
+                          const std::vector<std::pair<std::string, double>>& overrides) {
+  return ParseFitProblem(detail::ReadText(path), path, overrides);
 }
 
 }  // namespace tcpfinger::analysis

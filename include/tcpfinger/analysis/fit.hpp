@@ -90,9 +90,13 @@ struct FitProblem {
 
 /// Reads a config file with a [fit] table (and the experiment CSVs it names). Throws InputError
 /// "<file>:<line>:<col>: fit.<key>: <what is wrong>" for a bad table.
-FitProblem LoadFitProblem(const std::filesystem::path& path);
+/// `overrides` (config path, value) are applied to the model config before the [fit] table is
+/// read (the command line's --set).
+FitProblem LoadFitProblem(const std::filesystem::path& path,
+                          const std::vector<std::pair<std::string, double>>& overrides = {});
 /// As LoadFitProblem from TOML text; `source` names it and anchors relative paths.
-FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source);
+FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
+                           const std::vector<std::pair<std::string, double>>& overrides = {});
 
 /// Progress of the solver, reported once per iteration.
 struct FitIteration {
