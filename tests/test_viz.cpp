@@ -1107,5 +1107,37 @@ TEST(VizTools, AFailingToolIsOneLineAndExitCode2) {
   }
 }
 
+// SIGTERM while ffmpeg or gnuplot runs: tcpfinger dies by the signal (exit status 143) and
+// leaves no partial video and no figure files of the interrupted plot. The tools are stand-ins
+// that create their output and then wait.
+TEST(VizTools, SigtermLeavesNoPartialFiles) {
+  const fs::path dir = TempDir("viz_sigterm");
+  MakeResult(dir, "fis", kFisConfig);
+  const fs::path bin = dir / "bin";
+  fs::create_directories(bin);
+  const std::string slow = "#!/bin/sh\nfor a; do last=$a; done\n: > \"$last\"\n/bin/cat > /dev/null\n/bin/sleep 3\n";
+  for (const char* tool : {"gnuplot", "ffmpeg"}) {
+    WriteFile(bin / tool, slow);
+    fs::permissions(bin / tool, fs::perms::owner_all);
+  }
+  auto interrupt = [&](const std::string& args, const std::string& wait_for) {
+    // start tcpfinger, wait until the file shows up (at most 10 s), SIGTERM it, report its status
+    const std::string script =
+        "cd '" + dir.string() + "' || exit 1\n'" + TCPFINGER_CLI + "' " + args + " 2> /dev/null & p=$!; i=0; "
+        "while [ ! -e '" + wait_for + "' ] && [ $i -lt 200 ]; do /bin/sleep 0.05; i=$((i+1)); done; "
+        "kill -TERM $p; wait $p; echo $? > '" + (dir / "status").string() + "'";
+    WriteFile(dir / "interrupt.sh", script + "\n");
+    ScopedPath path(bin.string());
+    EXPECT_EQ(std::system(("/bin/sh '" + (dir / "interrupt.sh").string() + "'").c_str()), 0);
+    return ReadFile(dir / "status");
+  };
+  EXPECT_EQ(interrupt("animate fis.csv -o a.mp4 --width 320 --height 240", "a.mp4.partial"), "143\n");
+  EXPECT_FALSE(fs::exists(dir / "a.mp4.partial"));
+  EXPECT_FALSE(fs::exists(dir / "a.mp4"));
+  EXPECT_EQ(interrupt("plot fis.csv -o figs --only angles", "figs/angles.gp"), "143\n");
+  ASSERT_TRUE(fs::is_directory(dir / "figs"));
+  EXPECT_TRUE(fs::is_empty(dir / "figs")) << fs::directory_iterator(dir / "figs")->path();
+}
+
 }  // namespace
 }  // namespace tcpfinger

@@ -10,12 +10,14 @@
 
 #include "cli.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/params/config.hpp"
 #include "tcpfinger/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace tcpfinger;
   cli::SetCommandLine(argc, argv);
+  InstallScratchFileCleanup();  // SIGINT/SIGTERM/SIGHUP leave no temporary or partial files
   CLI::App app{"tcpfinger: simulate, fit and analyse robotic fingers driven by TCP (nylon) "
                "artificial muscles"};
   app.set_version_flag("--version", std::string("tcpfinger ") + kVersion);

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 
 namespace tcpfinger {
 
@@ -131,25 +132,18 @@ std::vector<double> CsvTable::Times(const std::string& name) const {
 
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
-  const std::filesystem::path tmp =
-      dir / fmt::format(".{}.tmp.{}", path.filename().string(), static_cast<long>(::getpid()));
+  // removed on an error and on SIGINT/SIGTERM/SIGHUP; after the rename it names nothing
+  const ScratchFile tmp(dir / fmt::format(".{}.tmp.{}", path.filename().string(), static_cast<long>(::getpid())));
   {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    std::ofstream out(tmp.path(), std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(fmt::format("{}: cannot write output file", path.string()));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw InputError(fmt::format("{}: write failed (disk full?)", path.string()));
-    }
+    if (!out) throw InputError(fmt::format("{}: write failed (disk full?)", path.string()));
   }
   std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw InputError(fmt::format("{}: cannot write output file", path.string()));
-  }
+  std::filesystem::rename(tmp.path(), path, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot write output file", path.string()));
 }
 
 std::string FormatNumber(double x) { return fmt::format("{}", x); }

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/output/tools.hpp"
 
 namespace tcpfinger {
@@ -226,8 +227,10 @@ void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem:
   const std::string rate = FormatNumber(p.fps);
   const std::vector<std::string> input = {"-f", "rawvideo", "-pixel_format", "bgra", "-video_size", size,
                                           "-framerate", rate, "-i", "pipe:0"};
-  std::filesystem::path partial = out;
-  partial += ".partial";
+  std::filesystem::path partial_path = out;
+  partial_path += ".partial";
+  const ScratchFile partial_file(partial_path);  // removed on any error and on a signal
+  const std::filesystem::path& partial = partial_file.path();
   std::vector<unsigned char> buf;
   auto feed_all = [&](const std::vector<std::size_t>& which) {
     return [&, which](int fd) {
@@ -241,8 +244,6 @@ void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem:
   std::vector<std::size_t> all(p.frames.size());
   for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
   auto fail = [&](const ToolRun& r, const std::string& what) {
-    std::error_code ec;
-    std::filesystem::remove(partial, ec);
     throw ToolError(fmt::format("ffmpeg failed ({}, exit code {}) writing {}: {}", what, r.exit_code,
                                 out.string(), OneLine(r.err)));
   };
@@ -252,8 +253,10 @@ void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem:
     std::vector<std::size_t> sample;
     const std::size_t n = p.frames.size(), m = std::min<std::size_t>(n, 24);
     for (std::size_t i = 0; i < m; ++i) sample.push_back(m == 1 ? 0 : i * (n - 1) / (m - 1));
-    std::filesystem::path palette = out;
-    palette += ".palette.png";
+    std::filesystem::path palette_path = out;
+    palette_path += ".palette.png";
+    const ScratchFile palette_file(palette_path);
+    const std::filesystem::path& palette = palette_file.path();
     std::vector<std::string> a1 = {ffmpeg.string(), "-hide_banner", "-loglevel", "error", "-y"};
     a1.insert(a1.end(), input.begin(), input.end());
     a1.insert(a1.end(), {"-vf", "palettegen=stats_mode=full", "-frames:v", "1", "-update", "1",
@@ -266,13 +269,10 @@ void Encode(const AnimationPlan& p, const Provenance& pr, const std::filesystem:
     a2.insert(a2.end(), {"-i", palette.string(), "-lavfi", "[0:v][1:v]paletteuse=dither=none",
                          "-loop", "0", "-f", "gif", partial.string()});
     const ToolRun r2 = RunTool(a2, dir, feed_all(all));
-    std::error_code ec;
-    std::filesystem::remove(palette, ec);
     if (r2.exit_code != 0) fail(r2, "gif");
     std::string bytes = ReadTextFile(partial);
     AddGifComment(bytes, AsciiOnly(pr.Full()));
     WriteFileAtomic(out, bytes);
-    std::filesystem::remove(partial, ec);
   } else {
     std::vector<std::string> a = {ffmpeg.string(), "-hide_banner", "-loglevel", "error", "-y"};
     a.insert(a.end(), input.begin(), input.end());

@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/output/tools.hpp"
 
 namespace tcpfinger {
@@ -520,14 +522,14 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
   if (ec) throw InputError(fmt::format("{}: cannot create the figure folder: {}", dir.string(), ec.message()));
 
   std::vector<PlotFigure> figures;
-  // a failed plot leaves no figure files of this call behind (the files of every figure it
-  // wrote or was writing: the folder holds a whole set or none of it)
-  std::vector<std::string> touched;
-  try {
+  // a failed or interrupted (SIGINT, SIGTERM) plot leaves no figure files of this call behind
+  // (the files of every figure it wrote or was writing: the folder holds a whole set or none)
+  std::vector<std::unique_ptr<ScratchFile>> pending;
   const std::vector<FigureSpec> specs = Specs();
   for (const std::string& name : known) {
     if (!Wanted(options, name)) continue;
-    touched.push_back(name);
+    for (const char* ext : {".dat", ".gp", ".png", ".svg", ".ranges"})
+      pending.push_back(std::make_unique<ScratchFile>(dir / (name + ext)));
     if (name == "path") {
       bool ok = true;
       for (const char* c : {"pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"}) ok = ok && result.Has(c);
@@ -555,14 +557,7 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
     if (options.png) StampPng(f.png, provenance);
     if (options.svg) StampSvg(f.svg, provenance);
   }
-  } catch (...) {
-    for (const std::string& name : touched)
-      for (const char* ext : {".dat", ".gp", ".png", ".svg", ".ranges"}) {
-        std::error_code ignored;
-        std::filesystem::remove(dir / (name + ext), ignored);
-      }
-    throw;
-  }
+  for (auto& p : pending) p->Keep();
   return figures;
 }
 

@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <numbers>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/output/animate.hpp"
 
 namespace tcpfinger {
@@ -364,22 +366,18 @@ void WriteReport(const CsvTable& result, const Provenance& prov, const std::file
   if (options.figures) {
     std::filesystem::path dir = options.figures_dir;
     std::string tmp;
+    std::optional<ScratchFile> tmp_dir;  // removed with its figures when done, on an error or a signal
     if (dir.empty()) {
       tmp = (std::filesystem::temp_directory_path() / "tcpfinger_report_XXXXXX").string();
       if (!::mkdtemp(tmp.data())) throw InputError("report: cannot create a temporary folder for the figures");
+      tmp_dir.emplace(tmp);
       dir = tmp;
     }
     PlotOptions po = options.plot;
     po.svg = true;
     if (!tmp.empty()) po.png = false;  // only the SVG is embedded
-    try {
-      for (const PlotFigure& f : WritePlots(result, prov, dir, po))
-        figures.push_back({f.name, f.title, Base64(ReadTextFile(f.svg)), tmp.empty() ? dir : std::filesystem::path()});
-    } catch (...) {
-      if (!tmp.empty()) std::filesystem::remove_all(tmp);
-      throw;
-    }
-    if (!tmp.empty()) std::filesystem::remove_all(tmp);
+    for (const PlotFigure& f : WritePlots(result, prov, dir, po))
+      figures.push_back({f.name, f.title, Base64(ReadTextFile(f.svg)), tmp.empty() ? dir : std::filesystem::path()});
   }
 
   // embedded finger data for the slider

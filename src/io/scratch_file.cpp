@@ -1,0 +1,77 @@
+#include "tcpfinger/io/scratch_file.hpp"
+
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <csignal>
+#include <cstring>
+#include <system_error>
+
+namespace tcpfinger {
+
+namespace {
+
+// The registry the signal handler reads: fixed storage, a slot is published (state 2) only
+// after its path is written, and the handler only calls unlink (async-signal-safe).
+constexpr int kSlots = 256;
+constexpr std::size_t kPathMax = 4096;
+struct Slot {
+  std::atomic<int> state{0};  // 0 free, 1 being written, 2 live
+  char path[kPathMax];
+};
+std::array<Slot, kSlots> g_slots;
+
+int Register(const std::filesystem::path& p) {
+  const std::string s = p.string();
+  if (s.size() >= kPathMax) return -1;
+  for (int i = 0; i < kSlots; ++i) {
+    int expected = 0;
+    if (g_slots[static_cast<std::size_t>(i)].state.compare_exchange_strong(expected, 1)) {
+      Slot& slot = g_slots[static_cast<std::size_t>(i)];
+      std::memcpy(slot.path, s.c_str(), s.size() + 1);
+      slot.state.store(2);
+      return i;
+    }
+  }
+  return -1;
+}
+
+void Unregister(int i) {
+  if (i >= 0) g_slots[static_cast<std::size_t>(i)].state.store(0);
+}
+
+extern "C" void RemoveScratchFilesAndDie(int sig) {
+  // newest first: the files in a scratch folder go before the folder
+  for (int i = kSlots; i-- > 0;) {
+    Slot& slot = g_slots[static_cast<std::size_t>(i)];
+    if (slot.state.load() == 2 && ::unlink(slot.path) != 0) ::rmdir(slot.path);
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+}  // namespace
+
+ScratchFile::ScratchFile(std::filesystem::path path) : path_(std::move(path)), slot_(Register(path_)) {}
+
+ScratchFile::~ScratchFile() {
+  // remove, then forget: a signal in between unlinks a path that is already gone
+  if (!keep_) {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  Unregister(slot_);
+}
+
+void ScratchFile::Keep() {
+  keep_ = true;
+  Unregister(slot_);
+  slot_ = -1;
+}
+
+void InstallScratchFileCleanup() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, RemoveScratchFilesAndDie);
+}
+
+}  // namespace tcpfinger
