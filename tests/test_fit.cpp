@@ -456,6 +456,26 @@ TEST(FitCli, SetOverridesTheModel) {
   EXPECT_NE(r.err.find("unknown config path"), std::string::npos) << r.err;
 }
 
+// the fit's step budget: 100 x the most steps an experiment takes at the start (at least 1e5);
+// a start that cannot be simulated leaves the configs' own max_steps (budget 0)
+TEST(Fit, StepBudgetIsAHundredTimesTheStartRun) {
+  const auto dir = MakeMeasurement("fit_budget");
+  testing::WriteFile(dir / "fit.toml", FitConfig(kThreeKt));
+  analysis::FitProblem pb = analysis::LoadFitProblem(dir / "fit.toml");
+  long most = 0;
+  for (const auto& ex : pb.experiments) {
+    Config c = ex.config;
+    for (const auto& p : pb.parameters) SetConfigValue(c, p.name, p.start);
+    long steps = 0;
+    (void)analysis::SimulateExperiment(ex, c, pb.options, &steps);
+    EXPECT_GT(steps, 100);
+    most = std::max(most, steps);
+  }
+  EXPECT_EQ(analysis::FitStepBudget(pb), std::max(1e5, 100.0 * static_cast<double>(most)));
+  for (auto& ex : pb.experiments) ex.config.simulation.max_steps = 100;  // the start run fails now
+  EXPECT_EQ(analysis::FitStepBudget(pb), 0.0);
+}
+
 // The example of examples/fit/ runs and recovers its truth.
 TEST(FitCli, Example) {
   const auto dir = testing::TempDir("fit_example");

@@ -226,6 +226,7 @@ class Evaluator {
       SetConfigValue(c, pb_.parameters[static_cast<std::size_t>(j)].name, scaling_.ToP(j, z[j]));
     if (auto v = FindViolation(c))
       throw InputError(fmt::format("the parameter values give an invalid config: {}: {}", v->key, v->message));
+    if (step_budget_ > 0) c.simulation.max_steps = std::min(c.simulation.max_steps, step_budget_);
     const auto sim = SimulateExperiment(ex, c, pb_.options);
     ++simulations_;
     const std::size_t nt = ex.times.size();
@@ -237,6 +238,7 @@ class Evaluator {
 
   const FitProblem& pb_;
   Scaling scaling_;
+  double step_budget_ = FitStepBudget(pb_);
   std::vector<long> offsets_;
   long m_ = 0;
   int threads_ = 1;
@@ -390,7 +392,7 @@ Covariance ComputeCovariance(const FitProblem& pb, const Scaling& sc, const Eige
 }  // namespace
 
 std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, const Config& config,
-                                                    const FitOptions& options) {
+                                                    const FitOptions& options, long* steps) {
   Config c = config;
   c.muscle.stop_at_max_temperature = false;  // a fit run always covers the whole experiment
   const FingerSystem sys(c);
@@ -409,6 +411,7 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
   } catch (const SimulationError& err) {
     throw SimulationError(fmt::format("experiment '{}' ({}): {}", e.name, e.file, err.what()));
   }
+  if (steps) *steps = res.stats.steps;
   if (res.x.size() != times.size())
     throw SimulationError(fmt::format("experiment '{}': the simulation ended early", e.name));
   bool need_signals = false;
@@ -432,6 +435,24 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
     }
   }
   return out;
+}
+
+double FitStepBudget(const FitProblem& pb) {
+  double most = 0.0, cap = 0.0;
+  try {
+    for (const FitExperiment& ex : pb.experiments) {
+      Config c = ex.config;
+      for (const FitParameter& p : pb.parameters) SetConfigValue(c, p.name, p.start);
+      if (FindViolation(c)) return 0.0;
+      long steps = 0;
+      (void)SimulateExperiment(ex, c, pb.options, &steps);
+      most = std::max(most, static_cast<double>(steps));
+      cap = std::max(cap, c.simulation.max_steps);
+    }
+  } catch (const SimulationError&) {
+    return 0.0;  // the fit reports the failing start itself
+  }
+  return std::clamp(100.0 * most, 1e5, std::max(cap, 1e5));
 }
 
 FitResult Fit(const FitProblem& pb, const FitCallback& callback) {

@@ -165,9 +165,16 @@ FitResult Fit(const FitProblem& problem, const FitCallback& callback = {});
 
 /// The simulated signals of an experiment with `config` (its free parameters already set):
 /// one vector per signal of the experiment, SI / rad, at the experiment's sample times.
+/// `steps` (if given) receives the solver steps the simulation took.
 std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& experiment,
                                                     const Config& config,
-                                                    const FitOptions& options);
+                                                    const FitOptions& options, long* steps = nullptr);
+
+/// The step budget of the fit's simulations: 100 times the most steps an experiment takes at
+/// the start values, at least 1e5, at most simulation.max_steps (0 if a start simulation
+/// fails). A trial point the optimiser tries in a non-physical region then fails in a fraction
+/// of a second instead of after 2e7 steps.
+double FitStepBudget(const FitProblem& problem);
 
 /// Outputs. `command` is recorded in the files.
 std::string FitReportJson(const FitProblem& problem, const FitResult& result,
