@@ -148,7 +148,9 @@ values = [0.004, 0.005]
 }
 
 // a non-physical corner (a 1000 m tendon offset: rk45 would crawl through 2e7 steps) fails
-// within the plan's step budget of 100 x the nominal run's steps (at least 1e5), the rest runs
+// within the plan's step budget, step_budget (100) x the nominal run's steps per simulated
+// second x the run's duration, at least 1e5, and says so; the rest runs. The budget scales
+// with each run's duration: a run 100 times longer than the nominal is not cut short.
 TEST(Sweep, NonPhysicalRunFailsWithinThePlanStepBudget) {
   const Config* base = nullptr;
   const SweepSpec spec = Spec(R"(
@@ -159,16 +161,31 @@ outputs = ["peak_q1"]
 path = "tendon.offset"
 values = [0.0045, 1000.0]
 )", &base);
-  const double budget = PlanStepBudget(*base);
+  const double rate = PlanStepBudget(*base, spec.step_budget);
   const long nominal = Simulate(FingerSystem(*base)).stats.steps;
-  EXPECT_EQ(budget, std::max(1e5, 100.0 * static_cast<double>(nominal)));
+  EXPECT_DOUBLE_EQ(rate, 100.0 * static_cast<double>(nominal) / base->simulation.duration);
+  EXPECT_EQ(PlanStepBudget(*base, 0.0), 0.0);
   const RunTable t = RunSweep(*base, spec, ParallelOptions{}, "sweep.toml");
   ASSERT_EQ(t.rows(), 2u);
   EXPECT_EQ(t.outcomes[0].status, RunStatus::kOk);
   EXPECT_TRUE(std::isfinite(t.outcomes[0].values[0]));
   EXPECT_EQ(t.outcomes[1].status, RunStatus::kFailed);
+  const double budget = std::max(1e5, rate * base->simulation.duration);
   EXPECT_NE(t.outcomes[1].message.find(fmt::format("needed more than {:.3g} steps", budget)), std::string::npos)
       << t.outcomes[1].message;
+  EXPECT_NE(t.outcomes[1].message.find("raise step_budget or set it to 0"), std::string::npos) << t.outcomes[1].message;
+
+  const SweepSpec longer = Spec(R"(
+[sweep]
+method = "grid"
+outputs = ["final_q1"]
+[[sweep.parameters]]
+path = "simulation.duration"
+values = [0.6, 60.0]
+)", &base);
+  const RunTable l = RunSweep(*base, longer, ParallelOptions{}, "sweep.toml");
+  ASSERT_EQ(l.rows(), 2u);
+  EXPECT_EQ(l.outcomes[1].status, RunStatus::kOk) << l.outcomes[1].message;
 }
 
 // a small sweep that runs fast: 12 runs of 0.6 s

@@ -93,6 +93,9 @@ void ReadExperimentAndOutputs(TableReader& r, const std::filesystem::path& sourc
     }
   }
   spec.outputs = ReadOutputs(r, base, experiment);
+  spec.step_budget = r.Number("step_budget", spec.step_budget, "x the nominal run's steps per simulated second");
+  if (!(spec.step_budget == 0 || (spec.step_budget >= 1 && spec.step_budget <= 1e6)))
+    r.FailKey("step_budget", fmt::format("expected 0 (off) or a factor in [1, 1e6], got {}", FormatNumber(spec.step_budget)));
 }
 
 /// The evaluator of a plan's outputs, with the plan's experiment (if any) loaded.

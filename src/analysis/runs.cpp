@@ -300,10 +300,12 @@ std::pair<long, long> ShardRange(long total, Shard s) {
   return {at(s.k - 1), at(s.k)};
 }
 
-double PlanStepBudget(const Config& base) {
+double PlanStepBudget(const Config& base, double factor) {
+  if (!(factor > 0)) return 0.0;
   try {
     const SimulationResult r = Simulate(FingerSystem(base));
-    return std::clamp(100.0 * static_cast<double>(r.stats.steps), 1e5, base.simulation.max_steps);
+    const double seconds = r.t.empty() ? base.simulation.duration : std::max(r.t.back(), 1e-300);
+    return factor * static_cast<double>(r.stats.steps) / seconds;
   } catch (const SimulationError&) {
     return 0.0;
   }
@@ -317,7 +319,7 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
                  const std::function<Config(long)>& make_config,
                  const std::function<std::vector<double>(long)>& params,
                  const OutputEvaluator& evaluator, const std::string& context,
-                 const ParallelOptions& options, double step_budget) {
+                 const ParallelOptions& options, double steps_per_second) {
   RunTable table;
   table.kind = kind;
   table.metadata = metadata;
@@ -371,8 +373,19 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
       table.run[slot] = i;
       table.parameters[slot] = params(i);
       Config c = make_config(i);
-      if (step_budget > 0) c.simulation.max_steps = std::min(c.simulation.max_steps, step_budget);
-      table.outcomes[slot] = evaluator.Run(c);
+      double budget = 0.0;
+      if (steps_per_second > 0) {
+        budget = std::max(1e5, steps_per_second * c.simulation.duration);
+        if (budget < c.simulation.max_steps) c.simulation.max_steps = budget;
+        else budget = 0.0;  // the config's own limit is the lower one
+      }
+      RunOutcome outcome = evaluator.Run(c);
+      if (budget > 0 && outcome.status == RunStatus::kFailed &&
+          outcome.message.find("needed more than") != std::string::npos)
+        outcome.message += fmt::format(" [the plan's step budget: step_budget x the nominal run's steps per "
+                                       "simulated second = {:.3g} steps for this run; raise step_budget or set it to 0]",
+                                       budget);
+      table.outcomes[slot] = std::move(outcome);
       if (options.on_run) options.on_run();
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu);

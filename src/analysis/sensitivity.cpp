@@ -97,7 +97,8 @@ std::vector<double> RecordedParameters(const Config& c, const SensitivitySpec& s
 }
 
 std::string PlanMetadata(const Config& base, const SensitivitySpec& spec) {
-  std::string plan = detail::ConfigFingerprint(base) + FormatNumber(spec.percent) + ";";
+  std::string plan = detail::ConfigFingerprint(base) + FormatNumber(spec.percent) + ";" +
+                     FormatNumber(spec.step_budget) + ";";
   for (const auto& p : spec.parameters) plan += p + ";";
   for (const auto& o : spec.outputs) plan += o + ";";
   plan += fmt::format("{};{};", spec.experiment.filename().string(), static_cast<int>(spec.experiment_angle_unit));
@@ -113,7 +114,7 @@ RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
       "sensitivity", PlanMetadata(base, spec), SensitivityRunCount(spec), spec.parameters,
       [&](long i) { return SensitivityConfig(base, spec, i); },
       [&](long i) { return RecordedParameters(SensitivityConfig(base, spec, i), spec); }, evaluator,
-      context + ": [sensitivity]", options, PlanStepBudget(base));
+      context + ": [sensitivity]", options, PlanStepBudget(base, spec.step_budget));
 }
 
 std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,

@@ -62,6 +62,7 @@ std::string PlanMetadata(const Config& base, const SweepSpec& spec) {
     plan += ";";
   }
   for (const auto& o : spec.outputs) plan += o + ";";
+  plan += FormatNumber(spec.step_budget) + ";";
   plan += fmt::format("{};{};", spec.experiment.filename().string(), static_cast<int>(spec.experiment_angle_unit));
   std::string meta = fmt::format("method={}", SweepMethodName(spec.method));
   if (spec.method != SweepMethod::kGrid) meta += fmt::format(" samples={} seed={}", spec.samples, spec.seed);
@@ -238,7 +239,7 @@ RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptio
       "sweep", PlanMetadata(base, spec), design.size(), names,
       [&](long i) { return ApplySample(base, spec, design.Sample(i)); },
       [&](long i) { return design.Sample(i); }, evaluator, context + ": [sweep]", options,
-      PlanStepBudget(base));
+      PlanStepBudget(base, spec.step_budget));
 }
 
 }  // namespace tcpfinger::analysis

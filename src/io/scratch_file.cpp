@@ -42,18 +42,20 @@ void Unregister(int i) {
 }
 
 extern "C" void RemoveScratchFilesAndDie(int sig) {
-  // newest first: the files in a scratch folder go before the folder
-  for (int i = kSlots; i-- > 0;) {
-    Slot& slot = g_slots[static_cast<std::size_t>(i)];
-    if (slot.state.load() == 2 && ::unlink(slot.path) != 0) ::rmdir(slot.path);
-  }
+  // files first, then (second pass) the scratch folders they emptied
+  for (int pass = 0; pass < 2; ++pass)
+    for (auto& slot : g_slots)
+      if (slot.state.load() == 2 && ::unlink(slot.path) != 0 && pass == 1) ::rmdir(slot.path);
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
 
 }  // namespace
 
-ScratchFile::ScratchFile(std::filesystem::path path) : path_(std::move(path)), slot_(Register(path_)) {}
+// registered as an absolute path: a forked child that changed its folder, or a later chdir,
+// must not make the handler remove another file
+ScratchFile::ScratchFile(std::filesystem::path path)
+    : path_(std::move(path)), slot_(Register(std::filesystem::absolute(path_))) {}
 
 ScratchFile::~ScratchFile() {
   // remove, then forget: a signal in between unlinks a path that is already gone
@@ -71,7 +73,28 @@ void ScratchFile::Keep() {
 }
 
 void InstallScratchFileCleanup() {
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, RemoveScratchFilesAndDie);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    // a signal the program was started with ignored (nohup, a background job of a script)
+    // stays ignored
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    struct sigaction sa {};
+    sa.sa_handler = RemoveScratchFilesAndDie;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
+void ResetScratchFileSignals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction cur {};
+    if (::sigaction(sig, nullptr, &cur) == 0 && cur.sa_handler == RemoveScratchFilesAndDie) {
+      struct sigaction sa {};
+      sa.sa_handler = SIG_DFL;
+      sigemptyset(&sa.sa_mask);
+      ::sigaction(sig, &sa, nullptr);
+    }
+  }
 }
 
 }  // namespace tcpfinger

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <numbers>
 
@@ -376,7 +377,14 @@ void WriteReport(const CsvTable& result, const Provenance& prov, const std::file
     PlotOptions po = options.plot;
     po.svg = true;
     if (!tmp.empty()) po.png = false;  // only the SVG is embedded
-    for (const PlotFigure& f : WritePlots(result, prov, dir, po))
+    const std::vector<PlotFigure> written = WritePlots(result, prov, dir, po);
+    // the figures in the scratch folder stay scratch files until they are embedded (a signal
+    // removes them, then the emptied folder)
+    std::vector<std::unique_ptr<ScratchFile>> scratch_figures;
+    if (tmp_dir)
+      for (const auto& entry : std::filesystem::directory_iterator(dir))
+        scratch_figures.push_back(std::make_unique<ScratchFile>(entry.path()));
+    for (const PlotFigure& f : written)
       figures.push_back({f.name, f.title, Base64(ReadTextFile(f.svg)), tmp.empty() ? dir : std::filesystem::path()});
   }
 

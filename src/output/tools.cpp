@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/scratch_file.hpp"
 
 namespace tcpfinger {
 
@@ -92,6 +93,7 @@ ToolRun RunTool(const std::vector<std::string>& argv, const std::filesystem::pat
     throw Error("RunTool: fork failed");
   }
   if (pid == 0) {
+    ResetScratchFileSignals();  // the tool must not remove tcpfinger's scratch files
     int in = -1;
     if (feed) {
       in = pipe_fd[0];

@@ -130,18 +130,19 @@ int ResolveThreads(int threads);
 /// and a pure function of i) and params(i) the values recorded in its row. First every config
 /// of the shard is checked with ValidateConfig; the lowest bad run is an InputError
 /// "<context> run <i> (<param> = <value>, ...): <key>: <what>". Then the runs go in parallel.
-/// Each run's simulation.max_steps is lowered to `step_budget` (0: no change), so that a
-/// non-physical corner of a plan fails in a fraction of a second, not after 2e7 steps.
+/// Each run's simulation.max_steps is lowered to max(1e5, steps_per_second x its duration)
+/// (steps_per_second 0: no change), so that a non-physical corner of a plan fails in a
+/// fraction of a second, not after 2e7 steps; a run that fails so says it in its message.
 RunTable RunPlan(const std::string& kind, const std::string& metadata, long total_runs,
                  const std::vector<std::string>& parameter_names,
                  const std::function<Config(long)>& make_config,
                  const std::function<std::vector<double>(long)>& params,
                  const OutputEvaluator& evaluator, const std::string& context,
-                 const ParallelOptions& options, double step_budget = 0.0);
+                 const ParallelOptions& options, double steps_per_second = 0.0);
 
-/// The step budget of a plan's runs: 100 times the steps of the nominal config `base`, at least
-/// 1e5 (about 0.1 s of CPU); 0 if the nominal run itself fails.
-double PlanStepBudget(const Config& base);
+/// The step rate budget of a plan's runs: `factor` times the solver steps per simulated second
+/// of the nominal config `base`; 0 if factor is 0 or the nominal run itself fails.
+double PlanStepBudget(const Config& base, double factor);
 
 /// The run table as CSV: a line "# tcpfinger <kind>: total_runs=<T> <metadata>", for a shard
 /// a line "# shard K/N: runs <first> to <last - 1>", then the header

@@ -29,6 +29,7 @@ struct SensitivitySpec {
   std::filesystem::path experiment;     ///< resolved; empty if none
   std::string experiment_time_column = "t";
   AngleUnit experiment_angle_unit = AngleUnit::kRad;
+  double step_budget = 100.0;  ///< a run may take this many times the nominal run's steps per simulated second; 0 = off
 };
 
 /// Reads the [sensitivity] table; throws InputError "file:line:col: sensitivity.<key>: ...".

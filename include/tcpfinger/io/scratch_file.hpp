@@ -29,6 +29,12 @@ class ScratchFile {
 
 /// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove every live ScratchFile's file,
 /// then end the program by the same signal (exit status 128 + signal, as without them).
+/// A signal the program was started with ignored (nohup) stays ignored.
 void InstallScratchFileCleanup();
+
+/// In a forked child before exec: the default action again for the signals that
+/// InstallScratchFileCleanup took (the child must not remove the parent's files).
+/// Async-signal-safe.
+void ResetScratchFileSignals();
 
 }  // namespace tcpfinger
