@@ -275,6 +275,19 @@ TEST(Cli, SetWithoutEffectIsAWarning) {
   EXPECT_EQ(r.err, "");
 }
 
+// a signal the program was started with ignored (nohup, trap '' TERM) stays ignored: the run
+// survives it and writes its CSV
+TEST(Cli, IgnoredSignalsStayIgnored) {
+  const fs::path dir = TempDir("nohup");
+  const std::string script = "trap '' TERM HUP\n'" + std::string(TCPFINGER_CLI) + "' simulate '" + kExample.string() +
+                             "' --solver rk4 --set simulation.step=1e-5 --set simulation.duration=20 -o run.csv & p=$!\n"
+                             "sleep 0.2; kill -TERM $p; kill -HUP $p; wait $p; echo $? > status\n";
+  WriteFile(dir / "run.sh", script);
+  ASSERT_EQ(std::system(("cd '" + dir.string() + "' && /bin/sh run.sh").c_str()), 0);
+  EXPECT_EQ(ReadFile(dir / "status"), "0\n");
+  EXPECT_TRUE(fs::exists(dir / "run.csv"));
+}
+
 // found by fuzzing: each of these was an internal error, a two-line message or a NaN in the CSV
 TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   const fs::path dir = TempDir("fuzz_findings");
@@ -291,7 +304,7 @@ TEST(BadInput, FuzzFindingsGiveOneLineAndTheRightExitCode) {
   r = RunCli("simulate '" + kExample.string() + "' --solver rk4 --set simulation.step=1e-300", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(one_line(r)) << r.err;
-  EXPECT_NE(r.err.find("simulation.step: expected at most 1e9 steps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("simulation.step: expected at most simulation.max_steps = 20000000 rk4 steps"), std::string::npos) << r.err;
   // an index too large for an int
   r = RunCli("simulate '" + kExample.string() + "' --set 'finger.masses[99999999999999999999]=1'", dir);
   EXPECT_EQ(r.exit_code, 2);

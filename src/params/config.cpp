@@ -328,6 +328,13 @@ std::optional<Violation> FindViolation(const Config& c) {
     return Violation{"simulation.max_steps", fmt::format("expected a step budget in [100, 1e10], got {}", Num(s.max_steps))};
   // a step so small that the run would take days is a typo, not a request
   constexpr double kMaxSteps = 1e9;
+  // rk4's step count is known before the run: each output interval gets ceil(output_dt / step)
+  // equal steps
+  const double rk4_steps = std::ceil(s.duration / s.output_dt - 1e-9) * std::ceil(s.output_dt / s.step - 1e-9);
+  if (s.solver == Solver::kRk4 && rk4_steps > s.max_steps)
+    return Violation{"simulation.step", fmt::format("expected at most simulation.max_steps = {} rk4 steps over the duration, "
+                                                    "got {:.3g} (step {} s); raise simulation.max_steps (up to 1e10) or the step",
+                                                    Num(s.max_steps), rk4_steps, Num(s.step))};
   if (s.solver == Solver::kRk4 && s.duration / s.step > kMaxSteps)
     return Violation{"simulation.step", fmt::format("expected at most 1e9 steps over the duration, got {:.3g} (step {} s)",
                                                     s.duration / s.step, Num(s.step))};
