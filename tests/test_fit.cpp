@@ -370,6 +370,7 @@ TEST(FitCli, BadTablesExitTwoNamingFileAndKey) {
       {"temperature_without_muscle", FitConfig(kThreeKt, "signals = [\"T\"]\ncolumns = { T = \"F\" }\n"),
        {"fit.experiment[0]", "needs a muscle temperature"}},
       {"unknown_fit_key", FitConfig(kThreeKt, "", "strats = 3\n"), {"fit.strats", "unknown key"}},
+      {"atol_huge", FitConfig(kThreeKt, "", "atol = 1e10\n"), {"fit.atol", "expected a number in (0, 1)"}},
       {"unknown_experiment_key", FitConfig(kThreeKt, "signals = [\"q1\"]\nangle_units = \"deg\"\n"),
        {"fit.experiment[0].angle_units", "unknown key"}},
       {"bad_input_table", FitConfig(kThreeKt, "signals = [\"q1\"]\ninput = { quantity = \"force\", type = \"csv\", file = \"meas.csv\", time_column = \"time\", value_column = \"G\" }\n"),
@@ -448,6 +449,18 @@ TEST(FitCli, SetOverridesTheModel) {
   EXPECT_DOUBLE_EQ(damped.finger.damping[0], 2e-3);
   EXPECT_NE(plain.finger.damping[0], 2e-3);
   EXPECT_GT(Rel(damped.finger.stiffness[0], 0.01), 1e-6);  // off the truth: the model is wrong now
+  EXPECT_EQ(r.err.find("has no effect"), std::string::npos) << r.err;
+  // what the fit's simulations cannot see is a warning: the fit's own tolerances, a fitted
+  // parameter's start, a value without effect in every experiment
+  r = testing::RunCli("fit fit.toml -q --set simulation.rtol=1e-6 --set finger.stiffness[0]=0.02 "
+                      "--set muscle.heat_loss=0.1", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: --set simulation.rtol=1e-06 has no effect: the fit's simulations use [fit] rtol and atol"),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: --set finger.stiffness[0]=0.02 has no effect: it is the fitted parameter "
+                       "finger.stiffness[0], which starts at 0.014"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: --set muscle.heat_loss=0.1 has no effect: the config has no muscle model"),
+            std::string::npos) << r.err;
   r = testing::RunCli("fit fit.toml -q --set finger.damping[0]=-1", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("fit.toml (after --set): finger.damping[0]: expected a damping >= 0"), std::string::npos) << r.err;

@@ -290,7 +290,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   positive("parameter_tolerance", o.parameter_tolerance, "1 (relative)", 1.0);
   positive("fd_step", o.fd_step, "scaled parameter units", 1.0);
   positive("rtol", o.rtol, "1 (relative)", 1.0);
-  positive("atol", o.atol, "state units", 1e300);
+  positive("atol", o.atol, "state units", 1.0);  // an atol of 1 rad or more controls nothing
   positive("confidence", o.confidence, "1 (fraction)", 1.0);
   o.forward_differences = fit.Choice("derivatives", "central", {"central", "forward"}) == "forward";
   const std::string solver = fit.Choice("solver", "", {"", "rk45", "rk4", "bdf"});

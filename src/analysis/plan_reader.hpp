@@ -142,12 +142,6 @@ inline void CheckParameterPath(const TableReader& r, const toml::source_region& 
   }
 }
 
-/// "finger.damping" and "finger.damping[1]" (or the same path twice) write the same value.
-inline bool PathsOverlap(const std::string& a, const std::string& b) {
-  if (a == b) return true;
-  auto base = [](const std::string& p) { return p.substr(0, p.find('[')); };
-  const bool ai = a.find('[') != std::string::npos, bi = b.find('[') != std::string::npos;
-  return base(a) == base(b) && (!ai || !bi);
-}
+inline bool PathsOverlap(const std::string& a, const std::string& b) { return ConfigPathsOverlap(a, b); }
 
 }  // namespace tcpfinger::analysis::detail

@@ -740,6 +740,13 @@ const char* ProfileKindName(ProfileKind k) {
   return "?";
 }
 
+bool ConfigPathsOverlap(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  auto base = [](const std::string& p) { return p.substr(0, p.find('[')); };
+  const bool ai = a.find('[') != std::string::npos, bi = b.find('[') != std::string::npos;
+  return base(a) == base(b) && (!ai || !bi);
+}
+
 std::vector<std::string> ConfigValuePaths() {
   std::vector<std::string> out;
   Config scratch;

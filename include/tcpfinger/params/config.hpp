@@ -86,6 +86,10 @@ void SetConfigValue(Config& config, const std::string& path, double value);
 /// --set and on sweep and sensitivity parameters.
 std::optional<std::string> UnusedConfigValue(const Config& config, const std::string& path);
 
+/// True if the two config paths write a common value: "finger.damping" and
+/// "finger.damping[1]", or the same path twice.
+bool ConfigPathsOverlap(const std::string& a, const std::string& b);
+
 /// Every numeric path that ConfigValue accepts (for messages and docs).
 std::vector<std::string> ConfigValuePaths();
 
