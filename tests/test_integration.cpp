@@ -435,20 +435,35 @@ TEST(BlowUp, NonFiniteStateStopsWithTime) {
 TEST(ForwardDynamics, FusedEqualsSeparateTerms) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
-  Config c = ReferenceConfig();
-  c.finger.gravity = {1.5, -9.0};
-  c.finger.rest_angles = {0.1, 0.2, -0.1};
-  const FingerModel m(c.finger, c.tendon);
-  for (int i = 0; i < 100; ++i) {
-    const Eigen::Vector3d q(u(rng), u(rng), u(rng)), qd(u(rng), u(rng), u(rng)),
-        tau(1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng));
-    const Eigen::Matrix3d D = CalcMassMatrix(m, q);
-    const Eigen::Vector3d rhs = tau - CalcPotentialGradient(m, q) - CalcDampingTorques(m, qd);
-    const Eigen::Vector3d full = D.ldlt().solve(rhs - CalcCoriolisTorques(m, q, qd));
-    const Eigen::Vector3d paper = rhs.cwiseQuotient(D.diagonal());
-    EXPECT_LT((CalcForwardDynamics(m, ModelKind::kFull, q, qd, tau) - full).norm(), 1e-9 * full.norm());
-    EXPECT_LT((CalcForwardDynamics(m, ModelKind::kPaper, q, qd, tau) - paper).norm(), 1e-9 * paper.norm());
+  // the reference finger, and one with an almost massless fingertip whose D has cond(D) up to
+  // ~1e13 (from the scale of its entries; scaled to a unit diagonal it stays well conditioned,
+  // which is what the adjugate solve's accuracy follows); the difference to Eigen's LDLT of the
+  // separate terms is held to 1e-12 (relative) for both
+  Config light = ReferenceConfig();
+  light.finger.masses[2] = 1e-10;
+  light.finger.inertias[2] = 1e-18;
+  light.finger.com[2] = 1e-4;
+  double worst_cond = 0.0;
+  for (Config c : {ReferenceConfig(), light}) {
+    c.finger.gravity = {1.5, -9.0};
+    c.finger.rest_angles = {0.1, 0.2, -0.1};
+    const FingerModel m(c.finger, c.tendon);
+    for (int i = 0; i < 100; ++i) {
+      const Eigen::Vector3d q(u(rng), u(rng), u(rng)), qd(u(rng), u(rng), u(rng)),
+          tau(1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng));
+      const Eigen::Matrix3d D = CalcMassMatrix(m, q);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(D);
+      const double cond = eig.eigenvalues().maxCoeff() / eig.eigenvalues().minCoeff();
+      worst_cond = std::max(worst_cond, cond);
+      const Eigen::Vector3d rhs = tau - CalcPotentialGradient(m, q) - CalcDampingTorques(m, qd);
+      const Eigen::Vector3d full = D.ldlt().solve(rhs - CalcCoriolisTorques(m, q, qd));
+      const Eigen::Vector3d paper = rhs.cwiseQuotient(D.diagonal());
+      EXPECT_LT((CalcForwardDynamics(m, ModelKind::kFull, q, qd, tau) - full).norm(), 1e-12 * full.norm())
+          << "cond " << cond;
+      EXPECT_LT((CalcForwardDynamics(m, ModelKind::kPaper, q, qd, tau) - paper).norm(), 1e-15 * paper.norm());
+    }
   }
+  EXPECT_GT(worst_cond, 1e7) << worst_cond;  // the light finger is ill conditioned
 }
 
 }  // namespace

@@ -161,15 +161,32 @@ Eigen::Vector3d CalcForwardDynamics(const FingerModel& model, ModelKind kind,
   rhs[2] -= b3;
 
   // solve D qdd = rhs with the adjugate of the symmetric 3x3 D: one division instead of the
-  // three square roots and six divisions of a Cholesky solve (measured in docs/benchmarks.md);
-  // D is symmetric positive definite and well conditioned for any finger (the tests compare
-  // with an LU solve of the separate terms)
+  // three square roots and six chained divisions of a Cholesky solve (measured in
+  // docs/benchmarks.md). Its accuracy follows the conditioning of D scaled to a unit diagonal,
+  // det / (d11 d22 d33), not cond(D): a finger with an almost massless tip has cond(D) ~ 1e13
+  // but a ratio >= 0.39, where the adjugate matches Cholesky (tests/test_integration.cpp). A
+  // ratio below 1e-4 (D nearly singular after scaling) goes through Cholesky instead.
   const double a11 = d22 * d33 - d23 * d23, a12 = d13 * d23 - d12 * d33, a13 = d12 * d23 - d13 * d22;
   const double a22 = d11 * d33 - d13 * d13, a23 = d12 * d13 - d11 * d23, a33 = d11 * d22 - d12 * d12;
-  const double inv_det = 1.0 / (d11 * a11 + d12 * a12 + d13 * a13);
-  return {(a11 * rhs[0] + a12 * rhs[1] + a13 * rhs[2]) * inv_det,
-          (a12 * rhs[0] + a22 * rhs[1] + a23 * rhs[2]) * inv_det,
-          (a13 * rhs[0] + a23 * rhs[1] + a33 * rhs[2]) * inv_det};
+  const double det = d11 * a11 + d12 * a12 + d13 * a13;
+  if (det > 1e-4 * d11 * d22 * d33) {
+    const double inv_det = 1.0 / det;
+    return {(a11 * rhs[0] + a12 * rhs[1] + a13 * rhs[2]) * inv_det,
+            (a12 * rhs[0] + a22 * rhs[1] + a23 * rhs[2]) * inv_det,
+            (a13 * rhs[0] + a23 * rhs[1] + a33 * rhs[2]) * inv_det};
+  }
+  const double l11 = std::sqrt(d11);
+  const double l21 = d12 / l11, l31 = d13 / l11;
+  const double l22 = std::sqrt(d22 - l21 * l21);
+  const double l32 = (d23 - l31 * l21) / l22;
+  const double l33 = std::sqrt(d33 - l31 * l31 - l32 * l32);
+  const double y1 = rhs[0] / l11;
+  const double y2 = (rhs[1] - l21 * y1) / l22;
+  const double y3 = (rhs[2] - l31 * y1 - l32 * y2) / l33;
+  const double x3 = y3 / l33;
+  const double x2 = (y2 - l32 * x3) / l22;
+  const double x1 = (y1 - l21 * x2 - l31 * x3) / l11;
+  return {x1, x2, x3};
 }
 
 Eigen::Vector3d CalcForwardDynamics(const FingerModel& model, const Eigen::Vector3d& q,
