@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   };
   try {
     const int code = action ? action() : 0;
-    // a CSV or report on standard output that did not arrive (a full disk, a closed pipe
-    // reader) is a failed run, not a success
+    // a CSV or report on standard output that did not arrive (a full disk) is a failed run,
+    // not a success (a closed pipe reader ends the program by SIGPIPE first, as usual)
     // (errno still holds the failed write's reason: nothing after it resets errno)
     if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
       report("", (std::string("standard output: write failed (") +

@@ -346,8 +346,10 @@ std::optional<Violation> FindViolation(const Config& c) {
   const Quantity qty = c.input.quantity;
   if (p.kind == ProfileKind::kSine && !(p.frequency > 0))
     return Violation{"input.frequency", fmt::format("expected a positive frequency in Hz, got {}", Num(p.frequency))};
-  if (p.kind == ProfileKind::kSine && p.frequency * std::min(s.duration, p.t1 - p.t0) > 1e6)
-    return Violation{"input.frequency", fmt::format("expected at most 1e6 periods in the run, got {:.3g}", p.frequency * std::min(s.duration, p.t1 - p.t0))};
+  // the periods while the sine is on within the run: from max(t0, 0) to min(t1, duration)
+  const double sine_span = std::max(0.0, std::min(s.duration, p.t1) - std::max(p.t0, 0.0));
+  if (p.kind == ProfileKind::kSine && p.frequency * sine_span > 1e6)
+    return Violation{"input.frequency", fmt::format("expected at most 1e6 periods in the run, got {:.3g}", p.frequency * sine_span)};
   if (p.kind == ProfileKind::kPwm) {
     if (!(p.period > 0))
       return Violation{"input.period", fmt::format("expected a positive period in s, got {}", Num(p.period))};
