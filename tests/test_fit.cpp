@@ -455,7 +455,7 @@ TEST(FitCli, SetOverridesTheModel) {
   r = testing::RunCli("fit fit.toml -q --set simulation.rtol=1e-6 --set finger.stiffness[0]=0.02 "
                       "--set muscle.heat_loss=0.1", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("warning: --set simulation.rtol=1e-06 has no effect: the fit's simulations use [fit] rtol and atol"),
+  EXPECT_NE(r.err.find("warning: --set simulation.rtol=1e-6 has no effect: the fit's simulations use [fit] rtol and atol"),
             std::string::npos) << r.err;
   EXPECT_NE(r.err.find("warning: --set finger.stiffness[0]=0.02 has no effect: it is the fitted parameter "
                        "finger.stiffness[0], which starts at 0.014"), std::string::npos) << r.err;

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "tcpfinger/params/config.hpp"
@@ -24,6 +25,9 @@ struct ConfigArgs {
   /// One warning line on stderr for each --set that cannot change a run of `final_config` (the
   /// config after every override), e.g. a muscle value with a force input.
   void WarnUnused(const Config& final_config) const;
+  /// The same with another judge: `why(path, value)` says why that --set has no effect, or
+  /// nullopt.
+  void WarnUnused(const std::function<std::optional<std::string>(const std::string&, double)>& why) const;
 };
 
 void AddSimulate(CLI::App& app, Action& action);

@@ -24,36 +24,25 @@ struct FitArgs {
   bool quiet = false;
 };
 
-// a --set the fit's simulations cannot see: replaced by [fit] rtol/atol, by a fitted
+// why a --set cannot reach the fit's simulations: replaced by [fit] rtol/atol, by a fitted
 // parameter's start, by every experiment's own input or `set`, or without effect in every
 // experiment's config
-void WarnUnusedSets(const ConfigArgs& args, const analysis::FitProblem& pb) {
-  for (const auto& [key, value] : args.Overrides()) {
-    std::string why;
-    if (key == "simulation.rtol" || key == "simulation.atol") {
-      why = "the fit's simulations use [fit] rtol and atol";
-    } else {
-      for (const auto& p : pb.parameters)
-        if (ConfigPathsOverlap(p.name, key) && p.start != value)
-          why = fmt::format("it is the fitted parameter {}, which starts at {}", p.name, FormatNumber(p.start));
-      if (why.empty()) {
-        bool replaced = true;
-        std::optional<std::string> unused;
-        bool unused_everywhere = true;
-        for (const auto& e : pb.experiments) {
-          if (GetConfigValue(e.config, key) == value) replaced = false;
-          const auto u = UnusedConfigValue(e.config, key);
-          if (!u) unused_everywhere = false;
-          else if (!unused) unused = u;
-        }
-        if (replaced) why = "every [[fit.experiment]] replaces it (its own input or set)";
-        else if (unused_everywhere && unused) why = *unused;
-      }
-    }
-    if (!why.empty())
-      std::fprintf(stderr, "warning: --set %s=%s has no effect: %s\n", EscapeControl(key).c_str(),
-                   FormatNumber(value).c_str(), why.c_str());
+std::optional<std::string> UnseenByFit(const analysis::FitProblem& pb, const std::string& key, double value) {
+  if (key == "simulation.rtol" || key == "simulation.atol") return "the fit's simulations use [fit] rtol and atol";
+  for (const auto& p : pb.parameters)
+    if (ConfigPathsOverlap(p.name, key) && p.start != value)
+      return fmt::format("it is the fitted parameter {}, which starts at {}", p.name, FormatNumber(p.start));
+  bool replaced = true, unused_everywhere = true;
+  std::optional<std::string> unused;
+  for (const auto& e : pb.experiments) {
+    if (GetConfigValue(e.config, key) == value) replaced = false;
+    const auto u = UnusedConfigValue(e.config, key);
+    if (!u) unused_everywhere = false;
+    else if (!unused) unused = u;
   }
+  if (replaced) return "every [[fit.experiment]] replaces it (its own input or set)";
+  if (unused_everywhere) return unused;
+  return std::nullopt;
 }
 
 }  // namespace
@@ -75,7 +64,7 @@ void AddFit(CLI::App& app, Action& action) {
   cmd->callback([&action, a]() {
     action = [a]() {
       analysis::FitProblem problem = analysis::LoadFitProblem(a->config.path, a->config.Overrides());
-      WarnUnusedSets(a->config, problem);
+      a->config.WarnUnused([&](const std::string& key, double value) { return UnseenByFit(problem, key, value); });
       if (a->starts > 0) problem.options.starts = a->starts;
       if (a->threads >= 0) problem.options.threads = a->threads;
       const bool tty = StderrIsTerminal();

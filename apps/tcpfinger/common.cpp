@@ -48,11 +48,14 @@ Config ConfigArgs::Load() const {
 }
 
 void ConfigArgs::WarnUnused(const Config& final_config) const {
-  for (const std::string& s : sets) {
-    const std::string key = s.substr(0, s.find('='));
-    if (const auto why = UnusedConfigValue(final_config, key))
-      std::fprintf(stderr, "warning: --set %s has no effect: %s\n", EscapeControl(s).c_str(), why->c_str());
-  }
+  WarnUnused([&](const std::string& key, double) { return UnusedConfigValue(final_config, key); });
+}
+
+void ConfigArgs::WarnUnused(const std::function<std::optional<std::string>(const std::string&, double)>& why) const {
+  const auto overrides = Overrides();
+  for (std::size_t i = 0; i < sets.size(); ++i)
+    if (const auto reason = why(overrides[i].first, overrides[i].second))
+      std::fprintf(stderr, "warning: --set %s has no effect: %s\n", EscapeControl(sets[i]).c_str(), reason->c_str());
 }
 
 bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }
