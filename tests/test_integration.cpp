@@ -341,9 +341,11 @@ TEST(StepBudget, EverySolverStopsAtMaxSteps) {
   }
 }
 
-// UnusedConfigValue (the --set "has no effect" warning) against the truth: for five configs
-// (force table, thermal power step, transfer function under a voltage sine, temperature PWM,
-// rk4 from equilibrium), every numeric path it calls unused leaves the whole output table
+// UnusedConfigValue (the --set "has no effect" warning) against the truth: for eight configs
+// (force table, thermal power step, transfer function under a voltage sine, the same with
+// numerator/denominator under a current sine, temperature PWM, isometric, bdf, rk4 from
+// equilibrium),
+// every numeric path it calls unused leaves the whole output table
 // unchanged, bit for bit, when its value changes by 7 %; and a few paths it calls used do
 // change it (the check is not vacuous).
 TEST(UnusedConfigValue, UnusedValuesDoNotChangeTheRun) {
@@ -380,6 +382,17 @@ TEST(UnusedConfigValue, UnusedValuesDoNotChangeTheRun) {
   temp.input.profile.period = 0.02;
   temp.input.profile.duty = 0.5;
   configs.push_back(temp);
+  Config tf2 = tf;  // numerator/denominator instead of gain/time_constant, current input
+  tf2.input.quantity = Quantity::kCurrent;
+  tf2.muscle.numerator = {0.05};
+  tf2.muscle.denominator = {0.01, 0.2, 1.0};
+  configs.push_back(tf2);
+  Config iso = configs[1];  // the thermal muscle pulling on a finger held at initial.q
+  iso.simulation.isometric = true;
+  configs.push_back(iso);
+  Config bdf = configs.front();
+  bdf.simulation.solver = Solver::kBdf;
+  configs.push_back(bdf);
   Config rk4 = ReferenceConfig(0.05);
   rk4.simulation.output_dt = 0.005;
   rk4.simulation.solver = Solver::kRk4;

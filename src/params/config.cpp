@@ -727,6 +727,7 @@ std::optional<std::string> UnusedConfigValue(const Config& c, const std::string&
   if (is({"simulation.rtol", "simulation.atol", "simulation.max_step"}) && sv == Solver::kRk4)
     return "solver = \"rk4\" has a fixed step (no tolerances)";
   if (name == "initial.dq" && c.initial.equilibrium) return "initial.equilibrium = true starts at rest";
+  if (name == "initial.dq" && c.simulation.isometric) return "simulation.isometric = true holds the finger still";
   return std::nullopt;
 }
 
