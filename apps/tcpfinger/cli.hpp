@@ -48,6 +48,9 @@ void AddSensitivity(CLI::App& app, Action& action);
 void AddSweep(CLI::App& app, Action& action);
 void AddMergeShards(CLI::App& app, Action& action);
 
+/// Writes `s` to standard output; main() turns a failed write into exit code 2.
+void WriteStdout(const std::string& s);
+
 /// True when stderr is a terminal (progress bars are shown only then).
 bool StderrIsTerminal();
 

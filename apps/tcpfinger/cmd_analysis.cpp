@@ -27,10 +27,6 @@ void WarnUnusedParameters(const char* what, const Config& base, const std::vecto
       std::fprintf(stderr, "warning: %s parameter %s has no effect: %s\n", what, p.c_str(), why->c_str());
 }
 
-void WriteStdout(const std::string& s) {
-  std::fwrite(s.data(), 1, s.size(), stdout);
-}
-
 // options shared by sensitivity and sweep
 struct RunArgs {
   int threads = 0;

@@ -85,10 +85,7 @@ void AddFit(CLI::App& app, Action& action) {
         WriteFileAtomic(a->report, analysis::FitReportJson(problem, result, command));
       if (!a->residuals.empty())
         WriteFileAtomic(a->residuals, analysis::FitResidualsCsv(problem, result));
-      if (!a->quiet) {
-        const std::string table = analysis::FitSummary(problem, result);
-        std::fwrite(table.data(), 1, table.size(), stdout);
-      }
+      if (!a->quiet) WriteStdout(analysis::FitSummary(problem, result));
       for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
       return 0;
     };

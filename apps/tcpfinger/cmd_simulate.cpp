@@ -82,7 +82,7 @@ void AddSimulate(CLI::App& app, Action& action) {
       RunOutput r = RunConfig(config);
       Report(args->path, r.result, *stats);
       if (out->empty()) {
-        std::fwrite(r.csv.data(), 1, r.csv.size(), stdout);
+        WriteStdout(r.csv);
       } else {
         WriteOutputs(*out, config, r.csv);
       }

@@ -58,6 +58,8 @@ void ConfigArgs::WarnUnused(const std::function<std::optional<std::string>(const
       std::fprintf(stderr, "warning: --set %s has no effect: %s\n", EscapeControl(sets[i]).c_str(), reason->c_str());
 }
 
+void WriteStdout(const std::string& s) { std::fwrite(s.data(), 1, s.size(), stdout); }
+
 bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }
 
 struct Progress::Impl {

@@ -43,12 +43,7 @@ std::vector<double> Times(const CsvTable& t, const std::string& column) {
   if (!t.Has(column))
     throw InputError(fmt::format("{}: no time column '{}' (columns: {})", t.source(), column, Columns(t)));
   if (t.rows() < 2) throw InputError(fmt::format("{}: expected at least 2 data rows, got {}", t.source(), t.rows()));
-  std::vector<double> v = t.Numbers(column);
-  for (std::size_t i = 1; i < v.size(); ++i)
-    if (!(v[i] > v[i - 1]))
-      throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", t.source(),
-                                   t.LineOf(i), column, FormatNumber(v[i]), FormatNumber(v[i - 1])));
-  return v;
+  return t.Times(column);
 }
 
 }  // namespace

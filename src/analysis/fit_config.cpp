@@ -183,7 +183,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       if (!v.is_number() || !std::isfinite(tcpfinger::detail::NumberValue(v)))
         r.Fail(v, path, "expected a number, got " + DescribeNode(v));
       for (const auto& p : params)
-        if (detail::PathsOverlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
+        if (ConfigPathsOverlap(p.name, key)) r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
       try {
         SetConfigValue(e.config, key, tcpfinger::detail::NumberValue(v));
       } catch (const InputError& err) {
@@ -308,7 +308,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   for (std::size_t i = 0; i < params->size(); ++i) {
     FitParameter par = ReadParameter((*params)[i], i, file, p.base);
     for (const auto& q : p.parameters)
-      if (detail::PathsOverlap(q.name, par.name))
+      if (ConfigPathsOverlap(q.name, par.name))
         throw InputError(fmt::format("{}: fit.parameters[{}].name: '{}' overlaps '{}', listed before",
                                      par.origin, i, par.name, q.name));
     p.parameters.push_back(par);

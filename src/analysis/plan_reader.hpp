@@ -142,6 +142,4 @@ inline void CheckParameterPath(const TableReader& r, const toml::source_region& 
   }
 }
 
-inline bool PathsOverlap(const std::string& a, const std::string& b) { return ConfigPathsOverlap(a, b); }
-
 }  // namespace tcpfinger::analysis::detail

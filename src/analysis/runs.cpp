@@ -128,11 +128,7 @@ Experiment LoadExperiment(const std::filesystem::path& path, const std::string& 
     throw InputError(fmt::format("{}: no time column '{}' (columns: {})", e.source, time_column, Join(csv.columns())));
   if (csv.rows() < 2)
     throw InputError(fmt::format("{}: expected at least 2 data rows, got {}", e.source, csv.rows()));
-  e.t = csv.Numbers(time_column);
-  for (std::size_t i = 1; i < e.t.size(); ++i)
-    if (!(e.t[i] > e.t[i - 1]))
-      throw InputError(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", e.source,
-                                   csv.LineOf(i), time_column, FormatNumber(e.t[i]), FormatNumber(e.t[i - 1])));
+  e.t = csv.Times(time_column);
   for (const auto& c : csv.columns()) {
     if (c == time_column) continue;
     std::vector<double> v = csv.Numbers(c);

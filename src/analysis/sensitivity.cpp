@@ -52,7 +52,7 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
     const std::string& p = spec.parameters[i];
     detail::CheckParameterPath(r, where[i], key, p, base);
     for (std::size_t j = 0; j < i; ++j)
-      if (detail::PathsOverlap(spec.parameters[j], p))
+      if (ConfigPathsOverlap(spec.parameters[j], p))
         r.Fail(where[i], key, fmt::format("\"{}\" overlaps sensitivity.parameters[{}] (\"{}\")", p, j, spec.parameters[j]));
     const double p0 = GetConfigValue(base, Elements(p).front());
     if (p0 == 0)

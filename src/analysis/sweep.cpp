@@ -118,7 +118,7 @@ SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& s
     p.path = pr.RequiredString("path", "a numeric config path such as \"finger.stiffness[0]\"");
     detail::CheckParameterPath(pr, t.get("path")->source(), pr.Path("path"), p.path, base);
     for (std::size_t j = 0; j < spec.parameters.size(); ++j)
-      if (detail::PathsOverlap(spec.parameters[j].path, p.path))
+      if (ConfigPathsOverlap(spec.parameters[j].path, p.path))
         pr.FailKey("path", fmt::format("\"{}\" sets the same value as sweep.parameters[{}] (\"{}\")", p.path, j,
                                        spec.parameters[j].path));
     p.spacing = pr.Choice("spacing", "linear", {"linear", "log"}) == "log" ? Spacing::kLog : Spacing::kLinear;

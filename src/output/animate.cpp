@@ -313,9 +313,6 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
   const std::vector<double> t = res.Times("t"), F = res.Numbers("F");
   std::array<std::vector<double>, 6> xy;
   for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[2 + i]);
-  for (std::size_t i = 1; i < t.size(); ++i)
-    if (!(t[i] > t[i - 1]))
-      throw InputError(fmt::format("{}:{}: column t is not strictly increasing", res.source(), res.LineOf(i)));
 
   AnimationPlan p;
   p.width = o.width;
