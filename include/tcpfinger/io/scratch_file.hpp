@@ -7,10 +7,10 @@
 
 namespace tcpfinger {
 
-/// Removes its file (or scratch folder, with what is in it) when it is destroyed (an error unwinds past it) and when SIGINT, SIGTERM or
-/// SIGHUP ends the program (after InstallScratchFileCleanup), unless Keep() was called once
-/// the file was renamed into place or is wanted. At most 256 live at a time (more are only
-/// removed by the destructor).
+/// Removes its file (or scratch folder, with what is in it) when it is destroyed (an error
+/// unwinds past it) and when SIGINT, SIGTERM or SIGHUP ends the program (after
+/// InstallScratchFileCleanup), unless Keep() was called once the file was renamed into place or
+/// is wanted. At most 256 live at a time (more are only removed by the destructor).
 class ScratchFile {
  public:
   explicit ScratchFile(std::filesystem::path path);
