@@ -1,5 +1,7 @@
 add_library(tcpfinger_core
   io/csv.cpp
+  io/json.cpp
+  io/measured.cpp
   io/files.cpp
   io/scratch_file.cpp
   params/config.cpp
@@ -29,7 +31,9 @@ add_library(tcpfinger_core
   analysis/fit_report.cpp
   analysis/stats.cpp
   analysis/compare.cpp
-  analysis/runs.cpp
+  analysis/metrics.cpp
+  analysis/plan.cpp
+  analysis/run_table.cpp
   analysis/sensitivity.cpp
   analysis/sweep.cpp
   analysis/mat_outputs.cpp

@@ -358,9 +358,10 @@ TEST(BadInput, OptionValuesGetOneShortClearLine) {
        "error: --dt: expected a finite number, got '1e-400', which is below the smallest double"},
       {"animate a.csv -o a.gif --speed 1e999", "error: --speed: expected a finite number, got '1e999', which is beyond"},
       {"plot x.csv -o figs --width " + digits, "... (1000 characters)"},
-      // values that the analysis code echoes (--shard, --angle-unit): the safety net of main
+      // a value that the analysis code echoes (--shard): the safety net of main
       {sweep + " --shard " + digits + "/2", "--shard " + digits.substr(0, 60) + "... (1003 characters)"},
-      {"compare a.csv b.csv --angle-unit " + digits, digits.substr(0, 59) + "... (1002 characters)"},
+      {"compare a.csv b.csv --angle-unit " + digits,
+       "error: --angle-unit: expected \"rad\" | \"deg\", got '" + digits.substr(0, 60) + "...' (1000 characters)"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args.substr(0, 100));

@@ -2,14 +2,17 @@
 // files that are read"): ',' ';' or tab separated, decimal commas, units in the header, CR-only
 // line ends; what it cannot read is refused naming the dialect it found and what to do. And
 // compare's column mapping on such a file, and messages that quote a bad value shortened.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/json.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 
@@ -169,6 +172,39 @@ TEST(CsvDialects, CompareReadsALabFileWithItsColumnMapping) {
   r = RunCli("compare sim.csv lab.csv --column q1", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--column 'q1': expected SIMULATED=MEASURED"), std::string::npos) << r.err;
+}
+
+// every JSON output's strings and numbers, read back by an independent JSON reader (Python's
+// json module): every byte below 0x80, quotes, backslashes, HTML's '<' and UTF-8 text survive
+TEST(Json, StringsAndNumbersReadBackInAnotherReader) {
+  const auto dir = TempDir("json_roundtrip");
+  std::vector<std::string> texts{"", "plain", "a \"quoted\" \\ path", "</script><b>", "dC: \xc2\xb0, mu: \xce\xbc"};
+  std::string all;
+  for (int c = 1; c < 0x80; ++c) all += static_cast<char>(c);
+  texts.push_back(all);
+  std::string doc = "{\"strings\": [";
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    const std::string j = JsonString(texts[i]);
+    EXPECT_EQ(j.find('<'), std::string::npos) << j;
+    for (char ch : j) EXPECT_GE(static_cast<unsigned char>(ch), 0x20u) << j;
+    doc += (i ? ", " : "") + j;
+  }
+  doc += "], \"numbers\": [" + JsonNumber(0.1) + ", " + JsonNumber(-1e-300) + ", " + JsonNumber(NAN) + ", " +
+         JsonNumber(INFINITY) + "]}";
+  WriteFile(dir / "doc.json", doc);
+  // Python writes each string back as hex of its UTF-8 bytes, and the numbers with repr
+  const std::string cmd = "cd '" + dir.string() +
+                          "' && /usr/bin/python3 -c 'import json; d = json.load(open(\"doc.json\", encoding=\"utf-8\")); "
+                          "open(\"back.txt\", \"w\").write(\"\\n\".join([s.encode(\"utf-8\").hex() for s in d[\"strings\"]] + "
+                          "[repr(x) for x in d[\"numbers\"]]))'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << doc;
+  std::string expect;
+  for (const auto& t : texts) {
+    for (unsigned char ch : t) expect += fmt::format("{:02x}", ch);
+    expect += "\n";
+  }
+  expect += "0.1\n-1e-300\nNone\nNone";
+  EXPECT_EQ(ReadFile(dir / "back.txt"), expect);
 }
 
 }  // namespace

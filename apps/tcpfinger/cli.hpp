@@ -38,6 +38,10 @@ struct ConfigArgs {
   void WarnUnused(const std::function<std::optional<std::string>(const std::string&, double)>& why) const;
 };
 
+/// Warnings about measured data (io/measured.hpp: angles that look like degrees), one line each
+/// on stderr, or with `strict` an InputError for the first.
+void WarnMeasured(const std::vector<std::string>& warnings, bool strict);
+
 /// The warnings (or with `strict` the error) of PlausibilityWarnings for a config read from `file`.
 void WarnImplausible(const std::string& file, const Config& config, bool strict);
 

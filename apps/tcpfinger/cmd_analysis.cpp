@@ -99,7 +99,8 @@ void AddCompare(CLI::App& app, Action& action) {
       "compare", "Compare a simulated CSV with a measured one: RMSE, NRMSE, max error, R^2, Pearson r, "
                  "peak and time-to-peak errors per signal on a common time grid");
   struct Args {
-    std::string sim, measured, angle_unit = "rad", time_column = "t", out, json;
+    std::string sim, measured, angle_unit, time_column = "t", out, json;
+    bool strict = false;
     std::vector<std::string> signals, columns;
     double dt = 0.0;
   };
@@ -111,7 +112,10 @@ void AddCompare(CLI::App& app, Action& action) {
                                            "measured column the simulated CSV also has)")
       ->delimiter(',');
   cmd->add_option("--angle-unit", a->angle_unit, "Unit of q1..q3 (dq1..dq3 per s) in the measured CSV: rad | deg; "
-                                                 "with deg, angle metrics are reported in deg");
+                                                 "with deg, angle metrics are reported in deg (default: the "
+                                                 "header's unit, 'q1 [deg]', else rad)");
+  cmd->add_flag("--strict", a->strict,
+                "Refuse measured angles that look like degrees when no unit is given (exit code 2)");
   cmd->add_option("--time-column", a->time_column, "Time column of the measured CSV (s)");
   cmd->add_option("--column", a->columns,
                   "Map a simulated column to a measured one, e.g. --column q1=mcp_deg (repeatable; unlisted "
@@ -125,7 +129,7 @@ void AddCompare(CLI::App& app, Action& action) {
       CompareOptions o;
       o.signals = a->signals;
       o.measured_time_column = a->time_column;
-      o.measured_angle_unit = ParseAngleUnit(a->angle_unit, "--angle-unit");
+      if (!a->angle_unit.empty()) o.measured_angle_unit = ParseAngleUnit(a->angle_unit, "--angle-unit");
       if (!(a->dt >= 0)) throw InputError(fmt::format("--dt {}: expected a step >= 0 s", a->dt));
       o.dt = a->dt;
       for (const auto& m : a->columns) {
@@ -140,6 +144,7 @@ void AddCompare(CLI::App& app, Action& action) {
       const CsvTable sim = CsvTable::Read(a->sim);
       const CsvTable meas = CsvTable::Read(a->measured);
       const Comparison c = Compare(sim, meas, o);
+      WarnMeasured(c.warnings, a->strict);
       WriteStdout(ComparisonText(c));
       if (!a->out.empty()) WriteFileAtomic(a->out, ComparisonCsv(c));
       if (!a->json.empty()) WriteFileAtomic(a->json, ComparisonJson(c));
@@ -167,6 +172,7 @@ void AddSensitivity(CLI::App& app, Action& action) {
       const Config base = args->Load();
       args->WarnUnused(base);
       const SensitivitySpec spec = ReadSensitivitySpec(args->path, base);
+      WarnMeasured(spec.warnings, args->strict);
       WarnUnusedParameters("sensitivity", base, spec.parameters);
       std::vector<FileUse> inputs;
       AddConfigInputs(inputs, args->path, base);
@@ -220,6 +226,7 @@ void AddSweep(CLI::App& app, Action& action) {
       const Config base = args->Load();
       args->WarnUnused(base);
       SweepSpec spec = ReadSweepSpec(args->path, base);
+      WarnMeasured(spec.warnings, args->strict);
       std::vector<std::string> paths;
       for (const auto& sp : spec.parameters) paths.push_back(sp.path);
       WarnUnusedParameters("sweep", base, paths);

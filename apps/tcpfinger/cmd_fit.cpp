@@ -72,6 +72,7 @@ void AddFit(CLI::App& app, Action& action) {
       const MatFormat mat_format = ParseMatFormat(a->mat_format, "--mat-format");
       analysis::FitProblem problem = analysis::LoadFitProblem(a->config.path, a->config.Overrides());
       a->config.CheckPlausible(problem.base);
+      WarnMeasured(problem.warnings, a->config.strict);
       // no output may overwrite an input (the config, an experiment's measured CSV, an input
       // CSV) or another output: checked before the fit
       std::vector<FileUse> inputs;

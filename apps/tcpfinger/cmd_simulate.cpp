@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <numbers>
 
 #include "cli.hpp"
 #include "tcpfinger/errors.hpp"
@@ -164,8 +165,8 @@ void AddModelDiff(CLI::App& app, Action& action) {
       std::printf("  joint  max |Δq| (rad)  max |Δq| (deg)  at t (s)  RMS Δq (deg)\n");
       const char* names[3] = {"MCP", "PIP", "DIP"};
       for (int j = 0; j < 3; ++j)
-        std::printf("  %-5s  %14.6g  %14.6g  %8.4f  %9.4g\n", names[j], worst[j], worst[j] * 180.0 / M_PI,
-                    when[j], std::sqrt(sumsq[j] / static_cast<double>(n)) * 180.0 / M_PI);
+        std::printf("  %-5s  %14.6g  %14.6g  %8.4f  %9.4g\n", names[j], worst[j], worst[j] * 180.0 / std::numbers::pi,
+                    when[j], std::sqrt(sumsq[j] / static_cast<double>(n)) * 180.0 / std::numbers::pi);
       if (!out->empty()) WriteFileAtomic(*out, csv);
       return 0;
     };

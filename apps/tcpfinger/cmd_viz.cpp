@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "cli.hpp"
-#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
@@ -26,6 +26,8 @@ struct FigureArgs {
   std::string exp_time = "t";
   std::vector<std::string> exp_columns;
   std::string angle_unit = "rad";
+  CLI::Option* angle_unit_option = nullptr;  // given or not: not given, the header's unit, else rad
+  bool strict = false;
   int width = 1000;
   int height = 650;
   std::size_t max_points = 10000;
@@ -38,7 +40,9 @@ struct FigureArgs {
     cmd->add_option("--exp-column", exp_columns,
                     "Map a result column to an experiment column, e.g. q1=mcp_angle (repeatable; "
                     "unlisted columns match by name)");
-    cmd->add_option("--angle-unit", angle_unit, "Unit of the experiment's angles (and angular velocities)")
+    cmd->add_flag("--strict", strict,
+                  "Refuse experiment angles that look like degrees when no unit is given (exit code 2)");
+    angle_unit_option = cmd->add_option("--angle-unit", angle_unit, "Unit of the experiment's angles (and angular velocities)")
         ->check(CLI::IsMember({"rad", "deg"}))
         ->capture_default_str();
     cmd->add_option("--width", width, "Figure width, px")->capture_default_str();
@@ -58,13 +62,15 @@ struct FigureArgs {
     o.max_points = max_points;
     o.only = only;
     if (!experiment.empty()) {
-      // the checks of compare, fit, sweep and sensitivity (analysis::LoadExperiment: at least 2
-      // rows, strictly increasing times, every column a number), then the table to draw
-      (void)analysis::LoadExperiment(experiment, exp_time, analysis::ParseAngleUnit(angle_unit, "--angle-unit"));
-      Experiment e;
-      e.table = CsvTable::Read(experiment);
+      // read and checked as compare, fit, sweep and sensitivity read measured data
+      // (io/measured.hpp: at least 2 rows, strictly increasing times, every column a number)
+      std::optional<AngleUnit> unit;
+      if (angle_unit_option->count() > 0) unit = ParseAngleUnit(angle_unit, "--angle-unit");
+      Experiment loaded = LoadExperiment(experiment, exp_time, unit, "--angle-unit deg");
+      ExperimentOverlay e;
+      e.table = std::move(loaded.table);
       e.time_column = exp_time;
-      e.angle_unit = ParseAngleUnit(angle_unit);
+      e.angle_unit = loaded.angle_unit;
       for (const auto& m : exp_columns) {
         const auto eq = m.find('=');
         if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
@@ -72,6 +78,8 @@ struct FigureArgs {
               fmt::format("--exp-column {}: expected RESULT_COLUMN=EXPERIMENT_COLUMN, e.g. q1=mcp", QuoteValue(m)));
         e.columns[m.substr(0, eq)] = m.substr(eq + 1);
       }
+      // the mapped columns too (--exp-column q1=mcp_deg)
+      if (!unit) WarnMeasured(DegreeWarnings(e.table, e.columns, "--angle-unit deg"), strict);
       o.experiment = std::move(e);
     } else if (!exp_columns.empty()) {
       throw InputError("--exp-column needs --experiment FILE");

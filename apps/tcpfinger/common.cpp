@@ -39,6 +39,13 @@ void WarnImplausible(const std::string& file, const Config& config, bool strict)
   }
 }
 
+void WarnMeasured(const std::vector<std::string>& warnings, bool strict) {
+  for (const std::string& w : warnings) {
+    if (strict) throw InputError(fmt::format("{} (--strict)", w));
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+}
+
 void ConfigArgs::CheckPlausible(const Config& config) const { WarnImplausible(path, config, strict); }
 
 std::vector<std::pair<std::string, double>> ConfigArgs::Overrides() const {

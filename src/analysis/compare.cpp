@@ -4,18 +4,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
-#include "json_text.hpp"
+#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/errors.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
 
-using detail::Json;
-using detail::JsonString;
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string KnownUnit(const std::string& c, AngleUnit au) {
   const bool deg = au == AngleUnit::kDeg;
@@ -99,15 +97,19 @@ Comparison Compare(const CsvTable& sim, const CsvTable& meas, const CompareOptio
   c.t_begin = grid.front();
   c.t_end = grid.back();
   c.points = grid.size();
-  const bool deg = o.measured_angle_unit == AngleUnit::kDeg;
+  AngleUnit unit = AngleUnit::kRad;
+  if (o.measured_angle_unit) unit = *o.measured_angle_unit;
+  else if (const auto h = HeaderAngleUnit(meas)) unit = *h;
+  else c.warnings = DegreeWarnings(meas, o.columns, "--angle-unit deg");
+  const bool deg = unit == AngleUnit::kDeg;
   for (const auto& name : signals) {
     std::vector<double> ys = sim.Numbers(name);
     const std::vector<double> ym = meas.Numbers(measured(name));
     if (deg && IsAngleColumn(name))
-      for (double& v : ys) v *= 180.0 / kPi;
+      for (double& v : ys) v *= 180.0 / std::numbers::pi;
     const std::vector<double> a = stats::Interpolate(ts, ys, grid);
     const std::vector<double> b = stats::Interpolate(tm, ym, grid);
-    c.signals.push_back({name, KnownUnit(name, o.measured_angle_unit), stats::ComputeMetrics(grid, a, b)});
+    c.signals.push_back({name, KnownUnit(name, unit), stats::ComputeMetrics(grid, a, b)});
   }
   return c;
 }
@@ -146,17 +148,17 @@ std::string ComparisonCsv(const Comparison& c) {
 std::string ComparisonJson(const Comparison& c) {
   std::string o = fmt::format("{{\n  \"simulated\": {},\n  \"measured\": {},\n  \"grid\": {{\"t_begin\": {}, "
                               "\"t_end\": {}, \"points\": {}}},\n  \"signals\": [",
-                              JsonString(c.sim_source), JsonString(c.measured_source), Json(c.t_begin),
-                              Json(c.t_end), c.points);
+                              JsonString(c.sim_source), JsonString(c.measured_source), JsonNumber(c.t_begin),
+                              JsonNumber(c.t_end), c.points);
   for (std::size_t i = 0; i < c.signals.size(); ++i) {
     const auto& s = c.signals[i];
     const auto& m = s.metrics;
     o += fmt::format("{}\n    {{\"signal\": {}, \"unit\": {}, \"n\": {}, \"rmse\": {}, \"nrmse\": {}, "
                      "\"max_error\": {}, \"r2\": {}, \"pearson_r\": {}, \"peak_sim\": {}, \"peak_measured\": {}, "
                      "\"peak_error\": {}, \"t_peak_sim\": {}, \"t_peak_measured\": {}, \"t_peak_error\": {}}}",
-                     i ? "," : "", JsonString(s.signal), JsonString(s.unit), m.n, Json(m.rmse), Json(m.nrmse),
-                     Json(m.max_error), Json(m.r2), Json(m.pearson_r), Json(m.peak_sim), Json(m.peak_meas),
-                     Json(m.peak_error), Json(m.t_peak_sim), Json(m.t_peak_meas), Json(m.t_peak_error));
+                     i ? "," : "", JsonString(s.signal), JsonString(s.unit), m.n, JsonNumber(m.rmse), JsonNumber(m.nrmse),
+                     JsonNumber(m.max_error), JsonNumber(m.r2), JsonNumber(m.pearson_r), JsonNumber(m.peak_sim), JsonNumber(m.peak_meas),
+                     JsonNumber(m.peak_error), JsonNumber(m.t_peak_sim), JsonNumber(m.t_peak_meas), JsonNumber(m.t_peak_error));
   }
   return o + "\n  ]\n}\n";
 }

@@ -104,7 +104,8 @@ FitParameter ReadParameter(const toml::node& node, std::size_t i, const std::str
 FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::string& file,
                              const std::filesystem::path& source, const Config& base,
                              const std::vector<FitParameter>& params,
-                             const std::map<std::string, double>& default_weights) {
+                             const std::map<std::string, double>& default_weights,
+                             std::vector<std::string>& warnings) {
   const std::string prefix = fmt::format("fit.experiment[{}]", i);
   if (!node.is_table())
     throw InputError(fmt::format("{}: {}: expected a table ([[fit.experiment]]), got {}", Where(file, node), prefix, DescribeNode(node)));
@@ -126,7 +127,8 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     r.FailKey("name", fmt::format("expected a non-empty name without commas, quotes or control characters, got {}",
                                   TomlQuote(e.name)));
   const std::string time_column = r.String("time_column", "t");
-  const std::string angle_unit = r.Choice("angle_unit", "rad", {"rad", "deg"});
+  const bool unit_given = r.Has("angle_unit");  // else the header's ("q1 [deg]"), else rad
+  std::string angle_unit = r.Choice("angle_unit", "rad", {"rad", "deg"});
 
   // signals and their columns
   const toml::array* sig = r.Array("signals", "an array of signal names");
@@ -211,6 +213,14 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       const toml::node* tn = r.table().get("time_column");
       r.Fail(tn ? *tn : file_node, r.Path("time_column"),
              fmt::format("{} has no time column '{}' (columns: {})", e.file, time_column, have()));
+    }
+    if (!unit_given) {
+      if (const auto h = HeaderAngleUnit(csv)) {
+        angle_unit = *h == AngleUnit::kDeg ? "deg" : "rad";
+      } else {
+        const auto w = DegreeWarnings(csv, columns, fmt::format("{} = \"deg\"", r.Path("angle_unit")));
+        warnings.insert(warnings.end(), w.begin(), w.end());
+      }
     }
     e.times = csv.Numbers(time_column);
     if (e.times.size() < 2)
@@ -335,7 +345,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
     fit.Fail(*ex, "fit.experiment", "expected [[fit.experiment]] tables (an array of tables)");
   std::set<std::string> used_names;
   for (std::size_t i = 0; i < ex->as_array()->size(); ++i) {
-    FitExperiment e = ReadExperiment((*ex->as_array())[i], i, file, source, p.base, p.parameters, weights);
+    FitExperiment e = ReadExperiment((*ex->as_array())[i], i, file, source, p.base, p.parameters, weights, p.warnings);
     if (used_names.count(e.name)) e.name = fmt::format("{}_{}", e.name, i);
     used_names.insert(e.name);
     p.experiments.push_back(std::move(e));

@@ -7,36 +7,16 @@
 
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
 
-std::string JNum(double x) { return std::isfinite(x) ? FormatNumber(x) : "null"; }
-
-std::string JStr(const std::string& s) {
-  std::string out = "\"";
-  for (char ch : s) {
-    switch (ch) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(ch) < 0x20)
-          out += fmt::format("\\u{:04x}", static_cast<unsigned>(static_cast<unsigned char>(ch)));
-        else
-          out += ch;
-    }
-  }
-  return out + "\"";
-}
-
 std::string JVec(const Eigen::VectorXd& v) {
   std::string s = "[";
-  for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + JNum(v[i]);
+  for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + JsonNumber(v[i]);
   return s + "]";
 }
 
@@ -62,65 +42,65 @@ std::string FitReportJson(const FitProblem& pb, const FitResult& r, const std::s
   std::ostringstream o;
   const int n = static_cast<int>(r.names.size());
   o << "{\n"
-    << "  \"tcpfinger_version\": " << JStr(kVersion) << ",\n"
-    << "  \"command\": " << JStr(command) << ",\n"
-    << "  \"config\": " << JStr(pb.source.string()) << ",\n"
+    << "  \"tcpfinger_version\": " << JsonString(kVersion) << ",\n"
+    << "  \"command\": " << JsonString(command) << ",\n"
+    << "  \"config\": " << JsonString(pb.source.string()) << ",\n"
     << "  \"parameters\": [\n";
   for (int j = 0; j < n; ++j) {
     const auto& p = pb.parameters[static_cast<std::size_t>(j)];
-    o << "    {\"name\": " << JStr(p.name) << ", \"start\": " << JNum(r.start[j])
-      << ", \"value\": " << JNum(r.values[j]) << ", \"standard_error\": " << JNum(r.standard_errors[j])
-      << ", \"interval\": [" << JNum(r.lower[j]) << ", " << JNum(r.upper[j]) << "]"
-      << ", \"min\": " << JNum(p.min) << ", \"max\": " << JNum(p.max) << ", \"scale\": " << JStr(ScaleName(p.scale))
+    o << "    {\"name\": " << JsonString(p.name) << ", \"start\": " << JsonNumber(r.start[j])
+      << ", \"value\": " << JsonNumber(r.values[j]) << ", \"standard_error\": " << JsonNumber(r.standard_errors[j])
+      << ", \"interval\": [" << JsonNumber(r.lower[j]) << ", " << JsonNumber(r.upper[j]) << "]"
+      << ", \"min\": " << JsonNumber(p.min) << ", \"max\": " << JsonNumber(p.max) << ", \"scale\": " << JsonString(ScaleName(p.scale))
       << ", \"at_bound\": " << (r.at_bound[static_cast<std::size_t>(j)] ? "true" : "false")
       << ", \"identifiable\": " << (r.identifiable[static_cast<std::size_t>(j)] ? "true" : "false")
-      << ", \"start_sensitivity\": " << JNum(r.start_sensitivity[j]) << "}" << (j + 1 < n ? "," : "") << "\n";
+      << ", \"start_sensitivity\": " << JsonNumber(r.start_sensitivity[j]) << "}" << (j + 1 < n ? "," : "") << "\n";
   }
   o << "  ],\n"
-    << "  \"confidence\": " << JNum(r.confidence) << ",\n"
+    << "  \"confidence\": " << JsonNumber(r.confidence) << ",\n"
     << "  \"interval_method\": \"value +- t quantile * standard error (Student t, dof = residuals - parameters); "
        "covariance s^2 (J^T J)^-1, s^2 = 2 cost / dof, J by central differences in the scaled parameters, "
        "mapped to the parameters by the delta method\",\n"
-    << "  \"quantile\": " << JNum(r.quantile) << ",\n"
+    << "  \"quantile\": " << JsonNumber(r.quantile) << ",\n"
     << "  \"degrees_of_freedom\": " << r.dof << ",\n"
     << "  \"covariance\": " << JMat(r.covariance, "  ") << ",\n"
     << "  \"correlation\": " << JMat(r.correlation, "  ") << ",\n"
-    << "  \"condition_number\": " << JNum(r.condition_number) << ",\n"
-    << "  \"cost\": {\"initial\": " << JNum(r.initial_cost) << ", \"final\": " << JNum(r.final_cost)
+    << "  \"condition_number\": " << JsonNumber(r.condition_number) << ",\n"
+    << "  \"cost\": {\"initial\": " << JsonNumber(r.initial_cost) << ", \"final\": " << JsonNumber(r.final_cost)
     << ", \"definition\": \"1/2 sum (w (simulated - measured))^2, SI units and rad\"},\n"
-    << "  \"residual_variance\": " << JNum(r.residual_variance) << ",\n"
+    << "  \"residual_variance\": " << JsonNumber(r.residual_variance) << ",\n"
     << "  \"num_residuals\": " << r.num_residuals << ",\n"
     << "  \"iterations\": " << r.iterations << ",\n"
-    << "  \"termination\": " << JStr(r.termination) << ",\n"
+    << "  \"termination\": " << JsonString(r.termination) << ",\n"
     << "  \"converged\": " << (r.converged ? "true" : "false") << ",\n"
     << "  \"best_start\": " << r.best_start << ",\n"
     << "  \"starts\": [\n";
   for (std::size_t s = 0; s < r.starts.size(); ++s) {
     const auto& st = r.starts[s];
     o << "    {\"start\": " << JVec(st.start) << ", \"values\": " << JVec(st.values)
-      << ", \"initial_cost\": " << JNum(st.initial_cost) << ", \"final_cost\": " << JNum(st.final_cost)
-      << ", \"iterations\": " << st.iterations << ", \"termination\": " << JStr(st.termination) << "}"
+      << ", \"initial_cost\": " << JsonNumber(st.initial_cost) << ", \"final_cost\": " << JsonNumber(st.final_cost)
+      << ", \"iterations\": " << st.iterations << ", \"termination\": " << JsonString(st.termination) << "}"
       << (s + 1 < r.starts.size() ? "," : "") << "\n";
   }
   o << "  ],\n  \"experiments\": [\n";
   for (std::size_t e = 0; e < pb.experiments.size(); ++e) {
     const auto& ex = pb.experiments[e];
     const auto& er = r.experiments[e];
-    o << "    {\"name\": " << JStr(ex.name) << ", \"file\": " << JStr(ex.file)
-      << ", \"samples\": " << ex.times.size() << ", \"cost\": " << JNum(er.cost) << ", \"signals\": [";
+    o << "    {\"name\": " << JsonString(ex.name) << ", \"file\": " << JsonString(ex.file)
+      << ", \"samples\": " << ex.times.size() << ", \"cost\": " << JsonNumber(er.cost) << ", \"signals\": [";
     for (std::size_t s = 0; s < ex.signals.size(); ++s) {
       const auto& sg = ex.signals[s];
-      o << (s ? ", " : "") << "{\"name\": " << JStr(sg.name) << ", \"column\": " << JStr(sg.column)
-        << ", \"unit\": " << JStr(sg.unit) << ", \"weight\": " << JNum(sg.weight)
-        << ", \"rmse\": " << JNum(er.rmse[s]) << ", \"r2\": " << JNum(er.r2[s]) << "}";
+      o << (s ? ", " : "") << "{\"name\": " << JsonString(sg.name) << ", \"column\": " << JsonString(sg.column)
+        << ", \"unit\": " << JsonString(sg.unit) << ", \"weight\": " << JsonNumber(sg.weight)
+        << ", \"rmse\": " << JsonNumber(er.rmse[s]) << ", \"r2\": " << JsonNumber(er.r2[s]) << "}";
     }
     o << "]}" << (e + 1 < pb.experiments.size() ? "," : "") << "\n";
   }
   o << "  ],\n"
     << "  \"simulations\": " << r.simulations << ",\n"
-    << "  \"seconds\": " << JNum(r.seconds) << ",\n"
+    << "  \"seconds\": " << JsonNumber(r.seconds) << ",\n"
     << "  \"warnings\": [";
-  for (std::size_t i = 0; i < r.warnings.size(); ++i) o << (i ? ",\n    " : "\n    ") << JStr(r.warnings[i]);
+  for (std::size_t i = 0; i < r.warnings.size(); ++i) o << (i ? ",\n    " : "\n    ") << JsonString(r.warnings[i]);
   o << (r.warnings.empty() ? "]\n" : "\n  ]\n") << "}\n";
   return o.str();
 }

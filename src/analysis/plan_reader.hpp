@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "../params/toml_reader.hpp"
-#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/version.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -75,8 +75,9 @@ void ReadExperimentAndOutputs(TableReader& r, const std::filesystem::path& sourc
   std::shared_ptr<const Experiment> experiment;
   const std::string file = r.String("experiment", "");
   spec.experiment_time_column = r.String("experiment_time_column", "t");
-  spec.experiment_angle_unit =
-      r.Choice("experiment_angle_unit", "rad", {"rad", "deg"}) == "deg" ? AngleUnit::kDeg : AngleUnit::kRad;
+  std::optional<AngleUnit> unit;  // none: as the header says, else rad (with a warning for degrees)
+  if (r.Has("experiment_angle_unit"))
+    unit = r.Choice("experiment_angle_unit", "rad", {"rad", "deg"}) == "deg" ? AngleUnit::kDeg : AngleUnit::kRad;
   if (file.empty()) {
     if (r.Has("experiment")) r.FailKey("experiment", "expected a CSV file path, got \"\"");
     for (const char* key : {"experiment_time_column", "experiment_angle_unit"})
@@ -86,8 +87,11 @@ void ReadExperimentAndOutputs(TableReader& r, const std::filesystem::path& sourc
     if (f.is_relative()) f = (source.has_parent_path() ? source.parent_path() : std::filesystem::path(".")) / f;
     spec.experiment = f.lexically_normal();
     try {
-      experiment = std::make_shared<const Experiment>(
-          LoadExperiment(spec.experiment, spec.experiment_time_column, spec.experiment_angle_unit));
+      Experiment e = LoadExperiment(spec.experiment, spec.experiment_time_column, unit,
+                                    fmt::format("{} = \"deg\"", r.Path("experiment_angle_unit")));
+      spec.experiment_angle_unit = e.angle_unit;
+      spec.warnings.insert(spec.warnings.end(), e.warnings.begin(), e.warnings.end());
+      experiment = std::make_shared<const Experiment>(std::move(e));
     } catch (const InputError& e) {
       r.FailKey("experiment", e.what());
     }

@@ -8,15 +8,13 @@
 #include <limits>
 #include <numeric>
 
-#include "json_text.hpp"
+#include "tcpfinger/io/json.hpp"
 #include "plan_reader.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
 
-using detail::Json;
-using detail::JsonString;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -188,13 +186,13 @@ std::string SensitivityCsv(const std::vector<SensitivityEntry>& entries, double 
 }
 
 std::string SensitivityJson(const std::vector<SensitivityEntry>& entries, double percent) {
-  std::string o = fmt::format("{{\n  \"percent\": {},\n  \"sensitivities\": [", Json(percent));
+  std::string o = fmt::format("{{\n  \"percent\": {},\n  \"sensitivities\": [", JsonNumber(percent));
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     o += fmt::format("{}\n    {{\"output\": {}, \"rank\": {}, \"parameter\": {}, \"nominal\": {}, \"y_nominal\": {}, "
                      "\"y_minus\": {}, \"y_plus\": {}, \"dy_dp\": {}, \"sensitivity\": {}}}",
-                     i ? "," : "", JsonString(e.output), e.rank, JsonString(e.parameter), Json(e.nominal),
-                     Json(e.y0), Json(e.y_minus), Json(e.y_plus), Json(e.dy_dp), Json(e.s));
+                     i ? "," : "", JsonString(e.output), e.rank, JsonString(e.parameter), JsonNumber(e.nominal),
+                     JsonNumber(e.y0), JsonNumber(e.y_minus), JsonNumber(e.y_plus), JsonNumber(e.dy_dp), JsonNumber(e.s));
   }
   return o + "\n  ]\n}\n";
 }

@@ -161,7 +161,11 @@ CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
   for (const Line& line : SplitLines(body, source)) {
     if (Trim(line.text).empty()) continue;  // blank (spaces and tabs only)
     if (!have_header) {
-      if (Trim(line.text)[0] == '#') continue;
+      if (Trim(line.text)[0] == '#') {
+        t.comments_.emplace_back(Trim(line.text));
+        continue;
+      }
+      t.header_line_ = line.number;
       t.delimiter_ = DetectDelimiter(line.text);
       t.header_ = SplitFields(Trim(line.text, t.delimiter_ != '\t'), t.delimiter_);
       for (std::size_t i = 0; i < t.header_.size(); ++i) {

@@ -26,7 +26,7 @@ struct SeriesSpec {
   std::string unit;   // of the .dat value
   double scale;       // .dat value = scale * CSV value
   bool y2 = false;
-  bool angle = false;     // measured values follow Experiment::angle_unit
+  bool angle = false;     // measured values follow ExperimentOverlay::angle_unit
   bool required = true;   // the figure needs it; otherwise drawn when present
 };
 
@@ -214,7 +214,7 @@ void RunGnuplot(const std::filesystem::path& gnuplot, PlotFigure& f, const std::
 
 const CsvTable* ExpTable(const PlotOptions& o) { return o.experiment ? &o.experiment->table : nullptr; }
 
-std::string ExpColumn(const Experiment& e, const std::string& sim) {
+std::string ExpColumn(const ExperimentOverlay& e, const std::string& sim) {
   const auto it = e.columns.find(sim);
   if (it != e.columns.end()) return it->second;
   return e.table.Has(sim) ? sim : std::string();
@@ -287,7 +287,7 @@ PlotFigure TimeFigure(const FigureSpec& spec0, const CsvTable& res, const Proven
   std::vector<PlotCurve> measured;
   std::vector<int> measured_series;
   if (const CsvTable* et = ExpTable(o)) {
-    const Experiment& e = *o.experiment;
+    const ExperimentOverlay& e = *o.experiment;
     std::vector<std::vector<double>> ecols;
     std::vector<std::string> enames{e.time_column};
     std::string eunits = fmt::format("{} (s)", e.time_column);
@@ -462,12 +462,6 @@ bool Wanted(const PlotOptions& o, const std::string& name) {
 
 }  // namespace
 
-AngleUnit ParseAngleUnit(const std::string& s) {
-  if (s == "rad") return AngleUnit::kRad;
-  if (s == "deg") return AngleUnit::kDeg;
-  throw InputError(fmt::format("angle unit {}: expected rad or deg", QuoteValue(s)));
-}
-
 const std::vector<std::string>& PlotFigureNames() {
   static const std::vector<std::string> names{"angles", "velocities", "torques", "muscle", "path", "energy"};
   return names;
@@ -527,7 +521,7 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
     throw InputError(fmt::format("{}: no column t or no rows: not a tcpfinger result", result.source()));
   (void)result.Times("t");
   if (options.experiment) {
-    const Experiment& e = *options.experiment;
+    const ExperimentOverlay& e = *options.experiment;
     if (!e.table.Has(e.time_column))
       throw InputError(fmt::format("{}: experiment has no time column '{}' (columns: {})", e.table.source(),
                                    e.time_column, fmt::join(e.table.columns(), ", ")));

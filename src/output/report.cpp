@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/output/animate.hpp"
 
@@ -262,20 +263,6 @@ std::string JsonArray(const std::vector<double>& v, const std::vector<std::size_
   std::string s = "[";
   for (std::size_t i = 0; i < rows.size(); ++i) s += fmt::format("{}{:.9g}", i ? "," : "", scale * v[rows[i]]);
   return s + "]";
-}
-
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    }
-    else if (c == '<') o += "\\u003c";
-    else if (static_cast<unsigned char>(c) < 0x20) o += fmt::format("\\u{:04x}", static_cast<int>(c));
-    else o += c;
-  }
-  return o + "\"";
 }
 
 struct EmbeddedFigure {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/csv.hpp"
 
 namespace tcpfinger::detail {
@@ -43,13 +44,7 @@ toml::table ParseToml(const std::string& text, const std::string& source) {
   }
 }
 
-std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open config file", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string ReadText(const std::filesystem::path& path) { return ReadInputFile(path, "config file"); }
 
 TableReader::TableReader(const toml::table& t, std::string prefix, std::string file, Positions* positions)
     : t_(t), prefix_(std::move(prefix)), file_(std::move(file)), positions_(positions) {}

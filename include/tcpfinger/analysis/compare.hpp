@@ -6,12 +6,14 @@
 /// docs/analysis.md lists the output columns.
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/measured.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -24,9 +26,11 @@ struct CompareOptions {
   std::map<std::string, std::string> columns;
   std::string sim_time_column = "t";
   std::string measured_time_column = "t";
-  /// Unit of q1..q3 (dq1..dq3 in unit/s) in the measured table. With kDeg the simulated angles
-  /// (rad) are converted to degrees and those metrics are reported in degrees.
-  AngleUnit measured_angle_unit = AngleUnit::kRad;
+  /// Unit of q1..q3 (dq1..dq3 in unit/s) in the measured table; none: as its header writes it
+  /// ("q1 [deg]"), else rad, with a warning for angles beyond a full turn (degrees?). With kDeg
+  /// the simulated angles (rad) are converted to degrees and those metrics are reported in
+  /// degrees.
+  std::optional<AngleUnit> measured_angle_unit;
   double dt = 0.0;  ///< s; 0 = the grid is the measured times inside the overlap
 };
 
@@ -41,6 +45,9 @@ struct Comparison {
   double t_begin = 0.0, t_end = 0.0;  ///< the common grid's range, s
   std::size_t points = 0;             ///< grid points
   std::vector<SignalComparison> signals;
+  /// what looks wrong in the measured data but was compared (angles beyond a full turn with no
+  /// unit given: degrees?), one line each
+  std::vector<std::string> warnings;
 };
 
 /// Compares the tables. Throws InputError naming the file (and line) for a missing column (or a

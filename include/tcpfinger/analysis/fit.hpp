@@ -86,6 +86,9 @@ struct FitProblem {
   std::vector<FitExperiment> experiments;
   FitOptions options;
   std::filesystem::path source;  ///< the config file
+  /// what looks wrong in the measured data but was read (angles beyond a full turn with no
+  /// angle_unit given: degrees?), one line each
+  std::vector<std::string> warnings;
 };
 
 /// Reads a config file with a [fit] table (and the experiment CSVs it names). Throws InputError

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tcpfinger/analysis/fit.hpp"
-#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/results/mat.hpp"
 

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -28,7 +28,11 @@ struct SensitivitySpec {
   std::vector<std::string> outputs;
   std::filesystem::path experiment;     ///< resolved; empty if none
   std::string experiment_time_column = "t";
+  /// as given, else as the experiment's header writes it ("q1 [deg]"), else rad
   AngleUnit experiment_angle_unit = AngleUnit::kRad;
+  /// what looks wrong in the experiment but was read (angle columns beyond a full turn with no
+  /// unit given: degrees?), one line each
+  std::vector<std::string> warnings;
   double step_budget = 100.0;  ///< a run may take this many times the nominal run's steps per simulated second; 0 = off
 };
 

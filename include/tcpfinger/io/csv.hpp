@@ -48,11 +48,18 @@ class CsvTable {
   std::vector<double> Times(const std::string& name) const;
   /// Line number (1-based) of data row i in the source.
   int LineOf(std::size_t row) const { return lines_[row]; }
+  /// Line number (1-based) of the header.
+  int header_line() const { return header_line_; }
+  /// The fields of data row i, as written.
+  const std::vector<std::string>& Row(std::size_t row) const { return rows_[row]; }
+  /// The '#' lines before the header (a file's own metadata), as written.
+  const std::vector<std::string>& comments() const { return comments_; }
 
  private:
   std::string source_;
   char delimiter_ = ',';
-  std::vector<std::string> header_, columns_, units_;
+  std::vector<std::string> header_, columns_, units_, comments_;
+  int header_line_ = 0;
   std::vector<std::vector<std::string>> rows_;
   std::vector<int> lines_;
 };

@@ -13,17 +13,14 @@
 #include <vector>
 
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/output/provenance.hpp"
 
 namespace tcpfinger {
 
-enum class AngleUnit { kRad, kDeg };
-
-/// Parses "rad" or "deg" (InputError otherwise).
-AngleUnit ParseAngleUnit(const std::string& s);
-
-/// Measured data drawn as points over the simulated curves.
-struct Experiment {
+/// Measured data drawn as points over the simulated curves (read and checked by
+/// io/measured.hpp's LoadExperiment, as every other command reads measured data).
+struct ExperimentOverlay {
   CsvTable table;
   std::string time_column = "t";  ///< s
   /// result column -> experiment column, e.g. {"q1", "mcp_deg"}; a result column that is not
@@ -43,7 +40,7 @@ struct PlotOptions {
   /// each bucket's first row and each curve's minimum and maximum, so no peak is lost.
   std::size_t max_points = 10000;
   std::vector<std::string> only;  ///< figure names to make; empty: every figure that applies
-  std::optional<Experiment> experiment;
+  std::optional<ExperimentOverlay> experiment;
 };
 
 /// One curve of a figure: where it is in the .dat file.
