@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <map>
 #include <regex>
 #include <set>
@@ -143,6 +144,42 @@ TEST(Architecture, TheCheckerFindsAForbiddenIncludeAndACycle) {
   EXPECT_TRUE(has("src/output/c.cpp (room output) includes"));
   EXPECT_TRUE(has("include cycle: "));
   EXPECT_FALSE(has("integration/b.hpp (room integration) includes"));  // allowed: integration -> model
+}
+
+// the project's files stand alone: none cites the development notes outside the repository
+// (the folder beside it that holds the seed paper and research notes), which users never see
+TEST(Architecture, NoFileCitesTheNotesOutsideTheRepository) {
+  const std::string folder = std::string("sha") + "red/";  // not spelt whole: this file would cite it
+  const std::vector<std::string> needles{folder + "docs", folder + "seed", folder + "data", "../" + folder};
+  std::vector<std::string> found;
+  std::size_t files = 0;
+  for (const char* top : {"README.md", "apps", "bench", "docs", "examples", "fuzz", "include", "python", "scripts",
+                          "src", "tests", ".ci", "cmake", "CMakeLists.txt"}) {
+    const fs::path start = kRoot / top;
+    if (!fs::exists(start)) continue;
+    std::vector<fs::path> paths;
+    if (fs::is_regular_file(start)) paths.push_back(start);
+    else
+      for (const auto& e : fs::recursive_directory_iterator(start))
+        if (e.is_regular_file()) paths.push_back(e.path());
+    for (const fs::path& f : paths) {
+      std::ifstream in(f, std::ios::binary);
+      std::ostringstream ss;
+      ss << in.rdbuf();
+      const std::string text = ss.str();
+      ++files;
+      std::size_t line = 1, at = 0;
+      for (std::size_t i = 0; i < text.size(); ++i) {
+        if (text[i] == '\n') ++line, at = i + 1;
+        for (const auto& n : needles)
+          if (text.compare(i, n.size(), n) == 0)
+            found.push_back(fs::relative(f, kRoot).string() + ":" + std::to_string(line) + ": " +
+                            text.substr(at, std::min<std::size_t>(100, text.find('\n', at) - at)));
+      }
+    }
+  }
+  EXPECT_GT(files, 100u);
+  EXPECT_TRUE(found.empty()) << found.size() << " citations, first: " << found.front();
 }
 
 }  // namespace

@@ -14,7 +14,7 @@
 
 namespace tcpfinger::testing {
 
-/// The reference finger of shared/docs/science.md with a constant force input.
+/// The reference finger of docs/parameters.md with a constant force input.
 inline Config ReferenceConfig(double duration = 1.0) {
   Config c;
   c.simulation.duration = duration;

@@ -1,8 +1,8 @@
 #pragma once
 /// @file finger.hpp
 /// Immutable description of the planar three-link finger and its tendon (seed paper, A1).
-/// SI units and radians throughout. Defaults are the reference finger of shared/docs/science.md
-/// section 2 (engineering estimates, marked "est" there), except the tendon offset e = 4.5 mm,
+/// SI units and radians throughout. Defaults are the reference finger of docs/parameters.md
+/// (engineering estimates, marked "est" there), except the tendon offset e = 4.5 mm,
 /// which is from the seed paper.
 
 #include <Eigen/Core>

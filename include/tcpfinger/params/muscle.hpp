@@ -1,7 +1,7 @@
 #pragma once
 /// @file muscle.hpp
 /// Parameters of the TCP muscle between the electrical input and the tendon
-/// (shared/docs/science.md section 3; docs/muscle.md has every value's source).
+/// (docs/parameters.md, "The muscle"; docs/muscle.md has every value's source).
 /// SI units, except temperatures in deg C.
 
 #include <vector>
