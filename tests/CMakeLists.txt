@@ -85,6 +85,12 @@ add_test(NAME golden_examples
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/check_examples.sh $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden_examples PROPERTIES PASS_REGULAR_EXPRESSION "example outputs bit-identical" TIMEOUT 600)
 
+# every command README.md and docs/ show in a block marked runnable (```sh runnable, ```console
+# runnable) exits 0 (tests/docs/run_docs.py)
+add_test(NAME docs_runnable
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_docs.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE:tcpfinger>)
+set_tests_properties(docs_runnable PROPERTIES PASS_REGULAR_EXPRESSION ", 0 failed" TIMEOUT 900)
+
 # the Rosenbrock solver (header-only): a light program without tcpfinger::core and the CLI
 add_executable(test_rosenbrock test_rosenbrock.cpp)
 target_link_libraries(test_rosenbrock PRIVATE Eigen3::Eigen GTest::gtest_main tcpfinger_warnings)
