@@ -251,6 +251,7 @@ TEST(Convergence, Rk45IsFifthOrderInSteps) {
   std::vector<double> logn, loge;
   for (double tol : {1e-6, 1e-7, 1e-8, 1e-9}) {
     Config c = SmoothProblem();
+    c.simulation.solver = Solver::kRk45;
     c.simulation.rtol = tol;
     c.simulation.atol = tol * 1e-2;
     FingerSystem sys(c);
@@ -345,12 +346,31 @@ TEST(Solvers, AgreeOnTableInput) {
 // of the reference finger) must reject some steps, and only a few (the PI controller).
 TEST(Solvers, Rk45StatisticsAddUp) {
   Config c = ReferenceConfig(3.0);
+  c.simulation.solver = Solver::kRk45;
   c.input.profile.kind = ProfileKind::kTable;
   c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
   const SimulationResult r = Simulate(FingerSystem(c), c);
   EXPECT_EQ(r.stats.rhs_evals, 6 * (r.stats.steps + r.stats.rejected) + r.stats.segments);
   EXPECT_GT(r.stats.rejected, 0);
   EXPECT_LT(r.stats.rejected, r.stats.steps / 20);
+}
+
+// The rosenbrock statistics add up: Rodas5P has 8 stages, the first at f(t0, x0), which each
+// accepted step evaluates once with its Jacobian; every attempt (accepted or rejected) adds 7
+// stages and one decomposition; the initial-step algorithm adds one evaluation.
+TEST(Solvers, RosenbrockStatisticsAddUp) {
+  Config c = ReferenceConfig(3.0);
+  c.simulation.solver = Solver::kRosenbrock;
+  c.input.profile.kind = ProfileKind::kTable;
+  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  const SimulationResult r = Simulate(FingerSystem(c), c);
+  const SolverStats& s = r.stats;
+  EXPECT_EQ(s.rhs_evals, s.steps + 7 * (s.steps + s.rejected) + 1);
+  EXPECT_EQ(s.jac_evals, s.steps);
+  EXPECT_EQ(s.decompositions, s.steps + s.rejected);
+  EXPECT_EQ(s.segments, 4);
+  EXPECT_GT(s.rejected, 0);
+  EXPECT_LT(s.rejected, s.steps / 5);
 }
 
 // simulation.max_steps stops a run of every solver with exit code 3 (SimulationError): a run

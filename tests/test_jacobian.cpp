@@ -364,3 +364,24 @@ TEST(MusclePartials, EveryModelMatchesNumericDerivativesOfEvaluate) {
 
 }  // namespace
 }  // namespace tcpfinger
+
+namespace tcpfinger {
+namespace {
+
+// The cheap temperature of the limit's check (FingerSystem::Temperature, MuscleModel::
+// Temperature) is exactly the temperature of the whole evaluation, for every variant.
+TEST(MuscleTemperature, EqualsTheTemperatureOfEvaluate) {
+  std::mt19937 rng(3);
+  for (const Variant& v : Variants()) {
+    SCOPED_TRACE(v.name);
+    const FingerSystem sys(v.config);
+    for (int trial = 0; trial < 10; ++trial) {
+      const double t = 0.1 * trial;
+      const State x = RandomState(sys, v.piece, t, v.slack, rng);  // Temperature takes the config's input
+      EXPECT_EQ(sys.Temperature(t, x), sys.Evaluate(t, x).temperature);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace tcpfinger

@@ -827,6 +827,89 @@ TEST(RosenbrockQuadrature, SubstitutionEqualsCoupledSolve) {
   }
 }
 
+// The solver with its sizes fixed at compile time (Solver<MaxN, n, n_coupled>, the form the
+// finger uses) takes the same steps to the same numbers, bit for bit, as the runtime-size one:
+// HIRES (all coupled) and a system with quadratures, both tableaus, states and dense output.
+TEST(RosenbrockFixedSize, SameResultsBitForBit) {
+  auto run = [](auto& s, auto& sys, const Vec& x0, double t_end, std::vector<Vec>& dense) {
+    s.SetStopTime(t_end);
+    s.Initialize(0.0, x0);
+    while (s.current_time() < t_end) {
+      if (s.DoStep(sys) != StepStatus::kAccepted) {
+        ADD_FAILURE() << s.failure_message();
+        break;
+      }
+      Vec x(x0.size());
+      s.CalcDenseOutput(0.5 * (s.previous_time() + s.current_time()), x);
+      dense.push_back(x);
+    }
+    return s.current_state();
+  };
+  for (const Tableau* t : {&kRodas4, &kRodas5P}) {
+    {
+      Options o;
+      o.rtol = 1e-7;
+      o.atol = 1e-11;
+      const Vec x0 = MakeVec({1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0057});
+      Hires a, b;
+      Solver<kN> dyn(*t, 8, o);
+      Solver<kN, 8, 8> fix(*t, 8, o);
+      std::vector<Vec> da, db;
+      EXPECT_TRUE(run(dyn, a, x0, 321.8122, da) == run(fix, b, x0, 321.8122, db)) << t->name;
+      EXPECT_EQ(dyn.stats().steps, fix.stats().steps);
+      EXPECT_EQ(dyn.stats().rejected, fix.stats().rejected);
+      ASSERT_EQ(da.size(), db.size());
+      for (std::size_t k = 0; k < da.size(); ++k) ASSERT_TRUE(da[k] == db[k]) << t->name << " step " << k;
+    }
+    {
+      Options o;
+      o.rtol = 1e-8;
+      o.atol = 1e-12;
+      o.n_coupled = 2;
+      const Vec x0 = MakeVec({1e-3, 0.0, 0.0, 0.0});
+      WithQuadratures a, b;
+      Solver<kN> dyn(*t, 4, o);
+      Solver<kN, 4, 2> fix(*t, 4, o);
+      std::vector<Vec> da, db;
+      EXPECT_TRUE(run(dyn, a, x0, 3.0, da) == run(fix, b, x0, 3.0, db)) << t->name;
+      EXPECT_EQ(dyn.stats().steps, fix.stats().steps);
+      ASSERT_EQ(da.size(), db.size());
+      for (std::size_t k = 0; k < da.size(); ++k) ASSERT_TRUE(da[k] == db[k]) << t->name << " step " << k;
+    }
+  }
+  // the sizes must be the fixed ones
+  Options o;
+  o.n_coupled = 2;
+  EXPECT_THROW((Solver<kN, 4, 2>(kRodas5P, 5, o)), std::invalid_argument);
+  o.n_coupled = 3;
+  EXPECT_THROW((Solver<kN, 4, 2>(kRodas5P, 4, o)), std::invalid_argument);
+}
+
+// The scattered dense output (component i to out[index[i]]) equals the vector one to rounding.
+TEST(RosenbrockDenseOutput, ScatteredEqualsVectorForm) {
+  Options o;
+  o.rtol = 1e-8;
+  o.atol = 1e-12;
+  Hires sys;
+  Solver<kN> s(kRodas5P, 8, o);
+  s.SetStopTime(5.0);
+  s.Initialize(0.0, MakeVec({1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0057}));
+  const int index[8] = {7, 6, 5, 4, 3, 2, 1, 0};
+  int checked = 0;
+  while (s.current_time() < 5.0 && s.DoStep(sys) == StepStatus::kAccepted) {
+    for (double th : {0.0, 0.3, 0.77, 1.0}) {
+      const double t = s.previous_time() + th * (s.current_time() - s.previous_time());
+      Vec x(8);
+      s.CalcDenseOutput(t, x);
+      double out[8];
+      s.CalcDenseOutput(t, out, index);
+      for (int i = 0; i < 8; ++i) ASSERT_NEAR(out[index[i]], x[i], 4e-16 * std::max(1.0, std::abs(x[i])));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
+}
+
 TEST(RosenbrockQuadrature, QuadratureIsExactForAPolynomialIntegrand) {
   // x0' = -2 x0 (coupled), q' = 3 t^2 + x0: q(t) = t^3 + (1 - e^-2t) / 2
   struct Sys {

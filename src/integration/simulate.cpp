@@ -50,7 +50,7 @@ class Recorder {
   bool Emit(double t, const State& x) {
     CheckFinite(t, x, sys_.size());
     if (watch_temperature_) {
-      const double temp = sys_.Evaluate(t, x).temperature;
+      const double temp = sys_.Temperature(t, x);
       if (temp > t_max_ && !crossed_) {
         crossed_ = true;
         // linear interpolation between the last two samples for the crossing time
@@ -76,6 +76,10 @@ class Recorder {
   }
 
   static void CheckFinite(double t, const State& x, int n) {
+    // one test of the sum (not finite if any state is not, or if it overflows), then each
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += x[i];
+    if (std::isfinite(sum)) return;
     for (int i = 0; i < n; ++i) {
       if (!std::isfinite(x[i])) {
         throw SimulationError(fmt::format(
@@ -153,14 +157,14 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   if (!events.empty()) stepper.EnableInterpolation();
   const long budget = StepBudget(o);
   const rosenbrock::EventOptions locate{};  // 4 samples per step, then Illinois to 1e-13
-  State x = x0, xe;
+  State x = x0, xe = x0;
   std::vector<char> found(events.size(), 0);
   std::vector<double> before(events.size(), 0.0), after(events.size(), 0.0);
   double g_after = 0.0;
   std::size_t k = 0;
+  State xk = x0;  // the states past size() stay as they came in
   auto emit_until = [&](double t_end, bool inclusive) {  // the samples up to t_end from the dense output
     while (k < times.size() && (inclusive ? times[k] <= t_end : times[k] < t_end)) {
-      State xk;
       stepper.Interpolate(times[k], xk);
       if (!rec.Emit(times[k++], xk)) return false;
     }
@@ -205,7 +209,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
         if (!any) break;
         if (!emit_until(t_hit, false)) return finish();
         // every event whose sign changed by t_hit happens there, in the order they were given
-        State xh;
+        State xh = x0;
         stepper.Interpolate(t_hit, xh);
         EventAction action = EventAction::kContinue;
         for (std::size_t e = 0; e < events.size() && action != EventAction::kStop; ++e) {

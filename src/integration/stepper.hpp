@@ -37,7 +37,8 @@ class Stepper {
   /// The state at time().
   virtual const State& state() const = 0;
   /// The state at t in [previous_time(), time()] from the solver's dense output; exactly state()
-  /// at t = time() for the solvers whose samples fall on step ends (rk4, rosenbrock).
+  /// at t = time() for the solvers whose samples fall on step ends (rk4, rosenbrock). Writes at
+  /// least the first size() states of x; the caller keeps the rest (they never change).
   virtual void Interpolate(double t, State& x) = 0;
   /// The last step size or the next one planned (for messages).
   virtual double step_size() const = 0;

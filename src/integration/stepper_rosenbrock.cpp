@@ -29,6 +29,7 @@ class FingerOde {
   }
   int size() const { return n_; }
   int n_coupled() const { return n_coupled_; }
+  const int* permutation() const { return perm_; }
   void set_piece(const Piece& piece) { piece_ = piece; }
 
   void ToSolver(const State& x, Vec& v) const {
@@ -71,6 +72,9 @@ rb::Options SolverOptions(const SimulationOptions& o, int n_coupled) {
   return opt;
 }
 
+// N > 0: the solver with the sizes fixed at compile time, n = N and n_coupled = N - 5 (the five
+// energy integrals are the quadratures); 0: runtime sizes
+template <int N>
 class Rosenbrock final : public Stepper {
  public:
   Rosenbrock(const FingerSystem& sys, const SimulationOptions& o)
@@ -99,10 +103,11 @@ class Rosenbrock final : public Stepper {
   double previous_time() const override { return solver_.previous_time(); }
   const State& state() const override { return x_; }
   void Interpolate(double t, State& x) override {
-    x = x_;  // the states past size() as they came in
-    if (t == solver_.current_time()) return;
-    solver_.CalcDenseOutput(t, v_);
-    ode_.FromSolver(v_, x);
+    if (t == solver_.current_time()) {
+      x = x_;
+      return;
+    }
+    solver_.CalcDenseOutput(t, x.data(), ode_.permutation());  // the first size() states
   }
   double step_size() const override {
     return solver_.last_step() > 0.0 ? solver_.last_step() : solver_.suggested_step();
@@ -117,7 +122,7 @@ class Rosenbrock final : public Stepper {
 
  private:
   FingerOde ode_;
-  rb::Solver<kMaxN> solver_;
+  rb::Solver<kMaxN, N, N == 0 ? 0 : N - (idx::kMuscle - idx::kWTendon)> solver_;
   Vec v_;
   State x_ = State::Zero();
   bool initialised_ = false;
@@ -126,7 +131,17 @@ class Rosenbrock final : public Stepper {
 }  // namespace
 
 std::unique_ptr<Stepper> MakeRosenbrock(const FingerSystem& sys, const SimulationOptions& options) {
-  return std::make_unique<Rosenbrock>(sys, options);
+  // one instance per size a finger can have: the 11 states of a force input, 12 with the thermal
+  // muscle, up to 15 with a fourth-order transfer function
+  static_assert(idx::kMuscle == 11 && kMaxMuscleStates == 5);
+  switch (sys.size()) {
+    case 11: return std::make_unique<Rosenbrock<11>>(sys, options);
+    case 12: return std::make_unique<Rosenbrock<12>>(sys, options);
+    case 13: return std::make_unique<Rosenbrock<13>>(sys, options);
+    case 14: return std::make_unique<Rosenbrock<14>>(sys, options);
+    case 15: return std::make_unique<Rosenbrock<15>>(sys, options);
+    default: return std::make_unique<Rosenbrock<0>>(sys, options);
+  }
 }
 
 }  // namespace tcpfinger::integration

@@ -135,6 +135,13 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, StateM
   J.block<1, 3>(idx::kEDamp, idx::kQd) = 2.0 * finger_.params().damping.cwiseProduct(qd).transpose();
 }
 
+double FingerSystem::Temperature(double t, const State& x) const {
+  const Eigen::Vector3d& r = finger_.moment_arms();
+  const double u = SegmentPiece(t)(t - delay_);
+  return muscle_->Temperature({t, u, r.dot(x.segment<3>(idx::kQ)), r.dot(x.segment<3>(idx::kQd))},
+                              x.data() + idx::kMuscle);
+}
+
 Signals FingerSystem::Evaluate(double t, const State& x) const {
   Signals sig;
   State dx;

@@ -34,6 +34,8 @@
 /// where Vec = rosenbrock::Vector<MaxN>, Mat = rosenbrock::Matrix<MaxN>. J and dfdt are sized
 /// and zeroed by the solver before the call: fill the non-zeros only; columns n_coupled..n-1 of J
 /// are not read (they must be zero by assumption); leave dfdt zero for an autonomous system.
+/// The quadratures' entries of the stage values x0 + sum_j a_ij u_j passed to Rhs are not formed
+/// (f must not read them).
 /// FiniteDifferenceJacobian below wraps a system that has only Rhs.
 
 #include <Eigen/Dense>
@@ -61,17 +63,21 @@ using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MaxN, Ma
 /// the same fixed-capacity matrix, and whole runs 17-20 % faster (bench_rosenbrock, BM_Lu*;
 /// Eigen's version goes through its general code, computes an L1 norm for rcond() and applies
 /// a permutation object).
-template <int MaxN>
+template <int MaxN, int FixedN = 0>
 class PivotedLu {
+  static_assert(FixedN >= 0 && FixedN <= MaxN, "FixedN: 0 (runtime size) or the size, at most MaxN");
+
  public:
   /// Factorises a (n x n). False if a pivot is zero or not finite (then Solve must not be used).
   bool Compute(const Matrix<MaxN>& a) {
     lu_ = a;
     n_ = static_cast<int>(a.rows());
-    for (int k = 0; k < n_; ++k) {
+    if (FixedN > 0 && n_ != FixedN) return false;
+    const int n = N();
+    for (int k = 0; k < n; ++k) {
       int p = k;
       double best = std::abs(lu_(k, k));
-      for (int i = k + 1; i < n_; ++i)
+      for (int i = k + 1; i < n; ++i)
         if (std::abs(lu_(i, k)) > best) {
           best = std::abs(lu_(i, k));
           p = i;
@@ -79,14 +85,14 @@ class PivotedLu {
       piv_[k] = p;
       if (!(best > 0.0) || !std::isfinite(best)) return false;
       if (p != k)
-        for (int j = 0; j < n_; ++j) std::swap(lu_(k, j), lu_(p, j));
+        for (int j = 0; j < n; ++j) std::swap(lu_(k, j), lu_(p, j));
       const double inv = 1.0 / lu_(k, k);
       inv_diag_[k] = inv;
-      for (int i = k + 1; i < n_; ++i) lu_(i, k) *= inv;
-      for (int j = k + 1; j < n_; ++j) {  // column-major: the inner loop runs down a column
+      for (int i = k + 1; i < n; ++i) lu_(i, k) *= inv;
+      for (int j = k + 1; j < n; ++j) {  // column-major: the inner loop runs down a column
         const double ukj = lu_(k, j);
         if (ukj != 0.0)
-          for (int i = k + 1; i < n_; ++i) lu_(i, j) -= lu_(i, k) * ukj;
+          for (int i = k + 1; i < n; ++i) lu_(i, j) -= lu_(i, k) * ukj;
       }
     }
     return true;
@@ -94,23 +100,30 @@ class PivotedLu {
   /// b <- A^-1 b on b's first n entries.
   template <class V>
   void Solve(V& b) const {
-    for (int k = 0; k < n_; ++k)
+    const int n = N();
+    for (int k = 0; k < n; ++k)
       if (piv_[k] != k) std::swap(b[k], b[piv_[k]]);
-    for (int j = 0; j < n_; ++j) {  // L y = b, by columns
+    // no test for zero entries: for these sizes the branches cost more than the arithmetic
+    for (int j = 0; j < n; ++j) {  // L y = b, by columns
       const double bj = b[j];
-      if (bj != 0.0)
-        for (int i = j + 1; i < n_; ++i) b[i] -= lu_(i, j) * bj;
+      for (int i = j + 1; i < n; ++i) b[i] -= lu_(i, j) * bj;
     }
-    for (int j = n_ - 1; j >= 0; --j) {  // U x = y, by columns
+    for (int j = n - 1; j >= 0; --j) {  // U x = y, by columns
       b[j] *= inv_diag_[j];
       const double bj = b[j];
-      if (bj != 0.0)
-        for (int i = 0; i < j; ++i) b[i] -= lu_(i, j) * bj;
+      for (int i = 0; i < j; ++i) b[i] -= lu_(i, j) * bj;
     }
   }
   int size() const { return n_; }
 
  private:
+  // the size, a compile-time constant when FixedN is given (constant trip counts)
+  int N() const {
+    if constexpr (FixedN > 0)
+      return FixedN;
+    else
+      return n_;
+  }
   Matrix<MaxN> lu_;
   int n_ = 0;
   int piv_[MaxN] = {};
@@ -157,8 +170,14 @@ struct Options {
 };
 
 /// Rosenbrock one-step solver for systems of runtime size n <= MaxN (see the file comment).
-template <int MaxN>
+/// FixedN > 0 (with FixedNc, the coupled count): the sizes are known at compile time, n = FixedN
+/// and n_coupled = FixedNc, so the loops over the components have constant trip counts (about
+/// 15 % fewer instructions on the finger); the results are the same, bit for bit (tested).
+template <int MaxN, int FixedN = 0, int FixedNc = 0>
 class Solver {
+  static_assert(FixedN >= 0 && FixedN <= MaxN && FixedNc >= 0 && FixedNc <= FixedN,
+                "FixedN, FixedNc: 0 (runtime sizes) or the sizes, FixedNc <= FixedN <= MaxN");
+
  public:
   using Vec = Vector<MaxN>;
   using Mat = Matrix<MaxN>;
@@ -167,6 +186,8 @@ class Solver {
       : tab_(tableau), opt_(options), n_(n), nc_(options.n_coupled < 0 ? n : options.n_coupled) {
     if (n_ < 1 || n_ > MaxN || nc_ > n_)
       throw std::invalid_argument("rosenbrock::Solver: need 1 <= n <= MaxN and n_coupled <= n");
+    if (FixedN > 0 && (n_ != FixedN || nc_ != FixedNc))
+      throw std::invalid_argument("rosenbrock::Solver: n and n_coupled must be FixedN and FixedNc");
     if (tableau.stages < 1 || tableau.stages > kMaxStages || tableau.dense_rows < 0 ||
         tableau.dense_rows > kMaxDenseRows)
       throw std::invalid_argument("rosenbrock::Solver: tableau sizes out of range");
@@ -271,10 +292,11 @@ class Solver {
       for (int i = 0; i < tab_.stages; ++i) {
         const Vec* f = &f0_;
         if (i > 0) {
-          Combine(x_, tab_.a[i], i, 1.0, g_);  // g = x0 + sum_j a_ij u_j
+          // g = x0 + sum_j a_ij u_j, the coupled states only: f does not read the quadratures
+          Combine(x_, tab_.a[i], i, 1.0, g_, true);
           sys.Rhs(t_ + tab_.alpha[i] * h, g_, fs_);
           ++stats_.rhs_evals;
-          if (!fs_.allFinite()) {
+          if (!AllFinite(fs_)) {
             finite = false;
             break;
           }
@@ -287,7 +309,7 @@ class Solver {
       double err = 0.0;
       if (finite) {
         Combine(x_, tab_.m, tab_.stages, 1.0, xnew_);  // x1 = x0 + sum_i m_i u_i
-        finite = xnew_.allFinite();
+        finite = AllFinite(xnew_);
         if (finite && opt_.fixed_step <= 0.0) {
           err = ErrorNorm();
           finite = std::isfinite(err);
@@ -346,6 +368,25 @@ class Solver {
       x = th1 * x_prev_ + th * (x_ + th1 * (dense_[0] + th * dense_[1]));
   }
 
+  /// The same dense output, component i written to out[index[i]] (a caller's order, e.g. its
+  /// own state layout when it permuted the state for the solver), without a temporary vector.
+  /// Agrees with the other form to rounding (the same polynomial, expanded in theta).
+  void CalcDenseOutput(double t, double* out, const int* index) const {
+    const int n = N();
+    if (!(h_last_ > 0.0)) {
+      for (int i = 0; i < n; ++i) out[index[i]] = x_[i];
+      return;
+    }
+    const double th = (t - t_prev_) / h_last_, th1 = 1.0 - th;
+    // (1 - th) x0 + th x1 + th (1 - th) H1 + th^2 (1 - th) H2 + th^3 (1 - th) H3
+    const double w0 = th1, w1 = th, w2 = th * th1, w3 = w2 * th, w4 = tab_.dense_rows == 3 ? w3 * th : 0.0;
+    const double *__restrict x0 = x_prev_.data(), *__restrict x1 = x_.data(), *__restrict h1 = dense_[0].data(),
+                 *__restrict h2 = dense_[1].data(), *__restrict h3 = dense_[tab_.dense_rows == 3 ? 2 : 1].data();
+    double v[MaxN];  // contiguous first (this vectorises), then scattered
+    for (int i = 0; i < n; ++i) v[i] = w0 * x0[i] + w1 * x1[i] + w2 * h1[i] + w3 * h2[i] + w4 * h3[i];
+    for (int i = 0; i < n; ++i) out[index[i]] = v[i];
+  }
+
   double current_time() const { return t_; }
   const Vec& current_state() const { return x_; }
   double previous_time() const { return t_prev_; }
@@ -368,9 +409,33 @@ class Solver {
       return 0;
   }
 
+  // every component finite: one test of the sum (not finite if any component is not; a sum that
+  // overflows counts as not finite too, which only rejects a step whose values are near 1e308)
+  bool AllFinite(const Vec& v) const {
+    double s = 0.0;
+    const double* p = v.data();
+    const int n = N();
+    for (int i = 0; i < n; ++i) s += p[i];
+    return std::isfinite(s);
+  }
+
+  // the sizes, compile-time constants when FixedN is given
+  int N() const {
+    if constexpr (FixedN > 0)
+      return FixedN;
+    else
+      return n_;
+  }
+  int Nc() const {
+    if constexpr (FixedN > 0)
+      return FixedNc;
+    else
+      return nc_;
+  }
+
   // out = base + scale sum_{j<count} w[j] u_j, one pass over the components (for the small n
   // this is for, Eigen's one expression per stage costs more in loop set-up than in arithmetic)
-  void Combine(const Vec& base, const double* w, int count, double scale, Vec& out) const {
+  void Combine(const Vec& base, const double* w, int count, double scale, Vec& out, bool coupled_only = false) const {
     double ws[kMaxStages];
     const double* u[kMaxStages];
     int m = 0;
@@ -379,40 +444,54 @@ class Solver {
         ws[m] = scale * w[j];
         u[m++] = u_[j].data();
       }
-    const double* b = base.data();
-    double* o = out.data();
-    for (int k = 0; k < n_; ++k) {
-      double acc = b[k];
-      for (int j = 0; j < m; ++j) acc += ws[j] * u[j][k];
-      o[k] = acc;
+    // by stage, each pass over the components (which vectorises); the same sums in the same
+    // order as component by component
+    const double* __restrict b = base.data();
+    double* __restrict o = out.data();  // never one of the stages or the base
+    const int n = coupled_only ? Nc() : N();
+    for (int k = 0; k < n; ++k) o[k] = b[k];
+    for (int j = 0; j < m; ++j) {
+      const double wj = ws[j];
+      const double* __restrict uj = u[j];
+      for (int k = 0; k < n; ++k) o[k] += wj * uj[k];
     }
   }
 
   // u = W^-1 r_ (block lower triangular W, see the file comment)
   void Solve(double hg, Vec& u) {
-    if (nc_ > 0) {
-      u.head(nc_) = r_.head(nc_);
+    const int n = N(), nc = Nc();
+    if (nc > 0) {
+      for (int i = 0; i < nc; ++i) u[i] = r_[i];
       lu_.Solve(u);
     }
-    if (nc_ < n_) {
-      const int nq = n_ - nc_;
-      u.tail(nq) = r_.tail(nq);
-      if (nc_ > 0) u.tail(nq).noalias() += J_.bottomLeftCorner(nq, nc_) * u.head(nc_);
-      u.tail(nq) *= hg;
+    if (nc < n) {
+      // u_q = h gamma (r_q + J_qc u_c), by columns (for these sizes a plain loop beats Eigen's
+      // general matrix-vector kernel, which costs more to set up than the arithmetic)
+      double* uq = u.data() + nc;
+      const double* rq = r_.data() + nc;
+      const int nq = n - nc;
+      for (int i = 0; i < nq; ++i) uq[i] = rq[i];
+      for (int j = 0; j < nc; ++j) {
+        const double uj = u[j];
+        const double* col = J_.data() + static_cast<Eigen::Index>(j) * J_.rows() + nc;
+        for (int i = 0; i < nq; ++i) uq[i] += col[i] * uj;
+      }
+      for (int i = 0; i < nq; ++i) uq[i] *= hg;
     }
     ++stats_.solves;
   }
 
   double ErrorNorm() {
     double sum = 0.0;
-    for (int i = 0; i < n_; ++i) {
+    const int n = N();
+    for (int i = 0; i < n; ++i) {
       double d = 0.0;
       for (int k = 0; k < tab_.stages; ++k)
         if (tab_.e[k] != 0.0) d += tab_.e[k] * u_[k][i];
       const double sk = atol_[i] + opt_.rtol * std::max(std::abs(x_[i]), std::abs(xnew_[i]));
       sum += (d / sk) * (d / sk);
     }
-    return std::sqrt(sum / static_cast<double>(n_));
+    return std::sqrt(sum / static_cast<double>(n));
   }
 
   void Accept(double h, bool clipped) {
@@ -485,7 +564,7 @@ class Solver {
   Vec u_[kMaxStages];
   Vec dense_[kMaxDenseRows];
   Mat J_, W_;
-  PivotedLu<MaxN> lu_;
+  PivotedLu<MaxN, FixedNc> lu_;
   bool have_jacobian_ = false, reject_ = false, have_acc_ = false, accepted_since_init_ = false;
   double h_acc_ = 0.0, err_acc_ = 1e-2;
   int consecutive_rejections_ = 0;
@@ -620,8 +699,9 @@ bool BracketSignChange(double t0, double t1, G&& g, EventDirection direction, co
 /// last accepted step, on its dense output (BracketSignChange: 4 samples, then Illinois to
 /// 1e-13 relative by default). Returns false if there is none.
 /// The driver then typically calls solver.Reset(hit.t, jumped state).
-template <int MaxN, class G>
-bool LocateEvent(const Solver<MaxN>& solver, G&& g, EventHit<MaxN>& hit, const EventOptions& options = {}) {
+template <int MaxN, int FixedN, int FixedNc, class G>
+bool LocateEvent(const Solver<MaxN, FixedN, FixedNc>& solver, G&& g, EventHit<MaxN>& hit,
+                 const EventOptions& options = {}) {
   const double t0 = solver.previous_time(), t1 = solver.current_time();
   Vector<MaxN> x = solver.previous_state();
   auto g_of_t = [&](double t) {

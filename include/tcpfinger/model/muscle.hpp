@@ -74,6 +74,15 @@ class MuscleModel {
   virtual double input_delay() const { return 0.0; }
   /// The limit its temperature must stay below, if it has a temperature.
   virtual std::optional<TemperatureLimit> temperature_limit() const { return std::nullopt; }
+  /// MuscleOut::temperature of Evaluate at (in, z), for the limit's check at every output
+  /// sample. By default Evaluate itself; a model with a temperature overrides it with the cheap
+  /// direct value.
+  virtual double Temperature(const MuscleIn& in, const double* z) const {
+    MuscleOut out;
+    double dz[kMaxMuscleStates] = {};
+    Evaluate(in, z, out, dz);
+    return out.temperature;
+  }
   /// The output columns it adds, in order (docs/output.md).
   virtual std::vector<SignalColumn> Columns() const = 0;
 };

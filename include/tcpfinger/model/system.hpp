@@ -55,6 +55,9 @@ class FingerSystem {
   /// none yet. Hard stops at joint limits and contact will come from here, through the driver's
   /// event seam (integration/event.hpp), with no change to the driver.
   std::vector<std::unique_ptr<Event>> MakeEvents() const { return {}; }
+  /// The muscle temperature at (t, x) (Signals::temperature; 0 without one), without a whole
+  /// right-hand side: for the temperature limit's check at every sample.
+  double Temperature(double t, const State& x) const;
   /// The signals at (t, x) with the segment piece that contains t.
   Signals Evaluate(double t, const State& x) const;
 

@@ -103,6 +103,10 @@ class Thermal final : public MuscleModel {
     }
   }
 
+  double Temperature(const MuscleIn& in, const double* z) const override {
+    return qty_ == Quantity::kTemperature ? in.u : z[0];
+  }
+
   std::optional<TemperatureLimit> temperature_limit() const override {
     return TemperatureLimit{m_.max_temperature, m_.stop_at_max_temperature};
   }
