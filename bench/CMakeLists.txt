@@ -14,6 +14,17 @@ tcpfinger_add_benchmark(bench_simulate bench_simulate.cpp)
 tcpfinger_add_benchmark(bench_fit bench_fit.cpp)
 tcpfinger_add_benchmark(bench_sweep bench_sweep.cpp)
 
+# the race against MuJoCo 2.2.2's RK4 (Debian libmujoco-dev, found as in tests/CMakeLists.txt)
+find_library(TCPFINGER_MUJOCO_LIBRARY mujoco)
+find_path(TCPFINGER_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+if(TCPFINGER_MUJOCO_LIBRARY AND TCPFINGER_MUJOCO_INCLUDE_DIR)
+  tcpfinger_add_benchmark(bench_mujoco_race bench_mujoco_race.cpp)
+  target_include_directories(bench_mujoco_race SYSTEM PRIVATE ${TCPFINGER_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(bench_mujoco_race PRIVATE ${TCPFINGER_MUJOCO_LIBRARY})
+else()
+  message(STATUS "MuJoCo not found: bench_mujoco_race is not built")
+endif()
+
 
 # the Rosenbrock solver (header-only) against CVODE on Test Set problems: needs no tcpfinger::core
 add_executable(bench_rosenbrock bench_rosenbrock.cpp)

@@ -12,6 +12,7 @@
 #include <chrono>
 
 #include "fit_support.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace {
 
@@ -59,12 +60,13 @@ void BM_Baseline_3Experiments(benchmark::State& state) {
 BENCHMARK(BM_Baseline_3Experiments)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Arg: 0 = rk45, central differences (the defaults); 1 = rk45, forward differences during the
-// iterations; 2 = bdf, central; 3 = bdf, forward
+// iterations; 2 = bdf, central; 3 = bdf, forward; 4 = rosenbrock, central; 5 = rosenbrock, forward
 void BM_Fit6Params3Experiments(benchmark::State& state) {
   analysis::FitProblem pb = Problem();
-  const bool bdf = state.range(0) >= 2;
+  const Solver solvers[] = {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock};
+  const Solver solver = solvers[state.range(0) / 2];
   pb.options.forward_differences = state.range(0) % 2 == 1;
-  for (auto& e : pb.experiments) e.config.simulation.solver = bdf ? Solver::kBdf : Solver::kRk45;
+  for (auto& e : pb.experiments) e.config.simulation.solver = solver;
   const double baseline = BaselineSeconds(pb);
   analysis::FitResult r;
   for (auto _ : state) {
@@ -81,11 +83,11 @@ void BM_Fit6Params3Experiments(benchmark::State& state) {
   state.counters["iterations"] = r.iterations;
   state.counters["max_rel_error"] = worst;
   state.counters["final_cost"] = r.final_cost;
-  state.SetLabel(fmt::format("{}, {} differences, {}", bdf ? "bdf" : "rk45",
+  state.SetLabel(fmt::format("{}, {} differences, {}", SolverName(solver),
                              pb.options.forward_differences ? "forward" : "central",
                              r.converged ? "converged" : "NOT converged"));
 }
-BENCHMARK(BM_Fit6Params3Experiments)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_Fit6Params3Experiments)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

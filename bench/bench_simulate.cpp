@@ -2,7 +2,10 @@
 // The input is the bundled example's force table (ramp, hold, release) stretched to 10 s; with
 // Arg(1) the thermal muscle under a 1 W heating/cooling cycle (power input, 5 s on, 5 s off).
 // Baseline in the same run: BM_DerivativeCalls10k, ten thousand right-hand-side evaluations,
-// so each figure can be read as "equivalent RHS evaluations".
+// so each figure can be read as "equivalent RHS evaluations". Every case also reports its
+// accuracy, max_dq_err: the largest joint-angle error over the 10,000 samples against a
+// reference (rk45 at rtol 1e-12, atol 1e-14, on which rosenbrock at 1e-12 agrees to 1e-14 rad).
+// The goal: max_dq_err <= 2e-8 rad (what CVODE gives at rtol 1e-8) in under 0.5 ms.
 #include <benchmark/benchmark.h>
 
 #include "tcpfinger/integration/simulate.hpp"
@@ -33,18 +36,40 @@ Config TenSeconds(Solver solver, bool muscle, double rtol) {
   return c;
 }
 
+// the reference run of each case (computed once)
+const SimulationResult& Reference(bool muscle) {
+  static const SimulationResult ref[2] = {
+      [] { const Config c = TenSeconds(Solver::kRk45, false, 1e-12); return Simulate(FingerSystem(c), c); }(),
+      [] { const Config c = TenSeconds(Solver::kRk45, true, 1e-12); return Simulate(FingerSystem(c), c); }()};
+  return ref[muscle ? 1 : 0];
+}
+
+double MaxAngleError(const SimulationResult& r, bool muscle) {
+  const SimulationResult& ref = Reference(muscle);
+  double e = 0.0;
+  for (std::size_t k = 0; k < ref.x.size() && k < r.x.size(); ++k)
+    e = std::max(e, (r.x[k].head<3>() - ref.x[k].head<3>()).cwiseAbs().maxCoeff());
+  return e;
+}
+
 void Run(benchmark::State& state, Solver solver, double rtol) {
-  const Config config = TenSeconds(solver, state.range(0) == 1, rtol);
+  const bool muscle = state.range(0) == 1;
+  const Config config = TenSeconds(solver, muscle, rtol);
   const FingerSystem sys(config);
+  Reference(muscle);
   SolverStats st;
+  SimulationResult last;
   for (auto _ : state) {
     SimulationResult r = Simulate(sys, config);
-    st = r.stats;
     benchmark::DoNotOptimize(r.x.data());
+    if (st.steps == 0) last = std::move(r);
+    st = last.stats;
   }
   state.counters["steps"] = static_cast<double>(st.steps);
   state.counters["rhs_evals"] = static_cast<double>(st.rhs_evals);
-  state.SetLabel(state.range(0) == 1 ? "thermal muscle, power input" : "force input");
+  state.counters["jac_evals"] = static_cast<double>(st.jac_evals);
+  state.counters["max_dq_err"] = MaxAngleError(last, muscle);
+  state.SetLabel(muscle ? "thermal muscle, power input" : "force input");
 }
 
 void BM_Simulate10s_rk45(benchmark::State& s) { Run(s, Solver::kRk45, 1e-8); }
@@ -55,6 +80,17 @@ BENCHMARK(BM_Simulate10s_rk45)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_rk45_rtol1e6)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_rk4_step1e4)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_bdf)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+void BM_Simulate10s_bdf_rtol1e6(benchmark::State& s) { Run(s, Solver::kBdf, 1e-6); }
+BENCHMARK(BM_Simulate10s_bdf_rtol1e6)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// rosenbrock (Rodas5P, exact Jacobian) at the default tolerances and at the loosest rtol of the
+// grid 1e-6, 1.5e-6, 2e-6 whose max_dq_err meets the goal's 2e-8 rad (1.5e-6: 1.2e-8 rad; 2e-6: 2.2e-8)
+void BM_Simulate10s_rosenbrock(benchmark::State& s) { Run(s, Solver::kRosenbrock, 1e-8); }
+void BM_Simulate10s_rosenbrock_rtol1e6(benchmark::State& s) { Run(s, Solver::kRosenbrock, 1e-6); }
+void BM_Simulate10s_rosenbrock_rtol15e7(benchmark::State& s) { Run(s, Solver::kRosenbrock, 1.5e-6); }
+BENCHMARK(BM_Simulate10s_rosenbrock)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Simulate10s_rosenbrock_rtol1e6)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Simulate10s_rosenbrock_rtol15e7)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_DerivativeCalls10k(benchmark::State& state) {
   const Config config = TenSeconds(Solver::kRk45, false, 1e-8);

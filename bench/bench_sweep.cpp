@@ -13,6 +13,7 @@
 #include <chrono>
 
 #include "tcpfinger/analysis/sweep.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -49,7 +50,7 @@ SweepSpec Spec() {
   return s;
 }
 
-double g_one_thread_seconds[3] = {0, 0, 0};
+double g_one_thread_seconds[5] = {0, 0, 0, 0, 0};
 
 void Sweep(benchmark::State& state, double rtol, int slot, Solver solver = Solver::kRk45) {
   const int threads = static_cast<int>(state.range(0));
@@ -72,8 +73,7 @@ void Sweep(benchmark::State& state, double rtol, int slot, Solver solver = Solve
   state.counters["failed"] = static_cast<double>(failed);
   if (threads == 1) g_one_thread_seconds[slot] = seconds;
   if (threads > 1 && g_one_thread_seconds[slot] > 0) state.counters["speedup_vs_1_thread"] = g_one_thread_seconds[slot] / seconds;
-  state.SetLabel(fmt::format("{} LHS runs, 1 s at 1 ms output, {} rtol {}", kRuns,
-                             solver == Solver::kBdf ? "bdf" : "rk45", rtol));
+  state.SetLabel(fmt::format("{} LHS runs, 1 s at 1 ms output, {} rtol {}", kRuns, SolverName(solver), rtol));
 }
 
 void BM_Sweep(benchmark::State& s) { Sweep(s, 1e-8, 0); }
@@ -82,6 +82,11 @@ void BM_Sweep_bdf(benchmark::State& s) { Sweep(s, 1e-8, 2, Solver::kBdf); }
 BENCHMARK(BM_Sweep)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Sweep_rtol1e6)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Sweep_bdf)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+// rosenbrock (Rodas5P, exact Jacobian) at the example's rtol 1e-8 and at 1e-6
+void BM_Sweep_rosenbrock(benchmark::State& s) { Sweep(s, 1e-8, 3, Solver::kRosenbrock); }
+void BM_Sweep_rosenbrock_rtol1e6(benchmark::State& s) { Sweep(s, 1e-6, 4, Solver::kRosenbrock); }
+BENCHMARK(BM_Sweep_rosenbrock)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Sweep_rosenbrock_rtol1e6)->Arg(1)->Arg(2)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 // the CSV of a 10,000-row table (what the CLI adds after the runs)
 void BM_SweepCsv(benchmark::State& state) {
