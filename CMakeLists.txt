@@ -5,6 +5,8 @@ project(tcpfinger VERSION 0.2.0 LANGUAGES CXX
 option(TCPFINGER_WERROR "Treat compiler warnings as errors" OFF)
 option(TCPFINGER_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TCPFINGER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(TCPFINGER_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (CMakePresets.json: asan)" OFF)
+option(TCPFINGER_BUILD_PYTHON "Build the Python module (import tcpfinger; docs/python.md)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -24,17 +26,36 @@ find_package(Ceres REQUIRED)
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
 find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
+# MAT-files (matio, with HDF5 for version 7.3)
+find_path(MATIO_INCLUDE_DIR matio.h REQUIRED)
+find_library(MATIO_LIB matio REQUIRED)
+if(TCPFINGER_BUILD_PYTHON)
+  # Debian's interpreter (with Debian's NumPy), not whichever python3 comes first on the PATH
+  # (a pyenv or virtualenv one); -DPython3_EXECUTABLE=... chooses another
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the tcpfinger module and its tests")
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development NumPy)
+  find_package(pybind11 2.10 CONFIG REQUIRED)
+endif()
 
 # warnings, per target
 add_library(tcpfinger_warnings INTERFACE)
 target_compile_options(tcpfinger_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
                        $<$<BOOL:${TCPFINGER_WERROR}>:-Werror>)
+# sanitizers, for every target of the project (each links tcpfinger_warnings); a report aborts
+if(TCPFINGER_SANITIZE)
+  set(_tcpfinger_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_compile_options(tcpfinger_warnings INTERFACE ${_tcpfinger_san})
+  target_link_options(tcpfinger_warnings INTERFACE ${_tcpfinger_san})
+endif()
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/tcpfinger/version.hpp @ONLY)
 
 add_subdirectory(src)
 add_subdirectory(apps)
+if(TCPFINGER_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(TCPFINGER_BUILD_TESTS)
   enable_testing()
@@ -46,7 +67,7 @@ endif()
 
 # exported CMake package: find_package(tcpfinger) -> tcpfinger::core
 include(CMakePackageConfigHelpers)
-install(TARGETS tcpfinger_core EXPORT tcpfingerTargets
+install(TARGETS tcpfinger_core tcpfinger_viz EXPORT tcpfingerTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

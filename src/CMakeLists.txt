@@ -1,5 +1,6 @@
 add_library(tcpfinger_core
   io/csv.cpp
+  io/files.cpp
   io/scratch_file.cpp
   params/config.cpp
   params/config_schema.cpp
@@ -21,6 +22,7 @@ add_library(tcpfinger_core
   integration/stepper_rosenbrock.cpp
   results/columns.cpp
   results/table.cpp
+  results/mat.cpp
   export/mjcf.cpp
   analysis/fit.cpp
   analysis/fit_config.cpp
@@ -30,6 +32,7 @@ add_library(tcpfinger_core
   analysis/runs.cpp
   analysis/sensitivity.cpp
   analysis/sweep.cpp
+  analysis/mat_outputs.cpp
 )
 add_library(tcpfinger::core ALIAS tcpfinger_core)
 set_target_properties(tcpfinger_core PROPERTIES OUTPUT_NAME tcpfinger EXPORT_NAME core)
@@ -47,6 +50,13 @@ target_link_libraries(tcpfinger_core
 target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)
 # compare / sensitivity / sweep (issue 4): OpenMP-parallel runs
 target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
+# MAT-files (results/mat.cpp): matio, with HDF5 for version 7.3 (Debian libmatio-dev)
+target_include_directories(tcpfinger_core SYSTEM PRIVATE ${MATIO_INCLUDE_DIR})
+target_link_libraries(tcpfinger_core PRIVATE ${MATIO_LIB})
+# the Python module links the static library into a shared object
+if(TCPFINGER_BUILD_PYTHON)
+  set_target_properties(tcpfinger_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 # odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
 # constructors (also when one is built in place, as the rk45 stepper does per segment); GCC 12
 # flags that inside Boost's headers. The values are written before use.
@@ -64,5 +74,6 @@ add_library(tcpfinger_viz STATIC
   output/report.cpp
 )
 add_library(tcpfinger::viz ALIAS tcpfinger_viz)
+set_target_properties(tcpfinger_viz PROPERTIES OUTPUT_NAME tcpfinger_viz EXPORT_NAME viz)
 target_link_libraries(tcpfinger_viz PUBLIC tcpfinger_core
                       PRIVATE PkgConfig::CAIRO $<BUILD_INTERFACE:tcpfinger_warnings>)

@@ -1,4 +1,4 @@
-// The integration driver's event seam (integration/event.hpp) with test-only events, for every
+// The integration driver's event seam (model/event.hpp) with test-only events, for every
 // solver: a known crossing time located to 1e-12 and a velocity jump that equals two glued runs,
 // a state event at a crossing known from a tight reference, events that change nothing leave a
 // run bit-identical, a stop, and a hard stop with restitution (the shape the joint-limit issue

@@ -32,6 +32,7 @@
 #include "tcpfinger/params/config.hpp"
 #include "tcpfinger/version.hpp"
 #include "model_support.hpp"
+#include "temp_dir.hpp"
 #include "mujoco_support.hpp"
 
 namespace tcpfinger {
@@ -583,7 +584,7 @@ TEST(MjcfExport, BadInputIsOneLineAndExitCode2) {
       {"broken.toml -o out.xml", "finger.masses[1]"},
       {"finger.toml -o out.xml --set finger.masses[0]=-1", "finger.masses[0]"},
       {"finger.toml -o out.xml --set finger.mass=1", "finger.mass"},
-      {"finger.toml -o out.xml --set finger.masses[0]", "--set finger.masses[0]"},
+      {"finger.toml -o out.xml --set finger.masses[0]", "--set 'finger.masses[0]'"},
       {"finger.toml -o out.xml --timestep -1e-5", "--timestep -1e-05"},
       {"finger.toml -o out.xml --timestep 0", "--timestep 0"},
       {"finger.toml -o out.xml --timestep nan", "--timestep"},

@@ -7,6 +7,7 @@
 
 #include "cli.hpp"
 #include "tcpfinger/analysis/fit.hpp"
+#include "tcpfinger/analysis/mat_outputs.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 
@@ -19,6 +20,7 @@ struct FitArgs {
   std::string output;
   std::string report;
   std::string residuals;
+  std::string mat_format = "5";
   int starts = 0;   // 0 = from the [fit] table
   int threads = -1;  // -1 = from the [fit] table
   bool quiet = false;
@@ -54,16 +56,31 @@ void AddFit(CLI::App& app, Action& action) {
   a->config.Add(cmd);
   cmd->add_option("-o,--output", a->output, "Write the fitted config (a complete TOML that simulate runs)");
   cmd->add_option("--report", a->report, "Write a JSON report: values, standard errors, intervals, "
-                                        "covariance, correlations, costs, warnings");
+                                        "covariance, correlations, costs, warnings (a MATLAB MAT-file if it "
+                                        "ends in .mat)");
+  cmd->add_option("--mat-format", a->mat_format, "MAT-file version of a .mat report: 5 (default) or 7.3 (HDF5)");
   cmd->add_option("--residuals", a->residuals, "Write measured vs simulated signals as CSV "
                                               "(experiment,signal,unit,t,measured,simulated,residual)");
-  cmd->add_option("--starts", a->starts, "Number of starts, 1 to 10000 (overrides fit.starts)")->check(CLI::Range(1, 10000));
+  cmd->add_option("--starts", a->starts, "Number of starts, 1 to 10000 (overrides fit.starts)")
+      ->check(IntegerIn(1, 10000));
   cmd->add_option("--threads", a->threads, "Threads for the simulations, 0 = all (overrides fit.threads)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntegerIn(0, 4096, " (0: every core)"));
   cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");
   cmd->callback([&action, a]() {
     action = [a]() {
+      CheckInputFile(a->config.path, "config file");
+      const MatFormat mat_format = ParseMatFormat(a->mat_format, "--mat-format");
       analysis::FitProblem problem = analysis::LoadFitProblem(a->config.path, a->config.Overrides());
+      a->config.CheckPlausible(problem.base);
+      // no output may overwrite an input (the config, an experiment's measured CSV, an input
+      // CSV) or another output: checked before the fit
+      std::vector<FileUse> inputs;
+      AddConfigInputs(inputs, a->config.path, problem.base);
+      for (const auto& e : problem.experiments) {
+        inputs.push_back({e.file, "the experiment file", "(of [[fit.experiment]] " + e.name + ")"});
+        AddConfigInputs(inputs, a->config.path, e.config);
+      }
+      CheckOutputs("fit", inputs, {{a->output, "-o"}, {a->report, "--report"}, {a->residuals, "--residuals"}});
       a->config.WarnUnused([&](const std::string& key, double value) { return UnseenByFit(problem, key, value); });
       if (a->starts > 0) problem.options.starts = a->starts;
       if (a->threads >= 0) problem.options.threads = a->threads;
@@ -81,8 +98,12 @@ void AddFit(CLI::App& app, Action& action) {
       const std::string command = CommandLine();
       if (!a->output.empty())
         WriteFileAtomic(a->output, analysis::FittedConfigToml(problem, result, command));
-      if (!a->report.empty())
-        WriteFileAtomic(a->report, analysis::FitReportJson(problem, result, command));
+      if (!a->report.empty()) {
+        if (IsMatPath(a->report))
+          analysis::WriteFitReportMat(a->report, problem, result, command, mat_format);
+        else
+          WriteFileAtomic(a->report, analysis::FitReportJson(problem, result, command));
+      }
       if (!a->residuals.empty())
         WriteFileAtomic(a->residuals, analysis::FitResidualsCsv(problem, result));
       if (!a->quiet) WriteStdout(analysis::FitSummary(problem, result));

@@ -11,8 +11,11 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/results/table.hpp"
+#include "tcpfinger/io/files.hpp"
+#include "tcpfinger/output/plot.hpp"
+#include "tcpfinger/results/mat.hpp"
 #include "tcpfinger/params/names.hpp"
+#include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger::cli {
 
@@ -20,6 +23,7 @@ namespace {
 
 struct RunOutput {
   std::string csv;
+  Table table;
   SimulationResult result;
 };
 
@@ -27,7 +31,8 @@ RunOutput RunConfig(const Config& config) {
   FingerSystem system(config);
   RunOutput out;
   out.result = Simulate(system, config);
-  out.csv = ToCsv(MakeTable(system, out.result));
+  out.table = MakeTable(system, out.result);
+  out.csv = ToCsv(out.table);
   return out;
 }
 
@@ -38,12 +43,25 @@ void Report(const std::string& what, const SimulationResult& r, bool stats) {
                  what.c_str(), r.stats.steps, r.stats.rhs_evals, r.stats.rejected, r.stats.segments);
 }
 
-// writes OUT and OUT's run record (OUT with .config.toml)
-void WriteOutputs(const std::filesystem::path& out, const Config& config, const std::string& csv) {
-  WriteFileAtomic(out, csv);
-  std::filesystem::path rec = out;
-  rec.replace_extension(".config.toml");
-  WriteFileAtomic(rec, RunRecord(config, CommandLine()));
+// writes OUT (a CSV, or a MAT-file when it ends in .mat) and OUT's run record (OUT with
+// .config.toml); a device or FIFO (/dev/null, a pipe) gets no run record beside it
+void WriteOutputs(const std::filesystem::path& out, const Config& config, const RunOutput& r,
+                  MatFormat mat_format = MatFormat::kV5) {
+  const bool in_place = IsInPlaceOutput(out);
+  const std::string record = RunRecord(config, CommandLine());
+  if (IsMatPath(out))
+    WriteMatTable(out, r.table, record, mat_format);
+  else
+    WriteFileAtomic(out, r.csv);
+  if (!in_place) WriteFileAtomic(RunRecordPath(out), record);
+}
+
+// -o OUT and its run record
+void AddCsvOutputs(std::vector<FileUse>& outputs, const std::string& out, const std::string& role) {
+  if (out.empty()) return;
+  outputs.push_back({out, role});
+  if (!IsInPlaceOutput(out))
+    outputs.push_back({RunRecordPath(out), "the run record", fmt::format("(beside {} {})", role, out)});
 }
 
 int StopCode(const SimulationResult& r, const std::string& what) {
@@ -60,8 +78,10 @@ void AddSimulate(CLI::App& app, Action& action) {
   auto out = std::make_shared<std::string>();
   auto stats = std::make_shared<bool>(false);
   args->Add(cmd);
-  cmd->add_option("-o,--output", *out, "Output CSV (default: standard output); a run record "
-                                      "OUT.config.toml is written beside it");
+  cmd->add_option("-o,--output", *out, "Output CSV (default: standard output), or a MATLAB MAT-file if it "
+                                      "ends in .mat; a run record OUT.config.toml is written beside it");
+  auto mat_format = std::make_shared<std::string>("5");
+  cmd->add_option("--mat-format", *mat_format, "MAT-file version of a .mat output: 5 (default) or 7.3 (HDF5)");
   cmd->add_flag("--stats", *stats, "Print solver statistics to stderr");
   auto model = std::make_shared<std::string>();
   auto solver = std::make_shared<std::string>();
@@ -71,20 +91,28 @@ void AddSimulate(CLI::App& app, Action& action) {
   auto plot_dir = std::make_shared<std::string>();
   cmd->add_option("--plot", *plot_dir, "Also make the figures of `tcpfinger plot` in DIR (after the CSV is "
                                        "written; a plot failure keeps the CSV and exits 2)");
-  cmd->callback([&action, args, out, stats, model, solver, plot_dir]() {
-    action = [args, out, stats, model, solver, plot_dir]() {
+  cmd->callback([&action, args, out, stats, model, solver, plot_dir, mat_format]() {
+    action = [args, out, stats, model, solver, plot_dir, mat_format]() {
+      const MatFormat format = ParseMatFormat(*mat_format, "--mat-format");
       Config config = args->Load();
       if (!model->empty()) config.finger.model = *ValueIn(kModelKindNames, *model);
       if (!solver->empty()) config.simulation.solver = *ValueIn(kSolverNames, *solver);
       // the checks depend on the solver and model (e.g. rk4's step count): check the overridden config
       if (!model->empty() || !solver->empty()) ValidateConfig(config, args->path + " (after --model/--solver)");
       args->WarnUnused(config);
+      // no output may overwrite an input: checked before the run
+      std::vector<FileUse> inputs, outputs;
+      AddConfigInputs(inputs, args->path, config);
+      AddCsvOutputs(outputs, *out, "-o");
+      if (!plot_dir->empty())
+        for (const auto& f : PlotFiles(*plot_dir, PlotOptions())) outputs.push_back({f, "--plot"});
+      CheckOutputs("simulate", inputs, outputs);
       RunOutput r = RunConfig(config);
       Report(args->path, r.result, *stats);
       if (out->empty()) {
         WriteStdout(r.csv);
       } else {
-        WriteOutputs(*out, config, r.csv);
+        WriteOutputs(*out, config, r, format);
       }
       const int code = StopCode(r.result, args->path);
       if (plot_dir->empty()) return code;
@@ -105,6 +133,9 @@ void AddModelDiff(CLI::App& app, Action& action) {
     action = [args, out]() {
       Config config = args->Load();
       args->WarnUnused(config);
+      std::vector<FileUse> inputs;
+      AddConfigInputs(inputs, args->path, config);
+      CheckOutputs("model-diff", inputs, {{*out, "-o"}});
       config.finger.model = ModelKind::kFull;
       const FingerSystem full_sys(config);
       const SimulationResult full = Simulate(full_sys, config);
@@ -146,22 +177,34 @@ void AddBatch(CLI::App& app, Action& action) {
       "batch", "Run several configs (e.g. the three power levels) and write DIR/<name>.csv each");
   auto configs = std::make_shared<std::vector<std::string>>();
   auto dir = std::make_shared<std::string>(".");
+  auto strict = std::make_shared<bool>(false);
   cmd->add_option("configs", *configs, "Config files")->required();
+  cmd->add_flag("--strict", *strict, "Refuse implausible values (likely unit mistakes) instead of warning (exit code 2)");
   cmd->add_option("-d,--dir", *dir, "Output folder (created if missing)");
-  cmd->callback([&action, configs, dir]() {
-    action = [configs, dir]() {
-      std::filesystem::create_directories(*dir);
+  cmd->callback([&action, configs, dir, strict]() {
+    action = [configs, dir, strict]() {
+      if (dir->empty()) throw InputError("batch -d '': expected a folder name (without -d: the current folder)");
+      CheckFolderCanBeCreated(*dir, "output folder");
       // load everything first: a bad config fails the batch before any run
       std::vector<Config> loaded;
       std::vector<std::filesystem::path> outputs;
+      std::vector<FileUse> inputs, uses;
       for (const auto& c : *configs) {
+        CheckInputFile(c, "config file");
         loaded.push_back(LoadConfig(c));
+        WarnImplausible(c, loaded.back(), *strict);
+        AddConfigInputs(inputs, c, loaded.back());
         outputs.push_back(std::filesystem::path(*dir) / (std::filesystem::path(c).stem().string() + ".csv"));
         for (std::size_t j = 0; j + 1 < outputs.size(); ++j)
           if (outputs[j] == outputs.back())
             throw InputError(fmt::format("batch: {} and {} would both write {}: give the configs different names",
                                          (*configs)[j], c, outputs.back().string()));
+        AddCsvOutputs(uses, outputs.back().string(), "the output of " + c);
       }
+      CheckOutputs("batch", inputs, uses);
+      // the folder is made when the first run's outputs are written: a batch that fails before
+      // leaves none behind
+      CreatedFolders folder;
       Progress progress("batch", static_cast<long>(loaded.size()));
       int code = 0;
       for (std::size_t i = 0; i < loaded.size(); ++i) {
@@ -173,7 +216,9 @@ void AddBatch(CLI::App& app, Action& action) {
         }
         Report((*configs)[i], r.result, false);
         const auto& out = outputs[i];
-        WriteOutputs(out, loaded[i], r.csv);
+        if (i == 0) folder.Create(*dir, "output folder");
+        WriteOutputs(out, loaded[i], r);
+        folder.Keep();
         if (!StderrIsTerminal()) std::fprintf(stderr, "%s -> %s\n", (*configs)[i].c_str(), out.c_str());
         code = std::max(code, StopCode(r.result, (*configs)[i]));
         progress.Tick();

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "tcpfinger/integration/event.hpp"
+#include "tcpfinger/model/event.hpp"
 #include "tcpfinger/model/system.hpp"
 
 namespace tcpfinger {

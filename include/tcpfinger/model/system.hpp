@@ -11,7 +11,7 @@
 #include <memory>
 #include <vector>
 
-#include "tcpfinger/integration/event.hpp"
+#include "tcpfinger/model/event.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/input_signal.hpp"
 #include "tcpfinger/model/muscle.hpp"
@@ -53,7 +53,7 @@ class FingerSystem {
   void Jacobian(double t, const State& x, const Piece& piece, StateMatrix& J, State& dfdt) const;
   /// The model's own events for one run (fresh objects each call, which may keep state):
   /// none yet. Hard stops at joint limits and contact will come from here, through the driver's
-  /// event seam (integration/event.hpp), with no change to the driver.
+  /// event seam (model/event.hpp), with no change to the driver.
   std::vector<std::unique_ptr<Event>> MakeEvents() const { return {}; }
   /// The muscle temperature at (t, x) (Signals::temperature; 0 without one), without a whole
   /// right-hand side: for the temperature limit's check at every sample.

@@ -1,7 +1,8 @@
 #pragma once
 /// @file event.hpp
-/// The event seam of the integration driver (integration/simulate.hpp, docs/solvers.md
-/// "Events"): a state-dependent event function g(t, x) whose sign change every solver locates on
+/// The event seam between the model and the integration driver (integration/simulate.hpp,
+/// docs/solvers.md "Events"): the model declares its events here, every solver locates them. A
+/// state-dependent event function g(t, x) whose sign change every solver locates on
 /// its own dense output, and a handler that says what happens there: nothing (the run goes on),
 /// a restart of the solver at the event with a changed state (a velocity jump: a hard stop, an
 /// impact), or the end of the run. The model's own events come from FingerSystem::MakeEvents
