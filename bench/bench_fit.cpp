@@ -59,7 +59,7 @@ void BM_Baseline_3Experiments(benchmark::State& state) {
 }
 BENCHMARK(BM_Baseline_3Experiments)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Arg: 0 = rk45, central differences (the defaults); 1 = rk45, forward differences during the
+// Arg: 0 = rk45, central differences (the default differences); 1 = rk45, forward differences during the
 // iterations; 2 = bdf, central; 3 = bdf, forward; 4 = rosenbrock, central; 5 = rosenbrock, forward
 void BM_Fit6Params3Experiments(benchmark::State& state) {
   analysis::FitProblem pb = Problem();

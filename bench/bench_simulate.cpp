@@ -8,6 +8,12 @@
 // The goal: max_dq_err <= 2e-8 rad (what CVODE gives at rtol 1e-8) in under 0.5 ms.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <ctime>
+#include <limits>
+#include <vector>
+
+#include "finger_cases.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "test_support.hpp"
 
@@ -91,6 +97,73 @@ void BM_Simulate10s_rosenbrock_rtol15e7(benchmark::State& s) { Run(s, Solver::kR
 BENCHMARK(BM_Simulate10s_rosenbrock)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_rosenbrock_rtol1e6)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_rosenbrock_rtol15e7)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The default solver's choice: every kind of finger run of the solver tests
+// (tests/finger_cases.hpp: force table, slack, paper model with a sine, from equilibrium, the
+// thermal muscle under power, voltage, current and prescribed temperature, isometric, the
+// transfer functions) at the default tolerances (rtol 1e-8, atol 1e-10), rk45, bdf and
+// rosenbrock run alternately 9 times each; the counters are the median CPU times (ms), their
+// ratios to rosenbrock's, and each solver's max joint-angle error against rk45 at rtol 1e-12.
+// Arg: the case's index.
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double MaxAngleDiff(const SimulationResult& a, const SimulationResult& ref) {
+  if (a.x.size() != ref.x.size()) return std::numeric_limits<double>::infinity();
+  double e = 0.0;
+  for (std::size_t k = 0; k < ref.x.size(); ++k)
+    e = std::max(e, (a.x[k].segment<3>(idx::kQ) - ref.x[k].segment<3>(idx::kQ)).cwiseAbs().maxCoeff());
+  return e;
+}
+
+void BM_EveryFingerCase(benchmark::State& state) {
+  const testing::FingerCase fc = testing::FingerCases().at(static_cast<std::size_t>(state.range(0)));
+  const FingerSystem sys(fc.config);
+  const Solver solvers[] = {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock};
+  const char* names[] = {"rk45", "bdf", "rosenbrock"};
+  Config ref_config = fc.config;
+  ref_config.simulation.solver = Solver::kRk45;
+  ref_config.simulation.rtol = 1e-12;
+  ref_config.simulation.atol = 1e-14;
+  const SimulationResult ref = Simulate(sys, ref_config);
+  std::vector<double> cpu[3];
+  double err[3] = {0, 0, 0};
+  long steps[3] = {0, 0, 0}, rejected[3] = {0, 0, 0}, segments = 0;
+  for (auto _ : state) {
+    for (int s = 0; s < 3; ++s) {
+      Config c = fc.config;
+      c.simulation.solver = solvers[s];
+      for (int rep = 0; rep < 9; ++rep) {
+        const double t0 = ThreadCpuSeconds();
+        const SimulationResult r = Simulate(sys, c);
+        cpu[s].push_back(ThreadCpuSeconds() - t0);
+        if (rep == 0) {
+          err[s] = MaxAngleDiff(r, ref);
+          steps[s] = r.stats.steps;
+          rejected[s] = r.stats.rejected;
+          segments = r.stats.segments;
+        }
+      }
+    }
+  }
+  double median[3];
+  for (int s = 0; s < 3; ++s) {
+    std::sort(cpu[s].begin(), cpu[s].end());
+    median[s] = cpu[s][cpu[s].size() / 2];
+    state.counters[std::string(names[s]) + "_ms"] = 1e3 * median[s];
+    state.counters[std::string(names[s]) + "_err"] = err[s];
+    state.counters[std::string(names[s]) + "_steps"] = static_cast<double>(steps[s]);
+    state.counters[std::string(names[s]) + "_rejected"] = static_cast<double>(rejected[s]);
+  }
+  state.counters["segments"] = static_cast<double>(segments);
+  state.counters["rk45_over_rosenbrock"] = median[0] / median[2];
+  state.counters["bdf_over_rosenbrock"] = median[1] / median[2];
+  state.SetLabel(fc.name);
+}
+BENCHMARK(BM_EveryFingerCase)->DenseRange(0, 12)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_DerivativeCalls10k(benchmark::State& state) {
   const Config config = TenSeconds(Solver::kRk45, false, 1e-8);

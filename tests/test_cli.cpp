@@ -178,7 +178,7 @@ TEST(Cli, BatchRefusesOutputNameClashesAndNamesTheConfigThatFailed) {
   EXPECT_FALSE(fs::exists(dir / "out" / "run.csv"));
   // an rk4 step far beyond the stability limit blows up: exit 3, the message names the config
   std::string unstable = testing::ReferenceToml("5.0\nstep = 0.02");
-  unstable.replace(unstable.find("\"rk45\""), 6, "\"rk4\"");
+  unstable.replace(unstable.find("solver = \"rosenbrock\""), 21, "solver = \"rk4\"");
   unstable.replace(unstable.find("output_dt = 0.001"), 17, "output_dt = 0.02");
   WriteFile(dir / "b" / "unstable.toml", unstable);
   r = RunCli("batch a/run.toml b/unstable.toml -d out", dir);
@@ -375,7 +375,7 @@ TEST(BadInput, OptionValuesGetOneShortClearLine) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   // a batch whose run blows up creates no output folder; one that works creates it
   std::string unstable = testing::ReferenceToml("5.0\nstep = 0.02");
-  unstable.replace(unstable.find("\"rk45\""), 6, "\"rk4\"");
+  unstable.replace(unstable.find("solver = \"rosenbrock\""), 21, "solver = \"rk4\"");
   unstable.replace(unstable.find("output_dt = 0.001"), 17, "output_dt = 0.02");
   WriteFile(dir / "unstable.toml", unstable);
   r = RunCli("batch unstable.toml -d out/new", dir);

@@ -273,7 +273,7 @@ drops the muscle, as in a file. Returns the config itself.
         SetChoice<Solver>(self, kSolverNames, "--solver", v,
                           [](Config& c, Solver s) { c.simulation.solver = s; });
       },
-      "The integrator, \"rk45\", \"rk4\" or \"bdf\" (simulation.solver; the command line's --solver).");
+      "The integrator, \"rk45\", \"rk4\", \"bdf\" or \"rosenbrock\" (simulation.solver; the command line's --solver).");
   cls.def_property_readonly("quantity", [](const PyConfig& c) { return std::string(QuantityName(c.config->input.quantity)); },
                             "What the input prescribes: \"force\", \"power\", \"voltage\", \"current\" or \"temperature\".");
   cls.def("copy", [](const PyConfig& c) { return CopyConfig(c); }, "An independent copy.");

@@ -233,8 +233,8 @@ void BindRun(py::module_& m) {
   py::class_<SolverStats>(m, "SolverStats", "Solver statistics of a run (the command line's --stats).")
       .def_readonly("steps", &SolverStats::steps, "accepted steps")
       .def_readonly("rhs_evals", &SolverStats::rhs_evals, "right-hand-side evaluations (with Jacobian estimates)")
-      .def_readonly("rejected", &SolverStats::rejected, "error-test failures (rk45, bdf)")
-      .def_readonly("jac_evals", &SolverStats::jac_evals, "Jacobian evaluations (bdf)")
+      .def_readonly("rejected", &SolverStats::rejected, "error-test failures (rk45, bdf, rosenbrock)")
+      .def_readonly("jac_evals", &SolverStats::jac_evals, "Jacobian evaluations (bdf, rosenbrock)")
       .def_readonly("segments", &SolverStats::segments, "smooth segments between input breakpoints")
       .def("__repr__", [](const SolverStats& s) {
         return fmt::format("SolverStats(steps={}, rhs_evals={}, rejected={}, jac_evals={}, segments={})", s.steps,

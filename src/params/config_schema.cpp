@@ -247,7 +247,8 @@ Group<SimulationOptions> SimulationGroup() {
                        "classic fixed-step Runge-Kutta (Boost.Odeint)",
                        "variable-order BDF (SUNDIALS CVODE) with the exact Jacobian",
                        "Rodas5P: stiffly accurate, L-stable Rosenbrock 5(4) with dense output and the exact "
-                       "Jacobian (docs/solvers.md), for stiff cases"})
+                       "Jacobian (docs/solvers.md); the default: cheaper than rk45 on most finger runs, rk45 is for "
+                       "inputs that jump every fraction of a second (docs/muscle.md, \"Which solver when\")"})
           .Means("the integrator"),
       Member("rtol", KeyType::kNumber, &S::rtol)
           .Unit("1 (relative)").In(Interval(0, 1, true, true, "a relative tolerance in (0, 1)"))

@@ -104,7 +104,7 @@ def test_fit_of_a_changed_config_with_a_dict_table(cli, tmp_path):
     report = json.loads((tmp_path / "cli.json").read_text())
     cfg = tcpfinger.load(config).set("muscle.pretension", 0.55)
     assert list(tcpfinger.fit(cfg).values) == [p["value"] for p in report["parameters"]]
-    cfg.solver = "rk45"  # the same solver, but a change set() cannot describe
+    cfg.solver = "rosenbrock"  # the same solver (the default), but a change set() cannot describe
     assert list(tcpfinger.fit(cfg).values) == [p["value"] for p in report["parameters"]]
     # a [fit] table of our own: kt1 alone, from the 1 W experiment, relative to the config's folder
     table = {

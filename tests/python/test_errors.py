@@ -141,7 +141,7 @@ def test_choices():
     with pytest.raises(tcpfinger.InputError,
                        match=r'^--model: expected "full" \| "paper", got "x"$'):
         cfg.model = "x"
-    assert cfg.solver == "rk45"
+    assert cfg.solver == "rosenbrock"  # the default, unchanged by the refused value
 
 
 def test_dynamics_argument_errors():

@@ -33,7 +33,7 @@ def test_rk4_steps_reproduce_simulate_to_rounding():
     assert sim.t == 0.0 and np.array_equal(sim.q, [res.q1[0], res.q2[0], res.q3[0]])
 
 
-@pytest.mark.parametrize("solver", ["rk45", "bdf"])
+@pytest.mark.parametrize("solver", ["rk45", "bdf", "rosenbrock"])
 def test_adaptive_steps_agree_with_simulate(solver):
     cfg = constant_power_config(solver)
     res = tcpfinger.simulate(cfg)
@@ -103,7 +103,7 @@ def test_temperature_limit_warns_once_and_stop_raises():
 
 def test_cost_per_step():
     # not a limit: the figure docs/python.md quotes (printed with pytest -s)
-    for solver in ("rk45", "rk4", "bdf"):
+    for solver in ("rk45", "rk4", "bdf", "rosenbrock"):
         sim = tcpfinger.Simulator(constant_power_config(solver))
         n = 200
         start = time.perf_counter()

@@ -27,7 +27,7 @@ struct InitialState {
 struct SimulationOptions {
   double duration = 1.0;   ///< s (required in a config file)
   double output_dt = 1e-3;  ///< s
-  Solver solver = Solver::kRk45;
+  Solver solver = Solver::kRosenbrock;  ///< the default by measurement (docs/benchmarks.md, "The default solver")
   double rtol = 1e-8;
   double atol = 1e-10;
   double step = 1e-4;      ///< rk4 step, s
