@@ -16,6 +16,7 @@ add_library(tcpfinger_core
   model/muscles/transfer_function.cpp
   model/equilibrium.cpp
   model/system.cpp
+  model/limits.cpp
   integration/simulate.cpp
   integration/steppers_odeint.cpp
   integration/stepper_cvode.cpp

@@ -404,6 +404,28 @@ TEST(MjcfExport, EveryValueRoundTripsExactly) {
 
 // The paper model, a muscle, a non-force input and an isometric run cannot be carried: one
 // stderr line each; the model is still written and loads.
+TEST(MjcfExport, JointLimitsAreCarriedAsRangesWithANote) {
+  const double lo[3] = {-0.2, 1.0 / 7.0 - 0.5, 0.0}, hi[3] = {0.6, 0.8000000000000002, 1.0 / 3.0};
+  const std::string toml = fmt::format(
+      "[finger]\njoint_limits = [[{:.17g}, {:.17g}], [{:.17g}, {:.17g}], [{:.17g}, {:.17g}]]\n[initial]\n"
+      "q = [0.0, 0.0, 0.0]\n[input]\ntype = \"constant\"\nvalue = 1.0\n[simulation]\nduration = 1.0\n",
+      lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+  const fs::path dir = TempDir("mjcf_limits");
+  WriteFile(dir / "finger.toml", toml);
+  Exported e = ExportAndLoad(dir, "");
+  ASSERT_EQ(e.exit_code, 0) << e.stderr_text;
+  ASSERT_TRUE(e.model) << e.load_error;
+  const mjModel* m = e.model.get();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(m->jnt_limited[i], 1) << i;
+    EXPECT_EQ(m->jnt_range[2 * i], lo[i]) << i;  // radians, to the bit
+    EXPECT_EQ(m->jnt_range[2 * i + 1], hi[i]) << i;
+  }
+  EXPECT_NE(e.stderr_text.find("finger.stop = \"hard\" is carried as MuJoCo joint ranges, which are soft"),
+            std::string::npos)
+      << e.stderr_text;
+}
+
 TEST(MjcfExport, WhatCannotBeCarriedIsSaidOnStderr) {
   struct NoteCase {
     std::string name, toml;

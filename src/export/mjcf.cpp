@@ -65,9 +65,8 @@ struct HingeSpec {
   double stiffness = 0.0;  // N m/rad
   double springref = 0.0;  // rad
   double damping = 0.0;    // N m s/rad
-  // [lo, hi] in rad, or none. Config has no joint limits yet: when [finger] joint_limits
-  // arrives, set range = config.finger.joint_limits[i] in Hinges() and the writer emits
-  // limited="true" range="lo hi" (MuJoCo's limits are soft constraints: solreflimit/solimplimit).
+  // [lo, hi] in rad (finger.joint_limits), or none: the writer emits limited="true" range="lo hi"
+  // (MuJoCo's limits are soft constraints: solreflimit/solimplimit, a note says so).
   std::optional<std::array<double, 2>> range;
 };
 
@@ -79,6 +78,10 @@ std::array<HingeSpec, 3> Hinges(const Config& config) {
     h[i].stiffness = f.stiffness[i];
     h[i].springref = f.rest_angles[i];
     h[i].damping = f.damping[i];
+    if (f.has_limits()) {
+      const Eigen::Vector2d& r = f.joint_limits[static_cast<std::size_t>(i)];
+      h[i].range = std::array<double, 2>{r[0], r[1]};
+    }
   }
   return h;
 }
@@ -124,6 +127,13 @@ void Notes(const Config& config, const MjcfOptions& options, const State& x0, st
         options.ctrl_csv.empty() ? std::string(", or record it with --ctrl-csv FILE")
                                  : fmt::format("; it is recorded in {}", EscapeControl(options.ctrl_csv))));
   }
+  if (config.finger.has_limits())
+    notes.push_back(config.finger.stop == StopKind::kHard
+                        ? "warning: finger.stop = \"hard\" is carried as MuJoCo joint ranges, which are soft "
+                          "constraints (solreflimit, solimplimit): a strong actuator pushes through them, and "
+                          "finger.restitution is not carried"
+                        : "warning: finger.stop = \"compliant\" is carried as MuJoCo joint ranges with MuJoCo's "
+                          "default solreflimit and solimplimit, not finger.stop_stiffness and finger.stop_damping");
   if (config.simulation.isometric)
     notes.push_back(
         "warning: simulation.isometric is not carried: the exported joints are free (the keyframe holds "

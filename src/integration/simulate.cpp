@@ -38,7 +38,8 @@ using integration::Stepper;
 // Collects output samples, checks them, and decides whether the run goes on.
 class Recorder {
  public:
-  Recorder(const FingerSystem& sys, SimulationResult& out) : sys_(sys), out_(out) {
+  /// `mode`: the run's mode, recorded with every sample (SimulationResult::modes), or null.
+  Recorder(const FingerSystem& sys, SimulationResult& out, const Mode* mode) : sys_(sys), out_(out), mode_(mode) {
     if (const auto limit = sys.muscle().temperature_limit()) {
       watch_temperature_ = true;
       t_max_ = limit->max;
@@ -63,6 +64,7 @@ class Recorder {
         if (stop_) {
           out_.t.push_back(t);
           out_.x.push_back(x);
+          if (mode_) out_.modes.push_back(*mode_);
           out_.stopped_early = true;
           out_.stop_reason = msg;
           return false;
@@ -72,6 +74,7 @@ class Recorder {
     }
     out_.t.push_back(t);
     out_.x.push_back(x);
+    if (mode_) out_.modes.push_back(*mode_);
     return true;
   }
 
@@ -90,6 +93,7 @@ class Recorder {
  private:
   const FingerSystem& sys_;
   SimulationResult& out_;
+  const Mode* mode_;
   bool watch_temperature_ = false, crossed_ = false, stop_ = false;
   double t_max_ = 0.0, last_temp_ = -1e300;
 };
@@ -145,8 +149,11 @@ struct RunEvents {
 // The one driver of every solver: segments between input breakpoints (the stepper restarted at
 // each with the segment's input piece), output samples from the stepper's dense output, the step
 // budget, events located on the dense output, statistics.
+// The run's mode and input piece (run) are shared with the model's events: each segment starts
+// with every event's SegmentStart, and the stepper (re)starts with the mode they leave.
 void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o, const std::vector<double>& times,
-           const std::vector<Event*>& events, Stepper& stepper, Recorder& rec, SimulationResult& out) {
+           const std::vector<Event*>& events, RunContext& run, Stepper& stepper, Recorder& rec,
+           SimulationResult& out) {
   SolverStats& st = out.stats;
   std::vector<double> bounds = SegmentBounds(sys, times, o.duration);
   // rk4 integrates up to its last sample, which may sit a rounding error past the duration
@@ -171,12 +178,18 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
     const auto it = std::upper_bound(times.begin(), times.end(), t);
     return it != times.end() && *it <= b ? *it : b;
   };
+  auto segment_start = [&](double a, double b) {
+    run.piece = PieceOf(sys, a, b);
+    for (Event* e : events) e->SegmentStart(a, x);
+  };
+  segment_start(bounds[0], bounds[1]);
   if (!rec.Emit(times[k++], x)) return;
   auto finish = [&]() { stepper.AddStats(st); };
   for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
     const double a = bounds[s], b = bounds[s + 1];
-    const Piece piece = PieceOf(sys, a, b);
-    stepper.Start({a, b, next_output(a, b), piece}, x);
+    if (s > 0) segment_start(a, b);
+    const Piece piece = run.piece;
+    stepper.Start({a, b, next_output(a, b), piece, run.mode}, x);
     ++st.segments;
     while (stepper.time() < b) {
       stepper.Step();
@@ -227,7 +240,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
         if (action == EventAction::kStop) return finish();
         if (action == EventAction::kRestart) {
           Recorder::CheckFinite(t_hit, xh, sys.size());
-          stepper.Start({t_hit, b, next_output(t_hit, b), piece}, xh);
+          stepper.Start({t_hit, b, next_output(t_hit, b), piece, run.mode}, xh);
           if (!emit_until(t_hit, true)) return finish();
           restarted = true;
           break;
@@ -249,9 +262,9 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   }
 }
 
-RunEvents MakeRunEvents(const FingerSystem& sys, std::span<Event* const> extra) {
+RunEvents MakeRunEvents(const FingerSystem& sys, RunContext& run, std::span<Event* const> extra) {
   RunEvents ev;
-  ev.owned = sys.MakeEvents();
+  ev.owned = sys.MakeEvents(run);
   for (auto& e : ev.owned) ev.all.push_back(e.get());
   for (Event* e : extra) ev.all.push_back(e);
   return ev;
@@ -269,6 +282,15 @@ State StartState(const FingerSystem& system, const Config& config) {
                                    config.source.empty() ? std::string() : config.source.string() + ": "));
     x.segment<3>(idx::kQd).setZero();
     x.segment<3>(idx::kQ) = eq.q;
+    const FingerParams& f = config.finger;
+    for (int i = 0; f.has_limits() && i < 3; ++i) {
+      const Eigen::Vector2d& r = f.joint_limits[static_cast<std::size_t>(i)];
+      if (!(eq.q[i] >= r[0] && eq.q[i] <= r[1]))
+        throw InputError(fmt::format("{}initial.equilibrium: the static equilibrium without stops has q{} = {:.6g} rad, "
+                                     "outside finger.joint_limits[{}] = [{}, {}] rad; give initial.q instead",
+                                     config.source.empty() ? std::string() : config.source.string() + ": ", i + 1,
+                                     eq.q[i], i, r[0], r[1]));
+    }
   }
   return x;
 }
@@ -296,7 +318,8 @@ SimulationResult Simulate(const FingerSystem& system, const State& x0, const Sim
   SimulationResult out;
   out.t.reserve(times.size());
   out.x.reserve(times.size());
-  Recorder rec(system, out);
+  RunContext run;
+  Recorder rec(system, out, system.hard_stops() ? &run.mode : nullptr);
   std::unique_ptr<Stepper> stepper;
   switch (options.solver) {
     case Solver::kRk45: stepper = integration::MakeRk45(system, options); break;
@@ -304,8 +327,8 @@ SimulationResult Simulate(const FingerSystem& system, const State& x0, const Sim
     case Solver::kBdf: stepper = integration::MakeBdf(system, options); break;
     case Solver::kRosenbrock: stepper = integration::MakeRosenbrock(system, options); break;
   }
-  const RunEvents ev = MakeRunEvents(system, events);
-  Drive(system, x0, options, times, ev.all, *stepper, rec, out);
+  const RunEvents ev = MakeRunEvents(system, run, events);
+  Drive(system, x0, options, times, ev.all, run, *stepper, rec, out);
   return out;
 }
 

@@ -17,6 +17,7 @@ struct StartInfo {
   double end = 0.0;           ///< the segment's end: the input piece holds up to here
   double first_output = 0.0;  ///< the first output time after t, or `end` if none is before it
   Piece piece;                ///< the input piece of the segment
+  Mode mode;                  ///< the run's discrete mode (locked stops) up to the next restart
 };
 
 class Stepper {

@@ -22,6 +22,7 @@ namespace {
 struct CvodeData {
   const FingerSystem* sys;
   Piece piece;
+  Mode mode;
   int n = 0;
   long evals = 0;
   std::string error;
@@ -34,7 +35,7 @@ int CvodeRhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   const double* yv = N_VGetArrayPointer(y);
   for (int i = 0; i < n; ++i) x[i] = yv[i];
   try {
-    d->sys->Derivative(t, x, d->piece, dx);
+    d->sys->Derivative(t, x, d->piece, d->mode, dx);
   } catch (const std::exception& e) {
     d->error = e.what();
     return -1;
@@ -57,7 +58,7 @@ int CvodeJac(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
   for (int i = 0; i < n; ++i) x[i] = yv[i];
   StateMatrix J;
   try {
-    d->sys->Jacobian(t, x, d->piece, J, dfdt);
+    d->sys->Jacobian(t, x, d->piece, d->mode, J, dfdt);
   } catch (const std::exception& e) {
     d->error = e.what();
     return -1;
@@ -103,6 +104,7 @@ class Bdf final : public Stepper {
 
   void Start(const StartInfo& info, const State& x) override {
     data_.piece = info.piece;
+    data_.mode = info.mode;
     double* yv = N_VGetArrayPointer(y_);
     for (int i = 0; i < n_; ++i) yv[i] = x[i];
     if (!initialised_) {

@@ -29,7 +29,10 @@ class FingerOde {
   }
   int size() const { return n_; }
   int n_coupled() const { return n_coupled_; }
-  void set_piece(const Piece& piece) { piece_ = piece; }
+  void set_piece(const Piece& piece, const Mode& mode) {
+    piece_ = piece;
+    mode_ = mode;
+  }
 
   void ToSolver(const State& x, Vec& v) const {
     for (int i = 0; i < n_; ++i) v[i] = x[perm_[i]];
@@ -40,13 +43,13 @@ class FingerOde {
 
   void Rhs(double t, const Vec& v, Vec& dv) {
     FromSolver(v, x_);
-    sys_.Derivative(t, x_, piece_, dx_);
+    sys_.Derivative(t, x_, piece_, mode_, dx_);
     ToSolver(dx_, dv);
   }
   // the coupled columns only (the quadratures' are zero and not read)
   void Jacobian(double t, const Vec& v, Mat& J, Vec& dfdt) {
     FromSolver(v, x_);
-    sys_.Jacobian(t, x_, piece_, jac_, dfdt_);
+    sys_.Jacobian(t, x_, piece_, mode_, jac_, dfdt_);
     for (int j = 0; j < n_coupled_; ++j)
       for (int i = 0; i < n_; ++i) J(i, j) = jac_(perm_[i], perm_[j]);
     ToSolver(dfdt_, dfdt);
@@ -57,6 +60,7 @@ class FingerOde {
   int n_, n_coupled_ = 0;
   int perm_[kMaxN] = {};
   Piece piece_;
+  Mode mode_;
   State x_ = State::Zero(), dx_ = State::Zero(), dfdt_ = State::Zero();
   StateMatrix jac_ = StateMatrix::Zero();
 };
@@ -79,7 +83,7 @@ class Rosenbrock final : public Stepper {
   const char* name() const override { return "rosenbrock"; }
 
   void Start(const StartInfo& info, const State& x) override {
-    ode_.set_piece(info.piece);
+    ode_.set_piece(info.piece, info.mode);
     x_ = x;
     ode_.ToSolver(x, v_);
     if (!initialised_) {

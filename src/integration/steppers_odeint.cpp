@@ -67,9 +67,10 @@ using Rk4Stepper = odeint::runge_kutta4<State, double, State, double, odeint::ve
 struct OdeintRhs {
   const FingerSystem* sys;
   const Piece* piece;
+  const Mode* mode;
   long* evals;
   void operator()(const State& x, State& dx, double t) const {
-    sys->Derivative(t, x, *piece, dx);
+    sys->Derivative(t, x, *piece, *mode, dx);
     ++*evals;
   }
 };
@@ -83,6 +84,7 @@ class Rk45 final : public Stepper {
   const char* name() const override { return "rk45"; }
   void Start(const StartInfo& info, const State& x) override {
     piece_ = info.piece;
+    mode_ = info.mode;
     dense_.emplace(DopriControlled(DopriControlled::error_checker_type(o_.atol, o_.rtol),
                                    PiStepAdjuster(max_dt_, &rejected_), Dopri()));
     dense_->initialize(x, info.t, std::min(dt_, info.end - info.t));
@@ -92,7 +94,7 @@ class Rk45 final : public Stepper {
   }
   void Step() override {
     try {
-      dense_->do_step(OdeintRhs{&sys_, &piece_, &evals_});
+      dense_->do_step(OdeintRhs{&sys_, &piece_, &mode_, &evals_});
     } catch (const odeint::step_adjustment_error& e) {
       SolverFailed(dense_->current_time(), e.what());
     }
@@ -120,6 +122,7 @@ class Rk45 final : public Stepper {
   SimulationOptions o_;
   double dt_, max_dt_;
   Piece piece_;
+  Mode mode_;
   std::optional<DopriDense> dense_;
   double started_at_ = 0.0;
   State x_start_ = State::Zero();
@@ -139,12 +142,13 @@ class Rk4 final : public Stepper {
   void EnableInterpolation() override { hermite_ = true; }
   void Start(const StartInfo& info, const State& x) override {
     piece_ = info.piece;
+    mode_ = info.mode;
     end_ = info.end;
     t_ = t_prev_ = e_next_ = info.t;
     x_ = x_prev_ = x;
     i_ = n_ = 0;
     if (hermite_) {
-      OdeintRhs{&sys_, &piece_, &evals_}(x_, f_, t_);
+      OdeintRhs{&sys_, &piece_, &mode_, &evals_}(x_, f_, t_);
       f_prev_ = f_;
     }
   }
@@ -160,7 +164,7 @@ class Rk4 final : public Stepper {
     t_prev_ = t_;
     x_prev_ = x_;
     const double t0 = e_prev_ + static_cast<double>(i_) * h_;
-    const OdeintRhs rhs{&sys_, &piece_, &evals_};
+    const OdeintRhs rhs{&sys_, &piece_, &mode_, &evals_};
     if (hermite_) {
       f_prev_ = f_;
       rk4_.do_step(rhs, x_, f_prev_, t0, h_);  // the same arithmetic as do_step(rhs, x_, t0, h_)
@@ -198,6 +202,7 @@ class Rk4 final : public Stepper {
   bool hermite_ = false;
   Rk4Stepper rk4_;
   Piece piece_;
+  Mode mode_;
   double end_ = 0.0, t_ = 0.0, t_prev_ = 0.0, e_prev_ = 0.0, e_next_ = 0.0, h_ = 0.0;
   long i_ = 0, n_ = 0, evals_ = 0;
   State x_ = State::Zero(), x_prev_ = State::Zero(), f_ = State::Zero(), f_prev_ = State::Zero();

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "tcpfinger/model/dynamics.hpp"
+#include "tcpfinger/model/limits.hpp"
 
 namespace tcpfinger {
 
@@ -31,7 +32,27 @@ std::vector<double> FingerSystem::Breakpoints(double t_begin, double t_end) cons
   return bp;
 }
 
+namespace {
+const Mode kAllFree{};
+}  // namespace
+
+bool FingerSystem::hard_stops() const {
+  return !isometric_ && finger_.params().has_limits() && finger_.params().stop == StopKind::kHard;
+}
+
+std::vector<std::unique_ptr<Event>> FingerSystem::MakeEvents(RunContext& run) const {
+  const FingerParams& p = finger_.params();
+  if (isometric_ || !p.has_limits()) return {};
+  if (p.stop == StopKind::kHard) return MakeHardStopEvents(*this, run);
+  return MakeCompliantStopEvents(p);
+}
+
 void FingerSystem::Derivative(double t, const State& x, const Piece& piece, State& dx,
+                              Signals* signals) const {
+  Derivative(t, x, piece, kAllFree, dx, signals);
+}
+
+void FingerSystem::Derivative(double t, const State& x, const Piece& piece, const Mode& mode, State& dx,
                               Signals* signals) const {
   const Eigen::Vector3d q = x.segment<3>(idx::kQ);
   const Eigen::Vector3d qd = x.segment<3>(idx::kQd);
@@ -58,13 +79,30 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, Stat
   // joint dynamics
   const Eigen::Vector3d tau = force * r;
   Eigen::Vector3d qdd = Eigen::Vector3d::Zero();
+  Eigen::Vector3d stop_tau = Eigen::Vector3d::Zero();
+  double stop_dissipation = 0.0;
+  const FingerParams& fp = finger_.params();
   if (!isometric_) {
-    qdd = CalcForwardDynamics(finger_, q, qd, tau);
+    if (fp.has_limits() && fp.stop == StopKind::kCompliant) {
+      const StopTorque st = CalcCompliantStopTorque(fp, q, qd);
+      stop_tau = st.tau;
+      stop_dissipation = st.dissipation;
+      qdd = CalcForwardDynamics(finger_, q, qd, tau + st.tau);
+    } else if (mode.any_locked()) {
+      const ConstrainedDynamics cd = CalcConstrainedDynamics(finger_, q, qd, tau, mode.stop);
+      qdd = cd.qdd;
+      stop_tau = cd.lambda;
+    } else {
+      qdd = CalcForwardDynamics(finger_, q, qd, tau);
+    }
     dx.segment<3>(idx::kQ) = qd;
     dx.segment<3>(idx::kQd) = qdd;
+    for (int j = 0; j < 3; ++j)
+      if (mode.stop[static_cast<std::size_t>(j)] != 0) dx[idx::kQ + j] = 0.0;
   }
   dx[idx::kWTendon] = force * sd;
-  dx[idx::kEDamp] = qd.dot(finger_.params().damping.cwiseProduct(qd));
+  dx[idx::kEDamp] = qd.dot(fp.damping.cwiseProduct(qd));
+  if (stop_dissipation != 0.0) dx[idx::kEDamp] += stop_dissipation;
 
   if (signals) {
     signals->input = u;
@@ -78,10 +116,16 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, Stat
     signals->excursion_rate = sd;
     signals->tau = tau;
     signals->qdd = qdd;
+    signals->stop_tau = stop_tau;
   }
 }
 
 void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, StateMatrix& J, State& dfdt) const {
+  Jacobian(t, x, piece, kAllFree, J, dfdt);
+}
+
+void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, const Mode& mode, StateMatrix& J,
+                            State& dfdt) const {
   using P = MusclePartials;
   const Eigen::Vector3d q = x.segment<3>(idx::kQ);
   const Eigen::Vector3d qd = x.segment<3>(idx::kQd);
@@ -120,9 +164,24 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, StateM
   const double force = taut ? m.force_raw : 0.0;
   const double clamp = taut ? 1.0 : 0.0;
 
+  const FingerParams& fp = finger_.params();
   if (!isometric_) {
     J.block<3, 3>(idx::kQ, idx::kQd).setIdentity();
-    const ForwardDynamicsJacobian fd = CalcForwardDynamicsJacobian(finger_, finger_.kind(), q, qd, force * r);
+    ForwardDynamicsJacobian fd;
+    if (fp.has_limits() && fp.stop == StopKind::kCompliant) {
+      const StopTorque st = CalcCompliantStopTorque(fp, q, qd);
+      fd = CalcForwardDynamicsJacobian(finger_, finger_.kind(), q, qd, force * r + st.tau);
+      fd.d_q += fd.d_tau * st.d_q.asDiagonal();
+      fd.d_qd += fd.d_tau * st.d_qd.asDiagonal();
+      J.block<1, 3>(idx::kEDamp, idx::kQ) += st.dissipation_d_q.transpose();
+      J.block<1, 3>(idx::kEDamp, idx::kQd) += st.dissipation_d_qd.transpose();
+    } else if (mode.any_locked()) {
+      fd = CalcConstrainedDynamicsJacobian(finger_, q, qd, force * r, mode.stop);
+      for (int j = 0; j < 3; ++j)
+        if (mode.stop[static_cast<std::size_t>(j)] != 0) J(idx::kQ + j, idx::kQd + j) = 0.0;
+    } else {
+      fd = CalcForwardDynamicsJacobian(finger_, finger_.kind(), q, qd, force * r);
+    }
     J.block<3, 3>(idx::kQd, idx::kQ) = fd.d_q;
     J.block<3, 3>(idx::kQd, idx::kQd) = fd.d_qd;
     const Eigen::Vector3d dqdd_df = fd.d_tau * r;  // q'' through the tendon force
@@ -131,14 +190,16 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, StateM
   // W_tendon' = F s'
   chain(P::kForceRaw, idx::kWTendon, clamp * sd);
   J.block<1, 3>(idx::kWTendon, idx::kQd) += force * r.transpose();
-  // E_damp' = q'^T c_d q'
-  J.block<1, 3>(idx::kEDamp, idx::kQd) = 2.0 * finger_.params().damping.cwiseProduct(qd).transpose();
+  // E_damp' = q'^T c_d q' (+ the compliant stops' dissipation, above)
+  J.block<1, 3>(idx::kEDamp, idx::kQd) += 2.0 * fp.damping.cwiseProduct(qd).transpose();
 }
 
-Signals FingerSystem::Evaluate(double t, const State& x) const {
+Signals FingerSystem::Evaluate(double t, const State& x) const { return Evaluate(t, x, kAllFree); }
+
+Signals FingerSystem::Evaluate(double t, const State& x, const Mode& mode) const {
   Signals sig;
   State dx;
-  Derivative(t, x, SegmentPiece(t), dx, &sig);
+  Derivative(t, x, SegmentPiece(t), mode, dx, &sig);
   return sig;
 }
 

@@ -238,7 +238,12 @@ std::string SummaryHtml(const ReportSummary& s) {
   row("tendon work W_tendon", s.w_tendon);
   row("change of mechanical energy &Delta;E_mech (kinetic + springs + gravity)", s.de_mech);
   row("damping loss E_damp", s.e_damp);
-  row("residual W_tendon &minus; &Delta;E_mech &minus; E_damp", s.mech_residual);
+  if (s.has_impact) {
+    row("loss at the hard stops' impacts E_impact", s.e_impact);
+    row("residual W_tendon &minus; &Delta;E_mech &minus; E_damp &minus; E_impact", s.mech_residual);
+  } else {
+    row("residual W_tendon &minus; &Delta;E_mech &minus; E_damp", s.mech_residual);
+  }
   h += fmt::format("<tr><td class=\"name\">relative residual</td><td>{}</td></tr>\n", Num(s.mech_relative, 3));
   if (s.has_thermal_audit) {
     row("electrical energy E_elec", s.e_elec);
@@ -340,7 +345,13 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
   s.de_mech = delta("E_mech");
   s.e_damp = delta("E_damp");
   s.mech_residual = s.w_tendon - s.de_mech - s.e_damp;
-  const double mech_scale = std::max({std::abs(s.w_tendon), std::abs(s.de_mech), std::abs(s.e_damp), 1e-300});
+  if (r.Has("E_impact")) {
+    s.has_impact = true;
+    s.e_impact = delta("E_impact");
+    s.mech_residual -= s.e_impact;
+  }
+  const double mech_scale =
+      std::max({std::abs(s.w_tendon), std::abs(s.de_mech), std::abs(s.e_damp), std::abs(s.e_impact), 1e-300});
   s.mech_relative = std::abs(s.mech_residual) / mech_scale;
   if (r.Has("E_elec")) {
     s.has_e_elec = true;

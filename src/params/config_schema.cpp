@@ -97,6 +97,22 @@ Group<FingerParams> FingerGroup() {
   g.summary = "optional";
   g.owner = [](Config& c) -> F& { return c.finger; };
   g.context = [](const Config& c) { return Context{&c, nullptr}; };
+  const auto no_limits = [](const F& f, const Context&) -> std::optional<NotApplicable> {
+    if (f.has_limits()) return std::nullopt;
+    return NotApplicable{"without finger.joint_limits", "the config has no finger.joint_limits"};
+  };
+  const auto hard_only = [no_limits](const F& f, const Context& ctx) -> std::optional<NotApplicable> {
+    if (auto na = no_limits(f, ctx)) return na;
+    if (f.stop == StopKind::kHard) return std::nullopt;
+    return NotApplicable{"to finger.stop = \"compliant\" (it is a hard-stop value)",
+                         "finger.stop = \"compliant\" does not use it (it is a hard-stop value)"};
+  };
+  const auto compliant_only = [no_limits](const F& f, const Context& ctx) -> std::optional<NotApplicable> {
+    if (auto na = no_limits(f, ctx)) return na;
+    if (f.stop == StopKind::kCompliant) return std::nullopt;
+    return NotApplicable{"to finger.stop = \"hard\" (it is a compliant-stop value)",
+                         "finger.stop = \"hard\" does not use it (it is a compliant-stop value)"};
+  };
   g.keys = {
       Choice("model", &F::model, kModelKindNames)
           .ChoiceDocs({"D(q) q'' + C(q, q') q' + phi(q) + c_d q' = tau, every term",
@@ -150,9 +166,60 @@ Group<FingerParams> FingerGroup() {
       Member("gravity", KeyType::kVector2, &F::gravity)
           .Unit("m/s^2").Source("seed").Means("gravity vector in the finger's plane (the seed: along -y)")
           .Plausible(-30.0, 30.0, UnitMistake{1e-3, 0.0, "mm/s^2"}),
+      Member("joint_limits", KeyType::kRanges, &F::joint_limits)
+          .Unit("rad").OmitEmpty()
+          .Check([](const F& f, const Context& ctx, const std::string& path) -> std::optional<Violation> {
+            if (!f.has_limits()) return std::nullopt;
+            for (int i = 0; i < 3; ++i) {
+              const Eigen::Vector2d& r = f.joint_limits[static_cast<std::size_t>(i)];
+              if (!(r[0] < r[1]))
+                return Violation{fmt::format("{}[{}]", path, i),
+                                 fmt::format("expected [lo, hi] with lo < hi (rad), got [{}, {}]", Num(r[0]), Num(r[1]))};
+            }
+            if (!ctx.config) return std::nullopt;
+            const Eigen::Vector3d& q = ctx.config->initial.q;
+            for (int i = 0; i < 3; ++i) {
+              const Eigen::Vector2d& r = f.joint_limits[static_cast<std::size_t>(i)];
+              if (!(q[i] >= r[0] && q[i] <= r[1]))
+                return Violation{fmt::format("initial.q[{}]", i),
+                                 fmt::format("expected an angle inside finger.joint_limits[{}] = [{}, {}] rad, got {}", i,
+                                             Num(r[0]), Num(r[1]), Num(q[i]))};
+            }
+            return std::nullopt;
+          })
+          .Means("`[[lo1, hi1], [lo2, hi2], [lo3, hi3]]`: each joint's range (q1 absolute from +x, q2 and q3 "
+                 "relative), lo < hi; `initial.q` must lie inside; absent: no limits (docs/equations.md, "
+                 "\"Joint limits\")")
+          .Plausible(-kTurn, kTurn, kDegrees, Turns),
+      Choice("stop", &F::stop, kStopKindNames)
+          .RefusedWhen(no_limits)
+          .Applies("joint_limits given")
+          .ChoiceDocs({"exact: no joint passes its limit; an impact is an event with the velocity jump of "
+                       "`restitution` through the full inertia matrix, then the joint stays locked (the "
+                       "constrained dynamics) while the stop pushes, and leaves when it would have to pull",
+                       "a one-sided spring-damper beyond the limit, tau = -max(0, stop_stiffness d + "
+                       "stop_damping d') with d the angle past it (MuJoCo-like soft limits)"})
+          .Means("how the joint limits hold"),
+      Member("restitution", KeyType::kNumber, &F::restitution)
+          .Unit("1").In(Interval(0.0, 1.0, false, false, "a restitution in [0, 1]"))
+          .RefusedWhen(hard_only).Applies("stop = hard")
+          .Means("e of the impact law dq+ = dq- - (1 + e) D^-1 J^T (J D^-1 J^T)^-1 J dq-: 0 plastic (the "
+                 "joint stays on its stop), 1 elastic; an impact slower than 1e-3 rad/s is plastic"),
+      Member("stop_stiffness", KeyType::kNumber, &F::stop_stiffness)
+          .Unit("N m/rad").Source("est").In(Positive("a positive stiffness in N m/rad"))
+          .RefusedWhen(compliant_only).Applies("stop = compliant")
+          .Means("the compliant stop's spring: 10 N m/rad holds 0.09 N m (20 N on the 4.5 mm tendon offset) "
+                 "within 9 mrad")
+          .Plausible(1e-3, 1e4, UnitMistake{1e-3, 0.0, "N mm/rad"}),
+      Member("stop_damping", KeyType::kNumber, &F::stop_damping)
+          .Unit("N m s/rad").Source("est").In(NonNegative("a damping >= 0 in N m s/rad"))
+          .RefusedWhen(compliant_only).Applies("stop = compliant")
+          .Means("the compliant stop's damper (only while past the limit; the stop never pulls)")
+          .Plausible(0.0, 10.0, UnitMistake{1e-3, 0.0, "N mm s/rad"}),
   };
   return g;
 }
+
 
 // --- [tendon] -------------------------------------------------------------------------------
 
@@ -718,7 +785,8 @@ std::string FormatValue(KeyType type, const Value& v) {
       for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + Num(x[i]);
       return s + "]";
     }
-    case KeyType::kPoints: {
+    case KeyType::kPoints:
+    case KeyType::kRanges: {
       std::string s = "[";
       const auto& x = std::get<std::vector<Eigen::Vector2d>>(v);
       for (std::size_t i = 0; i < x.size(); ++i)

@@ -35,8 +35,32 @@ inline std::string RequiredWhat(KeyType type, const std::string& unit, std::stri
 // an array key with no elements (the record leaves it out when the key says so)
 inline bool IsEmpty(KeyType type, const Value& v) {
   if (type == KeyType::kNumbers) return std::get<std::vector<double>>(v).empty();
-  if (type == KeyType::kPoints) return std::get<std::vector<Eigen::Vector2d>>(v).empty();
+  if (type == KeyType::kPoints || type == KeyType::kRanges) return std::get<std::vector<Eigen::Vector2d>>(v).empty();
   return false;
+}
+
+// joint ranges: [[lo1, hi1], [lo2, hi2], [lo3, hi3]] (lo < hi is the key's own check)
+inline std::vector<Eigen::Vector2d> ReadRanges(detail::TableReader& r, const std::string& name,
+                                               const std::string& unit) {
+  std::vector<Eigen::Vector2d> ranges;
+  const toml::node* n = r.Node(name);
+  if (!n) return ranges;
+  const toml::array* a = n->as_array();
+  const std::string key = r.Path(name);
+  if (!a || a->size() != 3)
+    r.Fail(n->source(), key,
+           fmt::format("expected 3 [lo, hi] pairs in {}, one per joint (MCP, PIP, DIP), got {}", unit,
+                       a ? fmt::format("{} element{}", a->size(), a->size() == 1 ? "" : "s") : detail::DescribeNode(*n)));
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::array* pr = (*a)[i].as_array();
+    if (!pr || pr->size() != 2 || !(*pr)[0].is_number() || !(*pr)[1].is_number())
+      r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), fmt::format("expected a pair [lo, hi] in {}", unit));
+    const double lo = detail::NumberValue((*pr)[0]), hi = detail::NumberValue((*pr)[1]);
+    if (!std::isfinite(lo) || !std::isfinite(hi))
+      r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
+    ranges.emplace_back(lo, hi);
+  }
+  return ranges;
 }
 
 // table points: [[t (s), value (unit)], ...], t strictly increasing
@@ -114,6 +138,9 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
     case KeyType::kPoints:
       if (r.Has(k.name)) k.set(o, ReadPoints(r, k.name, unit));
       break;
+    case KeyType::kRanges:
+      if (r.Has(k.name)) k.set(o, ReadRanges(r, k.name, unit));
+      break;
   }
 }
 
@@ -130,6 +157,11 @@ inline std::vector<double> Elements(KeyType type, const Value& v) {
       return {x[0], x[1], x[2]};
     }
     case KeyType::kNumbers: return std::get<std::vector<double>>(v);
+    case KeyType::kRanges: {
+      std::vector<double> out;
+      for (const auto& p : std::get<std::vector<Eigen::Vector2d>>(v)) out.insert(out.end(), {p[0], p[1]});
+      return out;
+    }
     default: return {};
   }
 }

@@ -5,6 +5,7 @@
 
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/kinematics.hpp"
+#include "tcpfinger/model/limits.hpp"
 
 namespace tcpfinger {
 
@@ -40,6 +41,18 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
                [](const Sample& s) { return (*s.x)[idx::kWTendon]; }});
   c.push_back({"E_damp", "J", "energy dissipated by joint damping since t = 0",
                [](const Sample& s) { return (*s.x)[idx::kEDamp]; }});
+  const FingerParams& fp = system.finger().params();
+  if (fp.has_limits()) {
+    for (int j = 0; j < 3; ++j)
+      c.push_back({fmt::format("stop_tau{}", j + 1), "N m",
+                   "reaction torque of the joint's stop (0 when free): a hard stop's constraint torque while it "
+                   "holds, a compliant stop's spring-damper torque",
+                   [j](const Sample& s) { return s.signals->stop_tau[j]; }});
+    if (fp.stop == StopKind::kHard)
+      c.push_back({"E_impact", "J", "kinetic energy lost at the hard stops' impacts since t = 0 "
+                                    "(E_mech(t) - E_mech(0) = W_tendon - E_damp - E_impact)",
+                   [](const Sample& s) { return s.mode ? s.mode->impact_energy : 0.0; }});
+  }
   for (SignalColumn& m : system.muscle().Columns()) {
     auto f = std::move(m.value);
     c.push_back({m.name, m.unit, m.meaning, [f](const Sample& s) { return f(*s.signals, *s.x); }});
@@ -48,8 +61,14 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
 }
 
 Sample MakeSample(const FingerSystem& system, double t, const State& x, Signals& signals) {
-  signals = system.Evaluate(t, x);
+  static const Mode free{};
+  return MakeSample(system, t, x, free, signals);
+}
+
+Sample MakeSample(const FingerSystem& system, double t, const State& x, const Mode& mode, Signals& signals) {
+  signals = system.Evaluate(t, x, mode);
   Sample s;
+  s.mode = &mode;
   s.t = t;
   s.x = &x;
   s.signals = &signals;
@@ -57,6 +76,9 @@ Sample MakeSample(const FingerSystem& system, double t, const State& x, Signals&
   s.joints = CalcJointPositions(system.finger(), q);
   s.kinetic_energy = CalcKineticEnergy(system.finger(), q, qd);
   s.potential_energy = CalcPotentialEnergy(system.finger(), q);
+  const FingerParams& fp = system.finger().params();
+  if (fp.has_limits() && fp.stop == StopKind::kCompliant)
+    s.potential_energy += CalcCompliantStopTorque(fp, q, qd).energy;  // the stops' springs
   return s;
 }
 

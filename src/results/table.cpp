@@ -24,7 +24,8 @@ Table MakeTable(const FingerSystem& sys, const SimulationResult& r) {
   for (const auto& spec : specs) tab.columns.push_back({spec.name, spec.unit, std::vector<double>(n)});
   Signals signals;
   for (std::size_t i = 0; i < n; ++i) {
-    const Sample sample = MakeSample(sys, r.t[i], r.x[i], signals);
+    const Sample sample = r.modes.empty() ? MakeSample(sys, r.t[i], r.x[i], signals)
+                                          : MakeSample(sys, r.t[i], r.x[i], r.modes[i], signals);
     for (std::size_t c = 0; c < specs.size(); ++c) tab.columns[c].values[i] = specs[c].value(sample);
   }
   // the states are checked during the run; a derived value (a position, an energy) can still

@@ -36,6 +36,9 @@ struct SolverStats {
 struct SimulationResult {
   std::vector<double> t;   ///< output times, s
   std::vector<State> x;    ///< states at the output times
+  /// the discrete mode each sample was computed in (which hard stops hold, the energy lost at
+  /// impacts so far): one per sample with hard stops (FingerSystem::hard_stops), else empty
+  std::vector<Mode> modes;
   SolverStats stats;
   std::vector<std::string> warnings;  ///< e.g. temperature limit crossed, with the time
   bool stopped_early = false;         ///< stopped at the temperature limit (as configured)

@@ -6,10 +6,11 @@
 /// its own dense output, and a handler that says what happens there: nothing (the run goes on),
 /// a restart of the solver at the event with a changed state (a velocity jump: a hard stop, an
 /// impact), or the end of the run. The model's own events come from FingerSystem::MakeEvents
-/// (none yet; joint limits and contact will be added there); tests pass their own to Simulate.
+/// (hard and compliant joint limits, contact onsets); tests pass their own to Simulate.
 
 #include <string>
 
+#include "tcpfinger/model/input_signal.hpp"
 #include "tcpfinger/model/state.hpp"
 
 namespace tcpfinger {
@@ -34,11 +35,24 @@ struct EventOutcome {
   std::string message;
 };
 
+/// What the driver shares with the model's own events in one run (FingerSystem::MakeEvents):
+/// the discrete mode, which the right-hand side reads and an event's Apply may change (the
+/// solver then restarts with it), and the input piece of the current segment (for an event
+/// whose value needs the right-hand side: a hard stop's reaction torque).
+struct RunContext {
+  Mode mode;
+  Piece piece;
+};
+
 /// One event of one run. An object may keep state between its calls (a mode, a count): the
 /// driver uses one object per run and never shares it between threads.
 class Event {
  public:
   virtual ~Event() = default;
+  /// At the start of every segment (t = 0 and each input breakpoint), before the solver starts
+  /// there with the segment's input piece (in the run's RunContext): may change x and the mode
+  /// (a stop that holds at t = 0, or no longer holds under the new input piece).
+  virtual void SegmentStart(double /*t*/, State& /*x*/) {}
   /// g(t, x): the event is where it changes sign (in `direction`). Called on the solver's dense
   /// output inside each accepted step; must be cheap, continuous in t and free of side effects.
   virtual double Value(double t, const State& x) const = 0;

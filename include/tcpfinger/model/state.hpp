@@ -11,6 +11,8 @@
 ///   x[11..] the muscle model's own states (thermal: T in deg C; transfer function: its n states).
 
 #include <Eigen/Core>
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -29,6 +31,18 @@ inline constexpr int kQ = 0, kQd = 3, kWTendon = 6, kEDamp = 7, kEElec = 8, kELo
 /// The most states a muscle model may have.
 inline constexpr int kMaxMuscleStates = kStateCapacity - idx::kMuscle;
 
+/// The discrete part of a run's state, which only events change (docs/equations.md, "Joint
+/// limits"): which hard stops hold their joints, and the kinetic energy lost at impacts so far.
+/// One per run, kept by the integration driver (in the run's RunContext, model/event.hpp) and
+/// passed with every right-hand side; each output sample records the one it was computed with.
+/// FingerSystem stays immutable. The default is "every joint free".
+struct Mode {
+  /// per joint: +1 held on its upper stop, -1 on its lower, 0 free
+  std::array<std::int8_t, 3> stop{0, 0, 0};
+  double impact_energy = 0.0;  ///< J, the kinetic energy lost at impacts since t = 0
+  bool any_locked() const { return stop[0] != 0 || stop[1] != 0 || stop[2] != 0; }
+};
+
 /// Everything the pipeline computes at one instant (for outputs and tests).
 struct Signals {
   double input = 0.0;        ///< the input quantity's value (N, W, V, A or deg C)
@@ -42,6 +56,10 @@ struct Signals {
   double excursion_rate = 0.0;  ///< s', m/s
   Eigen::Vector3d tau = Eigen::Vector3d::Zero();  ///< tendon torques, N m
   Eigen::Vector3d qdd = Eigen::Vector3d::Zero();  ///< joint accelerations, rad/s^2
+  /// the reaction torque of each joint's stop, N m (0 when free): a hard stop's constraint
+  /// torque while it holds, a compliant stop's spring-damper torque
+  Eigen::Vector3d stop_tau = Eigen::Vector3d::Zero();
+  Eigen::Vector3d contact_tau = Eigen::Vector3d::Zero();  ///< J_c^T f_c of every contact, N m
 };
 
 /// An output quantity a part of the model adds to a run's columns (docs/output.md): its CSV

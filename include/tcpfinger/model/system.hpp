@@ -41,8 +41,14 @@ class FingerSystem {
   /// The input piece for the segment that starts at t (integrators hold it for the segment).
   Piece SegmentPiece(double t) const { return input_.PieceAt(t - delay_); }
 
-  /// x' = f(t, x) with the input given by `piece`; fills `signals` if not null.
+  /// x' = f(t, x) with the input given by `piece`, every joint free; fills `signals` if not null.
   void Derivative(double t, const State& x, const Piece& piece, State& dx,
+                  Signals* signals = nullptr) const;
+  /// The same in a run's discrete mode (model/state.hpp): the joints that `mode` locks on their
+  /// hard stops have q'' = 0 and q' = 0 (the constrained dynamics, model/limits.hpp), and their
+  /// stops' reaction torques go to signals->stop_tau. Compliant stops add their torques
+  /// whatever the mode.
+  void Derivative(double t, const State& x, const Piece& piece, const Mode& mode, State& dx,
                   Signals* signals = nullptr) const;
   /// The exact Jacobian of Derivative: J = df/dx (entries (i, j) for i, j < size(); the rest
   /// zero; the energy integrals' columns are zero, f does not depend on them) and the
@@ -51,12 +57,20 @@ class FingerSystem {
   /// tension-only tendon (F = max(F_law, 0): no force derivative while slack) and the muscle's
   /// own partials (MuscleModel::Partials). Throws as Derivative does.
   void Jacobian(double t, const State& x, const Piece& piece, StateMatrix& J, State& dfdt) const;
-  /// The model's own events for one run (fresh objects each call, which may keep state):
-  /// none yet. Hard stops at joint limits and contact will come from here, through the driver's
-  /// event seam (model/event.hpp), with no change to the driver.
-  std::vector<std::unique_ptr<Event>> MakeEvents() const { return {}; }
+  /// The exact Jacobian of Derivative in `mode` (the locked joints' rows of q and q' are zero).
+  void Jacobian(double t, const State& x, const Piece& piece, const Mode& mode, StateMatrix& J,
+                State& dfdt) const;
+  /// The model's own events for one run (fresh objects each call, which may keep state and
+  /// refer to `run`, the driver's mode and input piece of that run): the hard stops' impacts,
+  /// locks and releases, or the compliant stops' onsets (model/limits.hpp); none without
+  /// finger.joint_limits or when isometric.
+  std::vector<std::unique_ptr<Event>> MakeEvents(RunContext& run) const;
   /// The signals at (t, x) with the segment piece that contains t.
   Signals Evaluate(double t, const State& x) const;
+  /// The same in a run's mode (a sample of SimulationResult::modes).
+  Signals Evaluate(double t, const State& x, const Mode& mode) const;
+  /// Hard stops are in use: finger.joint_limits with finger.stop = "hard", not isometric.
+  bool hard_stops() const;
 
  private:
   FingerModel finger_;

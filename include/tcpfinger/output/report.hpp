@@ -40,6 +40,8 @@ struct ReportSummary {
   // mechanical energy audit over the run (changes from the first to the last row), J:
   // W_tendon = dE_mech + E_damp
   double w_tendon = 0, de_mech = 0, e_damp = 0, mech_residual = 0, mech_relative = 0;
+  bool has_impact = false;  ///< hard stops: E_impact (the kinetic energy lost at impacts) in the audit
+  double e_impact = 0;
   // thermal audit (thermal muscle with an electrical input), J:
   // E_elec = E_loss + E_stored (+ W_active when the muscle's work is drawn from the heat)
   bool has_thermal_audit = false;

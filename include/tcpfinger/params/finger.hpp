@@ -6,6 +6,7 @@
 /// which is from the seed paper.
 
 #include <Eigen/Core>
+#include <vector>
 
 namespace tcpfinger {
 
@@ -13,6 +14,12 @@ namespace tcpfinger {
 enum class ModelKind {
   kFull,   ///< D(q) q'' + C(q,q') q' + phi(q) + c_d q' = tau (all terms, the default)
   kPaper,  ///< the seed's Simulink model: diag(D(q)) q'' + phi(q) + c_d q' = tau
+};
+
+/// How a joint limit holds (docs/equations.md, "Joint limits").
+enum class StopKind {
+  kHard,       ///< exact: an impact (restitution) and the locked, constrained dynamics
+  kCompliant,  ///< a one-sided spring-damper beyond the limit (MuJoCo-like soft limits)
 };
 
 /// Link, spring and damper parameters. Index 0 is the proximal link / MCP joint.
@@ -26,6 +33,13 @@ struct FingerParams {
   Eigen::Vector3d damping{5e-4, 3e-4, 2e-4};      ///< c_d per joint, N m s/rad (est)
   Eigen::Vector3d rest_angles{0.0, 0.0, 0.0};     ///< spring neutral angles, rad (seed: 0)
   Eigen::Vector2d gravity{0.0, -9.81};            ///< gravity in the finger's plane, m/s^2 (seed: -y)
+  /// [lo, hi] of each joint, rad (q1 absolute, q2 and q3 relative); empty: no limits
+  std::vector<Eigen::Vector2d> joint_limits;
+  StopKind stop = StopKind::kHard;
+  double restitution = 0.0;     ///< hard stops: e in dq+ = dq- - (1 + e) D^-1 J^T (J D^-1 J^T)^-1 J dq-
+  double stop_stiffness = 10.0; ///< compliant stops, N m/rad (est)
+  double stop_damping = 1e-3;   ///< compliant stops, N m s/rad (est)
+  bool has_limits() const { return !joint_limits.empty(); }
 };
 
 /// Tendon routing: tau = F e [alpha, beta, gamma] (seed eq. 4).

@@ -38,6 +38,9 @@ inline constexpr NamedValue<ProfileKind> kProfileKindNames[] = {
 inline constexpr NamedValue<MuscleKind> kMuscleKindNames[] = {
     {MuscleKind::kThermal, "thermal"}, {MuscleKind::kTransferFunction, "transfer_function"}};
 
+inline constexpr NamedValue<StopKind> kStopKindNames[] = {{StopKind::kHard, "hard"},
+                                                          {StopKind::kCompliant, "compliant"}};
+
 /// The name of `value` in `table` ("?" if it has none).
 template <class E, std::size_t N>
 constexpr const char* NameIn(const NamedValue<E> (&table)[N], E value) {

@@ -22,6 +22,7 @@ enum class KeyType {
   kFile,     ///< a file path, relative to the config file (the run record holds it absolute)
   kNumbers,  ///< an array of numbers of variable length
   kPoints,   ///< an array of [t, value] pairs
+  kRanges,   ///< an array of 3 [lo, hi] pairs, one per joint (MCP first)
 };
 
 /// One key as the docs describe it.

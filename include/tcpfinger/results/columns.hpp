@@ -20,6 +20,7 @@ struct Sample {
   double t = 0.0;
   const State* x = nullptr;
   const Signals* signals = nullptr;
+  const Mode* mode = nullptr;          ///< the run's mode at the sample (hard stops), else all free
   Eigen::Matrix<double, 2, 4> joints;  ///< MCP, PIP, DIP, fingertip positions, m
   double kinetic_energy = 0.0;         ///< J
   double potential_energy = 0.0;       ///< J
@@ -39,5 +40,8 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system);
 /// The sample at (t, x): the pipeline's signals, the joint positions and the energies.
 /// `signals` receives the signals and must outlive the sample.
 Sample MakeSample(const FingerSystem& system, double t, const State& x, Signals& signals);
+/// The same in the run's mode at that sample (SimulationResult::modes); `mode` must outlive the
+/// sample.
+Sample MakeSample(const FingerSystem& system, double t, const State& x, const Mode& mode, Signals& signals);
 
 }  // namespace tcpfinger
