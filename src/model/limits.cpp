@@ -12,15 +12,18 @@ namespace tcpfinger {
 
 namespace {
 
-// the free joints' columns of I (N) for a stop set
-Eigen::MatrixXd FreeColumns(const StopSet& stop) {
-  int nf = 0;
-  for (int j = 0; j < 3; ++j) nf += stop[static_cast<std::size_t>(j)] == 0 ? 1 : 0;
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(3, nf);
-  int c = 0;
-  for (int j = 0; j < 3; ++j)
-    if (stop[static_cast<std::size_t>(j)] == 0) N(j, c++) = 1.0;
-  return N;
+// D restricted to the free joints, with the locked joints' rows and columns replaced by those of
+// I: its inverse is (N^T D N)^-1 on the free joints and I on the locked ones (fixed size, no
+// allocation in the step loop)
+Eigen::Matrix3d FreeBlock(const Eigen::Matrix3d& D, const StopSet& stop) {
+  Eigen::Matrix3d M = D;
+  for (int j = 0; j < 3; ++j) {
+    if (stop[static_cast<std::size_t>(j)] == 0) continue;
+    M.row(j).setZero();
+    M.col(j).setZero();
+    M(j, j) = 1.0;
+  }
+  return M;
 }
 
 }  // namespace
@@ -39,12 +42,10 @@ ConstrainedDynamics CalcConstrainedDynamics(const FingerModel& model, const Eige
   Eigen::Vector3d rhs = tau - CalcPotentialGradient(model, q) - CalcDampingTorques(model, qd);
   if (model.kind() == ModelKind::kFull) rhs -= CalcCoriolisTorques(model, q, qd);
   const Eigen::Matrix3d D = CalcModelInertia(model, q);
-  const Eigen::MatrixXd N = FreeColumns(stop);
-  if (N.cols() > 0) {
-    const Eigen::MatrixXd Dff = N.transpose() * D * N;
-    const Eigen::VectorXd qdd_f = Dff.llt().solve(N.transpose() * rhs);
-    out.qdd = N * qdd_f;
-  }
+  Eigen::Vector3d rhs_f = rhs;
+  for (int j = 0; j < 3; ++j)
+    if (stop[static_cast<std::size_t>(j)] != 0) rhs_f[j] = 0.0;
+  out.qdd = FreeBlock(D, stop).llt().solve(rhs_f);  // q''_F = D_FF^-1 rhs_F, 0 on the locked joints
   // lambda = D q'' - rhs on the locked joints
   const Eigen::Vector3d r = D * out.qdd - rhs;
   for (int j = 0; j < 3; ++j) {
@@ -61,11 +62,12 @@ ForwardDynamicsJacobian CalcConstrainedDynamicsJacobian(const FingerModel& model
   const ConstrainedDynamics cd = CalcConstrainedDynamics(model, q, qd, tau, stop);
   ForwardDynamicsJacobian fd = CalcForwardDynamicsJacobian(model, model.kind(), q, qd, tau + cd.lambda);
   const Eigen::Matrix3d D = CalcModelInertia(model, q);
-  const Eigen::MatrixXd N = FreeColumns(stop);
-  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
-  if (N.cols() > 0) {
-    const Eigen::MatrixXd Dff = N.transpose() * D * N;
-    P = N * Dff.inverse() * N.transpose();
+  // P = N (N^T D N)^-1 N^T: the free block's inverse, zero on the locked rows and columns
+  Eigen::Matrix3d P = FreeBlock(D, stop).inverse();
+  for (int j = 0; j < 3; ++j) {
+    if (stop[static_cast<std::size_t>(j)] == 0) continue;
+    P.row(j).setZero();
+    P.col(j).setZero();
   }
   ForwardDynamicsJacobian out;
   out.qdd = cd.qdd;
