@@ -204,7 +204,8 @@ Group<FingerParams> FingerGroup() {
           .Unit("1").In(Interval(0.0, 1.0, false, false, "a restitution in [0, 1]"))
           .RefusedWhen(hard_only).Applies("stop = hard")
           .Means("e of the impact law dq+ = dq- - (1 + e) D^-1 J^T (J D^-1 J^T)^-1 J dq-: 0 plastic (the "
-                 "joint stays on its stop), 1 elastic; an impact slower than 1e-3 rad/s is plastic"),
+                 "joint stays on its stop), 1 elastic; an impact slower than 1e-3 rad/s, or a bounce lower than 1e-9 rad, "
+                 "is plastic (docs/equations.md, \"Joint limits\")"),
       Member("stop_stiffness", KeyType::kNumber, &F::stop_stiffness)
           .Unit("N m/rad").Source("est").In(Positive("a positive stiffness in N m/rad"))
           .RefusedWhen(compliant_only).Applies("stop = compliant")
