@@ -6,6 +6,9 @@
 // accuracy, max_dq_err: the largest joint-angle error over the 10,000 samples against a
 // reference (rk45 at rtol 1e-12, atol 1e-14, on which rosenbrock at 1e-12 agrees to 1e-14 rad).
 // The goal: max_dq_err <= 2e-8 rad (what CVODE gives at rtol 1e-8) in under 0.5 ms.
+// BM_Simulate10s_limits: the force
+// run with joint limits that it reaches (Arg(2): hard stops, Arg(3): compliant stops) against
+// Arg(0), the same run without them.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -60,7 +63,11 @@ double MaxAngleError(const SimulationResult& r, bool muscle) {
 
 void Run(benchmark::State& state, Solver solver, double rtol) {
   const bool muscle = state.range(0) == 1;
-  const Config config = TenSeconds(solver, muscle, rtol);
+  Config config = TenSeconds(solver, muscle, rtol);
+  if (state.range(0) >= 2) {  // reached during the 1 N hold, left during the release
+    config.finger.joint_limits = {{-0.5, 0.3}, {-0.2, 0.5}, {-0.2, 0.6}};
+    config.finger.stop = state.range(0) == 2 ? StopKind::kHard : StopKind::kCompliant;
+  }
   const FingerSystem sys(config);
   Reference(muscle);
   SolverStats st;
@@ -74,8 +81,12 @@ void Run(benchmark::State& state, Solver solver, double rtol) {
   state.counters["steps"] = static_cast<double>(st.steps);
   state.counters["rhs_evals"] = static_cast<double>(st.rhs_evals);
   state.counters["jac_evals"] = static_cast<double>(st.jac_evals);
-  state.counters["max_dq_err"] = MaxAngleError(last, muscle);
-  state.SetLabel(muscle ? "thermal muscle, power input" : "force input");
+  state.counters["events"] = static_cast<double>(st.events);
+  // the error against the reference without limits means something only without them
+  if (state.range(0) < 2) state.counters["max_dq_err"] = MaxAngleError(last, muscle);
+  const char* labels[] = {"force input", "thermal muscle, power input", "force input, hard stops",
+                          "force input, compliant stops"};
+  state.SetLabel(labels[state.range(0)]);
 }
 
 void BM_Simulate10s_rk45(benchmark::State& s) { Run(s, Solver::kRk45, 1e-8); }
@@ -164,6 +175,13 @@ void BM_EveryFingerCase(benchmark::State& state) {
   state.SetLabel(fc.name);
 }
 BENCHMARK(BM_EveryFingerCase)->DenseRange(0, 12)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+void BM_Simulate10s_limits_rk45(benchmark::State& s) { Run(s, Solver::kRk45, 1e-8); }
+void BM_Simulate10s_limits_bdf(benchmark::State& s) { Run(s, Solver::kBdf, 1e-8); }
+void BM_Simulate10s_limits_rosenbrock(benchmark::State& s) { Run(s, Solver::kRosenbrock, 1e-8); }
+BENCHMARK(BM_Simulate10s_limits_rk45)->Arg(0)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Simulate10s_limits_bdf)->Arg(0)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Simulate10s_limits_rosenbrock)->Arg(0)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void BM_DerivativeCalls10k(benchmark::State& state) {
   const Config config = TenSeconds(Solver::kRk45, false, 1e-8);
