@@ -22,6 +22,8 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(Ceres REQUIRED)
+# SHA-256 of the CSV in its run record (io/sha256.cpp): libcrypto's EVP (Debian libssl-dev)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 # SUNDIALS' own CMake package drags in PETSc/hypre/MPI paths; link the two libraries we use.
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
 find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)

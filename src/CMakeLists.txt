@@ -2,6 +2,7 @@ add_library(tcpfinger_core
   io/csv.cpp
   io/files.cpp
   io/scratch_file.cpp
+  io/sha256.cpp
   params/config.cpp
   params/config_schema.cpp
   params/toml_reader.cpp
@@ -50,6 +51,8 @@ target_link_libraries(tcpfinger_core
 target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)
 # compare / sensitivity / sweep (issue 4): OpenMP-parallel runs
 target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
+# the CSV's SHA-256 in its run record (io/sha256.cpp): OpenSSL libcrypto
+target_link_libraries(tcpfinger_core PRIVATE OpenSSL::Crypto)
 # MAT-files (results/mat.cpp): matio, with HDF5 for version 7.3 (Debian libmatio-dev)
 target_include_directories(tcpfinger_core SYSTEM PRIVATE ${MATIO_INCLUDE_DIR})
 target_link_libraries(tcpfinger_core PRIVATE ${MATIO_LIB})

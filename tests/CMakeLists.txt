@@ -59,6 +59,8 @@ tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
 tcpfinger_add_test(test_file_safety test_file_safety.cpp)
 # the CSV reader: lab dialects, short messages
 tcpfinger_add_test(test_csv test_csv.cpp)
+# SHA-256 (FIPS 180-4 vectors) and the CSV's hash in its run record
+tcpfinger_add_test(test_record_hash test_record_hash.cpp)
 tcpfinger_add_test(test_fit test_fit.cpp)
 # MAT-files (matio): names, both formats read back, the CLI's .mat outputs
 tcpfinger_add_test(test_mat test_mat.cpp)

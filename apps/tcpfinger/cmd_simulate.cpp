@@ -44,11 +44,15 @@ void Report(const std::string& what, const SimulationResult& r, bool stats) {
 }
 
 // writes OUT (a CSV, or a MAT-file when it ends in .mat) and OUT's run record (OUT with
-// .config.toml); a device or FIFO (/dev/null, a pipe) gets no run record beside it
+// .config.toml); a device or FIFO (/dev/null, a pipe) gets no run record beside it. The record of
+// OUT.csv holds the CSV's SHA-256 (docs/output.md): a SIGKILL between the two renames leaves a
+// pair that `simulate OUT.config.toml` tells apart (CheckRecordCsv)
 void WriteOutputs(const std::filesystem::path& out, const Config& config, const RunOutput& r,
                   MatFormat mat_format = MatFormat::kV5) {
   const bool in_place = IsInPlaceOutput(out);
-  const std::string record = RunRecord(config, CommandLine());
+  const bool csv_beside = !IsMatPath(out) && out.extension() == ".csv";
+  const std::string record =
+      RunRecord(config, CommandLine(), csv_beside ? std::optional<std::string_view>(r.csv) : std::nullopt);
   if (IsMatPath(out))
     WriteMatTable(out, r.table, record, mat_format);
   else
@@ -62,6 +66,16 @@ void AddCsvOutputs(std::vector<FileUse>& outputs, const std::string& out, const 
   outputs.push_back({out, role});
   if (!IsInPlaceOutput(out))
     outputs.push_back({RunRecordPath(out), "the run record", fmt::format("(beside {} {})", role, out)});
+}
+
+// a config that is a run record REC.config.toml whose REC.csv is not the CSV it was written with
+// (docs/output.md): a warning, with --strict an error (exit 2), before any work
+void CheckRecordCsv(const std::string& config_path, bool strict) {
+  std::optional<std::string> mismatch = RecordCsvMismatch(config_path);
+  if (!mismatch) return;
+  *mismatch += ": running this record does not reproduce that CSV";
+  if (strict) throw InputError(*mismatch + " (--strict)");
+  std::fprintf(stderr, "warning: %s\n", EscapeControl(*mismatch).c_str());
 }
 
 int StopCode(const SimulationResult& r, const std::string& what) {
@@ -78,6 +92,9 @@ void AddSimulate(CLI::App& app, Action& action) {
   auto out = std::make_shared<std::string>();
   auto stats = std::make_shared<bool>(false);
   args->Add(cmd);
+  cmd->get_option("--strict")->description(
+      "Refuse implausible values (likely unit mistakes: mm for m, g for kg, deg for rad) and a run record "
+      "whose CSV beside it is not the one it was written with, instead of warning (exit code 2)");
   cmd->add_option("-o,--output", *out, "Output CSV (default: standard output), or a MATLAB MAT-file if it "
                                       "ends in .mat; a run record OUT.config.toml is written beside it");
   auto mat_format = std::make_shared<std::string>("5");
@@ -95,6 +112,7 @@ void AddSimulate(CLI::App& app, Action& action) {
     action = [args, out, stats, model, solver, plot_dir, mat_format]() {
       const MatFormat format = ParseMatFormat(*mat_format, "--mat-format");
       Config config = args->Load();
+      CheckRecordCsv(args->path, args->strict);
       if (!model->empty()) config.finger.model = *ValueIn(kModelKindNames, *model);
       if (!solver->empty()) config.simulation.solver = *ValueIn(kSolverNames, *solver);
       // the checks depend on the solver and model (e.g. rk4's step count): check the overridden config
@@ -179,7 +197,9 @@ void AddBatch(CLI::App& app, Action& action) {
   auto dir = std::make_shared<std::string>(".");
   auto strict = std::make_shared<bool>(false);
   cmd->add_option("configs", *configs, "Config files")->required();
-  cmd->add_flag("--strict", *strict, "Refuse implausible values (likely unit mistakes) instead of warning (exit code 2)");
+  cmd->add_flag("--strict", *strict,
+                "Refuse implausible values (likely unit mistakes) and a run record whose CSV beside it is not the "
+                "one it was written with, instead of warning (exit code 2)");
   cmd->add_option("-d,--dir", *dir, "Output folder (created if missing)");
   cmd->callback([&action, configs, dir, strict]() {
     action = [configs, dir, strict]() {
@@ -193,6 +213,7 @@ void AddBatch(CLI::App& app, Action& action) {
         CheckInputFile(c, "config file");
         loaded.push_back(LoadConfig(c));
         WarnImplausible(c, loaded.back(), *strict);
+        CheckRecordCsv(c, *strict);
         AddConfigInputs(inputs, c, loaded.back());
         outputs.push_back(std::filesystem::path(*dir) / (std::filesystem::path(c).stem().string() + ".csv"));
         for (std::size_t j = 0; j + 1 < outputs.size(); ++j)

@@ -15,6 +15,7 @@
 #include "tcpfinger/output/plot.hpp"
 #include "tcpfinger/output/report.hpp"
 #include "tcpfinger/output/tools.hpp"
+#include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger::cli {
 
@@ -100,6 +101,15 @@ std::vector<FileUse> ResultInputs(const std::string& csv, const std::string& exp
   return in;
 }
 
+// a run record beside the result that is not the one written with it (docs/output.md): the
+// figures, animation or report would name a config that did not make the CSV
+void WarnRecordMismatch(const std::string& csv, const std::string& what) {
+  if (std::filesystem::path(csv).extension() != ".csv") return;  // REC.csv would be another file
+  if (const auto m = RecordCsvMismatch(RunRecordPath(csv)))
+    std::fprintf(stderr, "warning: %s: %s a config that did not make that CSV\n", EscapeControl(*m).c_str(),
+                 what.c_str());
+}
+
 }  // namespace
 
 int PlotAfterSimulate(const std::string& csv_text, const std::string& csv_path, const std::string& record_text,
@@ -153,6 +163,7 @@ void AddPlot(CLI::App& app, Action& action) {
       std::vector<FileUse> outputs;
       for (const auto& f : PlotFiles(*dir, o)) outputs.push_back({f, "-o"});
       CheckOutputs("plot", ResultInputs(*csv, fig->experiment), outputs);
+      WarnRecordMismatch(*csv, "the figures name");
       o = fig->Options();
       o.png = format->find("png") != std::string::npos;
       o.svg = format->find("svg") != std::string::npos;
@@ -182,6 +193,7 @@ void AddAnimate(CLI::App& app, Action& action) {
   cmd->callback([&action, csv, out, o]() {
     action = [csv, out, o]() {
       CheckOutputs("animate", ResultInputs(*csv, ""), {{*out, "-o"}});
+      WarnRecordMismatch(*csv, "the animation names");
       const CsvTable table = CsvTable::Read(*csv);
       const AnimationPlan plan = WriteAnimation(table, LoadProvenance(*csv), *out, *o);
       std::fprintf(stderr, "animate: %s: %zu frames, %dx%d px at %g fps (t = %g to %g s)\n", out->c_str(),
@@ -218,6 +230,7 @@ void AddReport(CLI::App& app, Action& action) {
         for (const auto& f : PlotFiles(*keep, po)) outputs.push_back({f, "--figures"});
       }
       CheckOutputs("report", ResultInputs(*csv, fig->experiment), outputs);
+      WarnRecordMismatch(*csv, "the report names");
       ReportOptions o;
       o.plot = fig->Options();
       o.figures = !*no_figures;

@@ -32,8 +32,9 @@ struct PyResult {
     for (const auto& col : table.columns) names += (names.empty() ? "" : ", ") + col.name;
     throw py::key_error(fmt::format("'{}': no such column (columns: {})", name, names));
   }
-  std::string Record() const {
-    return RunRecord(*config->config, std::string(kCommandPrefix) + "tcpfinger.simulate");
+  /// with `csv`, the CSV's SHA-256 (written beside OUT.csv, as simulate -o OUT.csv)
+  std::string Record(std::optional<std::string_view> csv = std::nullopt) const {
+    return RunRecord(*config->config, std::string(kCommandPrefix) + "tcpfinger.simulate", csv);
   }
 };
 using PyResultPtr = std::shared_ptr<PyResult>;
@@ -284,7 +285,7 @@ its CSV name (res["q1"], or res.q1, res.t), the solver statistics, warnings and 
                    "True if the run stopped at the temperature limit (muscle.stop_at_max_temperature).");
   res.def_readonly("stop_reason", &PyResult::stop_reason, "Why it stopped early.");
   res.def_readonly("config", &PyResult::config, "The config of the run (a copy).");
-  res.def_property_readonly("run_record", &PyResult::Record,
+  res.def_property_readonly("run_record", [](const PyResult& r) { return r.Record(); },
                             "The run record: the resolved config as TOML with the program version, as OUT.config.toml.");
   res.def("to_numpy", [](const PyResult& r) {
        const auto n = static_cast<py::ssize_t>(r.table.rows()), k = static_cast<py::ssize_t>(r.table.columns.size());
@@ -298,7 +299,9 @@ its CSV name (res["q1"], or res.q1, res.t), the solver statistics, warnings and 
        const std::string csv = ToCsv(r.table);
        if (!path) return py::str(csv);
        WriteFileAtomic(*path, csv);
-       if (record) WriteRecordBeside(*path, r.Record());
+       if (record)
+         WriteRecordBeside(*path, r.Record(path->extension() == ".csv" ? std::optional<std::string_view>(csv)
+                                                                        : std::nullopt));
        return py::none();
      }, py::arg("path") = py::none(), py::arg("record") = true, R"doc(
 The CSV text of `tcpfinger simulate` (the same bytes). With a path, writes it there (whole or not

@@ -2,11 +2,16 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <system_error>
 
 #include "tcpfinger/errors.hpp"
 
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
+#include "tcpfinger/io/sha256.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger {
@@ -58,9 +63,63 @@ std::string ToCsv(const Table& table) {
   return out;
 }
 
-std::string RunRecord(const Config& config, const std::string& command) {
-  return fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n\n{}", kVersion,
-                     EscapeControl(command), EscapeControl(config.source.string()), ToToml(config));
+namespace {
+constexpr std::string_view kCsvHashKey = "# csv_sha256 = ";
+constexpr std::string_view kRecordExtension = ".config.toml";
+}  // namespace
+
+std::string RunRecord(const Config& config, const std::string& command, std::optional<std::string_view> csv) {
+  const std::string hash = csv ? fmt::format("{}{}\n", kCsvHashKey, Sha256Hex(*csv)) : std::string();
+  return fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n{}\n{}", kVersion,
+                     EscapeControl(command), EscapeControl(config.source.string()), hash, ToToml(config));
+}
+
+std::optional<std::string> RecordedCsvHash(std::string_view record) {
+  // only the comment block at the top (the one RunRecord writes): a line further down is not ours
+  while (!record.empty() && record.front() == '#') {
+    const std::size_t end = std::min(record.find('\n'), record.size());
+    std::string_view line = record.substr(0, end);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.substr(0, kCsvHashKey.size()) == kCsvHashKey) {
+      const std::string_view hex = line.substr(kCsvHashKey.size());
+      if (hex.size() == 64 && hex.find_first_not_of("0123456789abcdef") == std::string_view::npos)
+        return std::string(hex);
+      return std::nullopt;
+    }
+    record.remove_prefix(std::min(end + 1, record.size()));
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> RecordCsvMismatch(const std::filesystem::path& record) {
+  const std::string name = record.filename().string();
+  if (name.size() <= kRecordExtension.size() ||
+      name.compare(name.size() - kRecordExtension.size(), kRecordExtension.size(), kRecordExtension) != 0)
+    return std::nullopt;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(record, ec)) return std::nullopt;
+  const std::optional<std::string> recorded = RecordedCsvHash(ReadInputFile(record, "config file"));
+  if (!recorded) return std::nullopt;
+  const std::filesystem::path csv =
+      record.parent_path() / (name.substr(0, name.size() - kRecordExtension.size()) + ".csv");
+  // none there, or not a regular file (a FIFO would be read forever): nothing to compare
+  if (!std::filesystem::is_regular_file(csv, ec)) return std::nullopt;
+  // streamed: a CSV may be as large as an input may be (files.hpp), more than is worth holding
+  std::ifstream in(csv, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the CSV beside the run record {}", csv.string(), record.string()));
+  Sha256 sha;
+  std::string chunk(std::size_t{1} << 20, '\0');
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    sha.Update(std::string_view(chunk.data(), static_cast<std::size_t>(in.gcount())));
+  }
+  if (in.bad()) throw InputError(fmt::format("{}: read failed", csv.string()));
+  const std::string actual = sha.HexDigest();
+  if (actual == *recorded) return std::nullopt;
+  return fmt::format("{}: the CSV beside it, {}, is not the one this run record was written with (its SHA-256 "
+                     "{}... is not the recorded csv_sha256 {}...): the two files come from different runs (a run "
+                     "killed between writing the CSV and its record?)",
+                     record.string(), csv.string(), actual.substr(0, 12), recorded->substr(0, 12));
 }
 
 }  // namespace tcpfinger

@@ -1,6 +1,7 @@
 """simulate() gives the command line's numbers, bit for bit, for every example config."""
 
 import copy
+import hashlib
 import pickle
 import threading
 import time
@@ -18,6 +19,10 @@ def test_every_example_same_csv_and_record_as_cli(config, cli, tmp_path):
     res.to_csv(tmp_path / "py.csv")
     assert (tmp_path / "py.csv").read_bytes() == (tmp_path / "cli.csv").read_bytes()
     assert body(tmp_path / "py.config.toml") == body(tmp_path / "cli.config.toml")
+    # both records hold the CSV's SHA-256 (docs/output.md): hashlib's of the bytes on disk
+    digest = hashlib.sha256((tmp_path / "py.csv").read_bytes()).hexdigest()
+    for record in ("py.config.toml", "cli.config.toml"):
+        assert f"# csv_sha256 = {digest}\n" in (tmp_path / record).read_text()
     # the columns are the CSV's numbers exactly (shortest round-trip text)
     lines = (tmp_path / "cli.csv").read_text().splitlines()
     header = lines[0].split(",")

@@ -4,7 +4,9 @@
 /// docs/output.md lists every column with its unit), to CSV, and the run record.
 
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tcpfinger/integration/simulate.hpp"
@@ -30,7 +32,21 @@ Table MakeTable(const FingerSystem& system, const SimulationResult& result);
 /// CSV text: a header line, then one row per sample.
 std::string ToCsv(const Table& table);
 
-/// The resolved config as a runnable TOML file with the program version in a comment.
-std::string RunRecord(const Config& config, const std::string& command);
+/// The resolved config as a runnable TOML file with the program version in a comment. With
+/// `csv`, the exact bytes of the CSV written beside the record, also the comment line
+/// "# csv_sha256 = <64 hex digits>" (docs/output.md): a CSV and a record of different runs (a
+/// SIGKILL between their two renames) can then be told apart (RecordCsvMismatch).
+std::string RunRecord(const Config& config, const std::string& command,
+                      std::optional<std::string_view> csv = std::nullopt);
+
+/// The csv_sha256 that the header comments of a run record's text hold, or nullopt.
+std::optional<std::string> RecordedCsvHash(std::string_view record);
+
+/// For a run record `record` (a file named REC.config.toml whose text holds a csv_sha256): if
+/// the CSV beside it, REC.csv, exists and its SHA-256 is not the recorded one, the message that
+/// says so ("<REC.config.toml>: the CSV beside it, REC.csv, is not the one this run record was
+/// written with (...): the two files come from different runs (...)"); else nullopt (not a record, no hash, no regular file REC.csv, or they
+/// match). Throws InputError if REC.csv cannot be read.
+std::optional<std::string> RecordCsvMismatch(const std::filesystem::path& record);
 
 }  // namespace tcpfinger
