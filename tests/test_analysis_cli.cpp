@@ -4,8 +4,10 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
+#include "tcpfinger/analysis/runs.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
@@ -262,6 +264,88 @@ TEST(AnalysisCli, ShardedSensitivityMergedEqualsWholeRun) {
   r = RunCli("sensitivity '" + cfg + "' --set finger.masses[2]=0.0025 --from-runs " + p("runs.csv"), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("different config"), std::string::npos) << r.err;
+}
+
+// Bounded work (issue 11): a run of a plan that could not finish or whose outputs are not finite
+// numbers is counted as failed and named; when no run succeeded there is no result: exit code 3
+// and nothing written. A 1000 m tendon offset is far outside the model's physics (rk45 crawls:
+// the plan's step budget stops it); a run that ends before the experiment begins has no rmse.
+TEST(AnalysisCli, SweepWithNoSuccessfulRunExits3AndWritesNothing) {
+  const auto dir = TempDir("cli_sweep_none");
+  const std::string grid = "\n[sweep]\nmethod = \"grid\"\noutputs = [\"peak_q1\"]\n[[sweep.parameters]]\n"
+                           "path = \"tendon.offset\"\nvalues = [VALUES]\n";
+  auto config = [&](const std::string& values) {
+    std::string g = grid;
+    g.replace(g.find("VALUES"), 6, values);
+    return BaseToml() + g;
+  };
+  WriteFile(dir / "none.toml", config("1000.0, 2000.0"));
+  auto r = RunCli("sweep none.toml -o none.csv", dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("error: simulation stopped: sweep: none of the 2 run(s) succeeded, so nothing is written "
+                       "(the first: run 0 failed: "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("step budget"), std::string::npos) << r.err;  // the message names the budget
+  EXPECT_NE(r.err.find("2 of 2 run(s) failed (2 could not finish, 0 gave nan outputs)"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "none.csv"));
+  // one good run: the table is written, the failed run is named and marked failed
+  WriteFile(dir / "some.toml", config("0.0045, 1000.0"));
+  r = RunCli("sweep some.toml -o some.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: sweep run 1 failed: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1 of 2 run(s) failed (1 could not finish, 0 gave nan outputs)"), std::string::npos) << r.err;
+  const analysis::RunTable t = analysis::ReadRunTable(dir / "some.csv");
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.outcomes[0].status, analysis::RunStatus::kOk);
+  EXPECT_EQ(t.outcomes[1].status, analysis::RunStatus::kFailed);
+}
+
+TEST(AnalysisCli, NanOutputsCountAsFailedRuns) {
+  const auto dir = TempDir("cli_sweep_nan");
+  // measured from 0.5 s on: a run of 0.2 or 0.3 s ends before it, so its rmse is not a number
+  WriteFile(dir / "exp.csv", "t,q1\n0.5,0.1\n0.55,0.1\n0.6,0.1\n");
+  const std::string sweep = "\n[sweep]\nmethod = \"grid\"\nexperiment = \"exp.csv\"\n"
+                            "outputs = [\"peak_q1\", \"rmse_q1\"]\n[[sweep.parameters]]\n"
+                            "path = \"simulation.duration\"\nvalues = [VALUES]\n";
+  auto config = [&](const std::string& values) {
+    std::string g = sweep;
+    g.replace(g.find("VALUES"), 6, values);
+    return BaseToml() + g;
+  };
+  WriteFile(dir / "none.toml", config("0.2, 0.3"));
+  auto r = RunCli("sweep none.toml -o none.csv", dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("warning: sweep run 0 failed: output(s) rmse_q1 not a finite number (nan)"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("2 of 2 run(s) failed (0 could not finish, 2 gave nan outputs)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: simulation stopped: sweep: none of the 2 run(s) succeeded"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "none.csv"));
+  WriteFile(dir / "some.toml", config("0.6, 0.2"));
+  r = RunCli("sweep some.toml -o some.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: sweep run 1 failed: output(s) rmse_q1 not a finite number (nan)"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("1 of 2 run(s) failed (0 could not finish, 1 gave nan outputs)"), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "some.csv"));
+}
+
+// a sensitivity is nothing without its nominal run: when that fails, the plan stops after it
+// (one run, not 2 per parameter more), exit code 3, nothing written; the message names the
+// budget that stopped it (here simulation.max_steps, lowered so that the test is quick)
+TEST(AnalysisCli, SensitivityWhoseNominalRunFailsExits3AfterOneRun) {
+  const auto dir = TempDir("cli_sens_nominal");
+  WriteFile(dir / "s.toml", BaseToml() + "\n[sensitivity]\nparameters = [\"finger.stiffness[0]\", "
+                                         "\"finger.damping\", \"tendon.offset\"]\noutputs = [\"peak_q1\"]\n");
+  auto r = RunCli("sensitivity s.toml --set tendon.offset=1000 --set simulation.max_steps=1e5 -o s.csv --json s.json "
+                  "--runs-output runs.csv",
+                  dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("[sensitivity]: the nominal run (the config as given) failed, so no perturbed run is tried: "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("simulation.max_steps"), std::string::npos) << r.err;
+  for (const char* f : {"s.csv", "s.json", "runs.csv"}) EXPECT_FALSE(std::filesystem::exists(dir / f)) << f;
 }
 
 }  // namespace

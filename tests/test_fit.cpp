@@ -395,6 +395,34 @@ TEST(FitCli, BadTablesExitTwoNamingFileAndKey) {
   }
 }
 
+// an experiment is simulated from t = 0 to its last sample: that duration is checked before any
+// simulation (issue 11: a last sample at 1e300 s ran for 81 s), with the model's own checks that
+// depend on it (here rk4's step count against simulation.max_steps) for that duration
+TEST(FitCli, ExperimentDurationIsCheckedBeforeSimulating) {
+  const auto dir = MakeMeasurement("fit_far");
+  const std::string meas = testing::ReadFile(dir / "meas.csv");
+  testing::WriteFile(dir / "far.csv", meas + "1e300,0,0,0,0,0\n");
+  testing::WriteFile(dir / "long.csv", meas + "500,0,0,0,0,0\n");
+  testing::WriteFile(dir / "far.toml", Replace(FitConfig(kThreeKt), "meas.csv", "far.csv"));
+  auto r = testing::RunCli("fit far.toml", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("fit.experiment[0].file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("far.csv:103: column 'time': expected the last sample at most 1e+06 s after t = 0"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  const std::string rk4 = Replace(Replace(FitConfig(kThreeKt), "meas.csv", "long.csv"), "output_dt = 0.01\n",
+                                  "output_dt = 0.01\nsolver = \"rk4\"\nstep = 1e-3\nmax_steps = 1e5\n");
+  testing::WriteFile(dir / "rk4.toml", rk4);
+  r = testing::RunCli("fit rk4.toml", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("long.csv: a run to its last sample (500 s) is invalid: simulation."), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("simulation.max_steps"), std::string::npos) << r.err;
+  // the same model loads with the measurement that ends at 1 s (500 x fewer steps)
+  testing::WriteFile(dir / "rk4_ok.toml", Replace(rk4, "long.csv", "meas.csv"));
+  EXPECT_NO_THROW(analysis::LoadFitProblem(dir / "rk4_ok.toml"));
+}
+
 // simulate -> CSV (converted to degrees) -> fit from a perturbed start -> FITTED.toml that
 // simulate runs and that reproduces the measurement; the report and the residual CSV.
 TEST(FitCli, EndToEnd) {

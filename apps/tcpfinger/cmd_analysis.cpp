@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -66,7 +67,11 @@ PlanCommand AddPlanCommand(CLI::App& app, const char* name, const char* descript
   return p;
 }
 
-// runs a plan with a progress bar and a summary of failed / stopped runs
+// runs a plan with a progress bar and a summary of failed / stopped runs. A run fails when its
+// simulation could not go on (status failed) or when any of its outputs is not a finite number
+// (nan: e.g. t90 of a signal that never moves, an rmse of a run that ends before the experiment):
+// both are counted and the first 5 named. When no run of the plan (or shard) succeeded there is
+// no result: SimulationError (exit code 3) before any output is written (docs/analysis.md).
 template <class F>
 RunTable RunWithProgress(const char* label, long count, ParallelOptions options, int threads, F&& run) {
   Progress progress(label, count);
@@ -75,17 +80,39 @@ RunTable RunWithProgress(const char* label, long count, ParallelOptions options,
   RunTable t = run(options);
   progress.Done();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  long failed = 0, stopped = 0;
+  long failed = 0, nan_runs = 0, stopped = 0, named = 0;
+  std::string first_failure;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     const RunOutcome& o = t.outcomes[r];
-    if (o.status == RunStatus::kOk) continue;
-    (o.status == RunStatus::kFailed ? failed : stopped) += 1;
-    if (failed + stopped <= 5)
-      std::fprintf(stderr, "warning: %s run %ld %s: %s\n", label, t.run[r], RunStatusName(o.status), o.message.c_str());
+    std::string nan_outputs;
+    for (std::size_t k = 0; k < o.values.size() && k < t.output_names.size(); ++k)
+      if (!std::isfinite(o.values[k])) nan_outputs += (nan_outputs.empty() ? "" : ", ") + t.output_names[k];
+    std::string what;
+    if (o.status == RunStatus::kFailed) {
+      ++failed;
+      what = fmt::format("failed: {}", o.message);
+    } else if (!nan_outputs.empty()) {
+      ++nan_runs;
+      what = fmt::format("failed: output(s) {} not a finite number (nan){}", nan_outputs,
+                         o.status == RunStatus::kStopped ? " (the run stopped: " + o.message + ")" : "");
+    } else if (o.status == RunStatus::kStopped) {
+      ++stopped;
+      what = fmt::format("stopped: {}", o.message);
+    } else {
+      continue;
+    }
+    if (first_failure.empty() && (o.status == RunStatus::kFailed || !nan_outputs.empty()))
+      first_failure = fmt::format("run {} {}", t.run[r], what);
+    if (++named <= 5) std::fprintf(stderr, "warning: %s run %ld %s\n", label, t.run[r], what.c_str());
   }
-  if (failed + stopped > 0)
-    std::fprintf(stderr, "warning: %s: %ld run(s) failed (outputs nan), %ld stopped at the temperature limit\n",
-                 label, failed, stopped);
+  if (failed + nan_runs + stopped > 0)
+    std::fprintf(stderr,
+                 "warning: %s: %ld of %zu run(s) failed (%ld could not finish, %ld gave nan outputs), %ld stopped "
+                 "at the temperature limit\n",
+                 label, failed + nan_runs, t.rows(), failed, nan_runs, stopped);
+  if (t.rows() > 0 && failed + nan_runs == static_cast<long>(t.rows()))
+    throw SimulationError(fmt::format("{}: none of the {} run(s) succeeded, so nothing is written (the first: {})",
+                                      label, t.rows(), first_failure));
   if (StderrIsTerminal())
     std::fprintf(stderr, "%s: %zu runs in %.2f s (%.0f runs/s) on %d threads\n", label, t.rows(), s,
                  s > 0 ? static_cast<double>(t.rows()) / s : 0.0, threads);

@@ -22,6 +22,11 @@ namespace tcpfinger::analysis {
 
 namespace {
 
+// the limits of a fit experiment (docs/analysis.md): a lab measurement of a finger, not a year;
+// as many samples as a simulation may output (simulation.output_dt: 5e7)
+constexpr double kMaxExperimentSeconds = 1e6;
+constexpr std::size_t kMaxExperimentSamples = 50'000'000;
+
 const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3", "F", "T", "P"};
 
 bool IsAngle(const std::string& s) { return s.size() == 2 && s[0] == 'q'; }
@@ -222,6 +227,26 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       if (k > 0 && !(e.times[k] > e.times[k - 1]))
         r.Fail(file_node, file_key, fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", e.file,
                                                 csv.LineOf(k), time_column, FormatNumber(e.times[k]), FormatNumber(e.times[k - 1])));
+    }
+    // a run of this experiment simulates from t = 0 to its last sample, at every sample: its
+    // duration and sample count within limits before any simulation (a last time of 1e300 s
+    // would run for minutes), and the model's checks that depend on the duration (rk4 step
+    // count, max_step, periods of the input) for that duration, not the config's
+    if (e.times.size() > kMaxExperimentSamples)
+      r.Fail(file_node, file_key, fmt::format("{}: expected at most {:.0e} samples, got {}", e.file,
+                                              static_cast<double>(kMaxExperimentSamples), e.times.size()));
+    if (!e.times.empty() && e.times.back() > kMaxExperimentSeconds)
+      r.Fail(file_node, file_key, fmt::format("{}:{}: column '{}': expected the last sample at most {:.0e} s after "
+                                              "t = 0 (the run simulates up to it), got {} s",
+                                              e.file, csv.LineOf(e.times.size() - 1), time_column,
+                                              kMaxExperimentSeconds, FormatNumber(e.times.back())));
+    if (!e.times.empty() && e.times.back() > 0) {
+      Config run = e.config;
+      run.simulation.duration = e.times.back();
+      run.simulation.output_dt = std::min(run.simulation.output_dt, run.simulation.duration);
+      if (auto v = FindViolation(run))
+        r.Fail(file_node, file_key, fmt::format("{}: a run to its last sample ({} s) is invalid: {}: {}", e.file,
+                                                FormatNumber(e.times.back()), v->key, v->message));
     }
     // the signals a run of this experiment has (T: a muscle temperature, P: an electric input)
     const std::vector<ColumnSpec> run_columns = OutputColumns(FingerSystem(e.config));

@@ -292,14 +292,32 @@ std::pair<long, long> ShardRange(long total, Shard s) {
   return {at(s.k - 1), at(s.k)};
 }
 
+namespace {
+double StepRate(const Config& base, double factor) {
+  const SimulationResult r = Simulate(FingerSystem(base), base);
+  const double seconds = r.t.empty() ? base.simulation.duration : std::max(r.t.back(), 1e-300);
+  return factor * static_cast<double>(r.stats.steps) / seconds;
+}
+}  // namespace
+
 double PlanStepBudget(const Config& base, double factor) {
   if (!(factor > 0)) return 0.0;
   try {
-    const SimulationResult r = Simulate(FingerSystem(base), base);
-    const double seconds = r.t.empty() ? base.simulation.duration : std::max(r.t.back(), 1e-300);
-    return factor * static_cast<double>(r.stats.steps) / seconds;
+    return StepRate(base, factor);
   } catch (const SimulationError&) {
     return 0.0;
+  }
+}
+
+double NominalStepBudget(const Config& base, double factor, const std::string& context) {
+  try {
+    const double rate = StepRate(base, factor);
+    return factor > 0 ? rate : 0.0;
+  } catch (const SimulationError& e) {
+    throw SimulationError(fmt::format("{}: the nominal run (the config as given) failed, so no perturbed run is "
+                                      "tried: {}",
+                                      context, e.what()),
+                          e.reason());
   }
 }
 

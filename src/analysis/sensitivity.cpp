@@ -114,7 +114,7 @@ RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
       "sensitivity", PlanMetadata(base, spec), SensitivityRunCount(spec), spec.parameters,
       [&](long i) { return SensitivityConfig(base, spec, i); },
       [&](long i) { return RecordedParameters(SensitivityConfig(base, spec, i), spec); }, evaluator,
-      context + ": [sensitivity]", options, PlanStepBudget(base, spec.step_budget));
+      context + ": [sensitivity]", options, NominalStepBudget(base, spec.step_budget, context + ": [sensitivity]"));
 }
 
 std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,

@@ -145,6 +145,11 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
 /// The step rate budget of a plan's runs: `factor` times the solver steps per simulated second
 /// of the nominal config `base`; 0 if factor is 0 or the nominal run itself fails.
 double PlanStepBudget(const Config& base, double factor);
+/// PlanStepBudget for a plan that is nothing without its nominal run (sensitivity: every
+/// sensitivity is a difference against it): the nominal run always runs (also for factor 0) and
+/// its failure is a SimulationError "<context>: the nominal run (the config as given) failed, so
+/// no perturbed run is tried: <why>", after one run instead of after every run of the plan.
+double NominalStepBudget(const Config& base, double factor, const std::string& context);
 
 /// The run table as CSV: a line "# tcpfinger <kind>: total_runs=<T> <metadata>", for a shard
 /// a line "# shard K/N: runs <first> to <last - 1>", then the header
