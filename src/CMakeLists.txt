@@ -63,7 +63,7 @@ endif()
 # odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
 # constructors (also when one is built in place, as the rk45 stepper does per segment); GCC 12
 # flags that inside Boost's headers. The values are written before use.
-set_source_files_properties(integration/steppers_odeint.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
+set_source_files_properties(integration/steppers_odeint.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-Wno-uninitialized")
 
 # visualisation (issue 5): plots (gnuplot), animations (cairo frames, ffmpeg), HTML report.
 # A library of its own so that tcpfinger::core does not depend on cairo.

@@ -122,6 +122,19 @@ TEST(Schema, TheRecordReadsBackToItself) {
   }
 }
 
+// a negative zero keeps its sign through the record (fuzz/fuzz_config found "value = -0.0"
+// written as "-0", which TOML reads as the integer 0; tests/data/fuzz/config holds the input)
+TEST(Schema, NegativeZeroKeepsItsSignInTheRecord) {
+  const Config c = ParseConfig("[input]\ntype = \"constant\"\nvalue = -0.0\n[simulation]\nduration = 0.1\n", "z.toml");
+  ASSERT_EQ(c.input.profile.value, 0.0);
+  ASSERT_TRUE(std::signbit(c.input.profile.value));
+  const std::string record = ToToml(c);
+  EXPECT_NE(record.find("value = -0.0\n"), std::string::npos) << record;
+  const Config again = ParseConfig(record, "record.toml");
+  EXPECT_TRUE(std::signbit(again.input.profile.value));
+  EXPECT_EQ(ToToml(again), record);
+}
+
 TEST(Schema, EnumNamesHaveOneSpelling) {
   EXPECT_EQ(NamesOf(kSolverNames), (std::vector<std::string>{"rk45", "rk4", "bdf", "rosenbrock"}));
   EXPECT_EQ(*ValueIn(kQuantityNames, "voltage"), Quantity::kVoltage);

@@ -337,7 +337,9 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
   table.shard = options.shard;
   table.parameter_names = parameter_names;
   table.output_names = evaluator.names();
-  const auto [first, last] = ShardRange(total_runs, options.shard);
+  // not a structured binding: OpenMP loops below use them (clang 14 cannot capture bindings)
+  const std::pair<long, long> range = ShardRange(total_runs, options.shard);
+  const long first = range.first, last = range.second;
   const long count = last - first;
   const int threads = ResolveThreads(options.threads);
 

@@ -28,6 +28,9 @@ class PiStepAdjuster {
   using time_type = double;
   using value_type = double;
   PiStepAdjuster(double max_dt, long* rejected) : max_dt_(max_dt), rejected_(rejected) {}
+  // only for the default arguments of odeint's constructors, which clang instantiates where
+  // std::optional asks whether the dense stepper is default-constructible; never used to step
+  PiStepAdjuster() : PiStepAdjuster(0.0, nullptr) {}
 
   double decrease_step(double dt, double err, int /*error_order*/) {
     ++*rejected_;

@@ -225,7 +225,7 @@ Group<SimulationOptions> SimulationGroup() {
     return std::nullopt;
   };
   // a step so small that the run would take days is a typo, not a request
-  constexpr double kMaxSteps = 1e9;
+  static constexpr double kMaxSteps = 1e9;
   g.keys = {
       Member("duration", KeyType::kNumber, &S::duration)
           .Unit("s").Required().In(Positive("a positive duration in s")).Means("end time"),
@@ -259,7 +259,7 @@ Group<SimulationOptions> SimulationGroup() {
           .UnusedWhen(adaptive_only).Means("absolute tolerance (rk45, bdf, rosenbrock)"),
       Member("step", KeyType::kNumber, &S::step)
           .Unit("s").In(Positive("a positive step in s")).UnusedWhen(rk4_only)
-          .Check([kMaxSteps](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
+          .Check([](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
             if (s.solver != Solver::kRk4) return std::nullopt;
             // rk4's step count is known before the run: each output interval gets
             // ceil(output_dt / step) equal steps
@@ -279,7 +279,7 @@ Group<SimulationOptions> SimulationGroup() {
                  "before the run"),
       Member("max_step", KeyType::kNumber, &S::max_step)
           .Unit("s").In(NonNegative("a step >= 0 in s (0 = no limit)")).UnusedWhen(adaptive_only)
-          .Check([kMaxSteps](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
+          .Check([](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
             if (s.solver != Solver::kRk4 && s.max_step > 0 && s.duration / s.max_step > kMaxSteps)
               return Violation{path, fmt::format("expected at most 1e9 steps over the duration, got {:.3g} "
                                                  "(max_step {} s)", s.duration / s.max_step, Num(s.max_step))};
@@ -697,16 +697,20 @@ std::string Range::Words() const {
   return fmt::format("in {}{}, {}{}", lo_open ? "(" : "[", Num(lo), Num(hi), hi_open ? ")" : "]");
 }
 
+// a number as TOML: -0.0 keeps its sign and stays a float ("-0" would be the integer 0, and a
+// record of it would not reproduce its run; found by fuzz/fuzz_config)
+static std::string TomlNum(double x) { return x == 0 && std::signbit(x) ? std::string("-0.0") : Num(x); }
+
 std::string FormatValue(KeyType type, const Value& v) {
   switch (type) {
-    case KeyType::kNumber: return Num(std::get<double>(v));
+    case KeyType::kNumber: return TomlNum(std::get<double>(v));
     case KeyType::kVector2: {
       const auto& x = std::get<Eigen::Vector2d>(v);
-      return fmt::format("[{}, {}]", Num(x[0]), Num(x[1]));
+      return fmt::format("[{}, {}]", TomlNum(x[0]), TomlNum(x[1]));
     }
     case KeyType::kVector3: {
       const auto& x = std::get<Eigen::Vector3d>(v);
-      return fmt::format("[{}, {}, {}]", Num(x[0]), Num(x[1]), Num(x[2]));
+      return fmt::format("[{}, {}, {}]", TomlNum(x[0]), TomlNum(x[1]), TomlNum(x[2]));
     }
     case KeyType::kBool: return std::get<bool>(v) ? "true" : "false";
     case KeyType::kChoice:
@@ -715,14 +719,14 @@ std::string FormatValue(KeyType type, const Value& v) {
     case KeyType::kNumbers: {
       std::string s = "[";
       const auto& x = std::get<std::vector<double>>(v);
-      for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + Num(x[i]);
+      for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + TomlNum(x[i]);
       return s + "]";
     }
     case KeyType::kPoints: {
       std::string s = "[";
       const auto& x = std::get<std::vector<Eigen::Vector2d>>(v);
       for (std::size_t i = 0; i < x.size(); ++i)
-        s += fmt::format("{}[{}, {}]", i ? ", " : "", Num(x[i][0]), Num(x[i][1]));
+        s += fmt::format("{}[{}, {}]", i ? ", " : "", TomlNum(x[i][0]), TomlNum(x[i][1]));
       return s + "]";
     }
   }

@@ -1,0 +1,59 @@
+// Fuzz target: the measured-experiment loader of compare, fit, sweep and sensitivity
+// (analysis::LoadExperiment: a time column, at least 2 rows, times strictly increasing, every
+// column a number, angles in rad or deg) and compare on it. Either InputError or an experiment
+// whose columns are as long as its times, finite, with increasing times; comparing the table
+// with itself gives a result whose CSV and JSON hold no NaN or infinity.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "fuzz_support.hpp"
+#include "tcpfinger/analysis/compare.hpp"
+#include "tcpfinger/analysis/runs.hpp"
+#include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
+
+using namespace tcpfinger;
+using namespace tcpfinger::analysis;
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view bytes(reinterpret_cast<const char*>(data), size);
+  const auto path = fuzz::WriteScratch("experiment.csv", bytes);
+  for (const AngleUnit unit : {AngleUnit::kRad, AngleUnit::kDeg}) {
+    Experiment e;
+    try {
+      e = LoadExperiment(path, "t", unit);
+    } catch (const InputError&) {
+      return 0;
+    }
+    fuzz::Check(e.t.size() >= 2, "an experiment of fewer than 2 rows");
+    for (std::size_t i = 0; i < e.t.size(); ++i) fuzz::Check(std::isfinite(e.t[i]), "a time that is not finite");
+    for (std::size_t i = 1; i < e.t.size(); ++i) fuzz::Check(e.t[i] > e.t[i - 1], "times that do not increase");
+    for (const auto& [name, v] : e.columns) {
+      fuzz::Check(name != "t", "the time column among the columns");
+      fuzz::Check(v.size() == e.t.size(), "column " + name + " is not as long as the times");
+      for (double x : v) fuzz::Check(std::isfinite(x), "column " + name + ": a value that is not finite");
+    }
+  }
+  // compare: the experiment against itself (and its CSV, JSON and text outputs)
+  const CsvTable table = CsvTable::Read(path);
+  Comparison c;
+  try {
+    c = Compare(table, table, CompareOptions());
+  } catch (const InputError&) {
+    return 0;
+  }
+  fuzz::Check(c.t_begin <= c.t_end, "a comparison grid that ends before it begins");
+  const std::string csv = ComparisonCsv(c), json = ComparisonJson(c);
+  (void)ComparisonText(c);
+  for (const char* bad : {"nan", "inf"}) {
+    fuzz::Check(json.find(std::string(": ") + bad) == std::string::npos &&
+                    json.find(std::string(":") + bad) == std::string::npos,
+                std::string("a comparison JSON holds ") + bad + ":\n" + json);
+    fuzz::Check(csv.find(std::string(",") + bad) == std::string::npos, std::string("a comparison CSV holds ") + bad);
+  }
+  return 0;
+}
