@@ -4,6 +4,7 @@ add_library(tcpfinger_core
   io/measured.cpp
   io/files.cpp
   io/scratch_file.cpp
+  io/sha256.cpp
   params/config.cpp
   params/config_schema.cpp
   params/toml_reader.cpp
@@ -55,6 +56,8 @@ target_link_libraries(tcpfinger_core
 target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)
 # compare / sensitivity / sweep (issue 4): OpenMP-parallel runs
 target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
+# the CSV's SHA-256 in its run record (io/sha256.cpp): OpenSSL libcrypto
+target_link_libraries(tcpfinger_core PRIVATE OpenSSL::Crypto)
 # MAT-files (results/mat.cpp): matio, with HDF5 for version 7.3 (Debian libmatio-dev)
 target_include_directories(tcpfinger_core SYSTEM PRIVATE ${MATIO_INCLUDE_DIR})
 target_link_libraries(tcpfinger_core PRIVATE ${MATIO_LIB})
@@ -65,7 +68,7 @@ endif()
 # odeint copies default-constructed (uninitialised) fixed-size Eigen scratch vectors in its
 # constructors (also when one is built in place, as the rk45 stepper does per segment); GCC 12
 # flags that inside Boost's headers. The values are written before use.
-set_source_files_properties(integration/steppers_odeint.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
+set_source_files_properties(integration/steppers_odeint.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-Wno-uninitialized")
 
 # visualisation (issue 5): plots (gnuplot), animations (cairo frames, ffmpeg), HTML report.
 # A library of its own so that tcpfinger::core does not depend on cairo.

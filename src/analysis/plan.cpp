@@ -16,14 +16,32 @@
 
 namespace tcpfinger::analysis {
 
+namespace {
+double StepRate(const Config& base, double factor) {
+  const SimulationResult r = Simulate(FingerSystem(base), base);
+  const double seconds = r.t.empty() ? base.simulation.duration : std::max(r.t.back(), 1e-300);
+  return factor * static_cast<double>(r.stats.steps) / seconds;
+}
+}  // namespace
+
 double PlanStepBudget(const Config& base, double factor) {
   if (!(factor > 0)) return 0.0;
   try {
-    const SimulationResult r = Simulate(FingerSystem(base), base);
-    const double seconds = r.t.empty() ? base.simulation.duration : std::max(r.t.back(), 1e-300);
-    return factor * static_cast<double>(r.stats.steps) / seconds;
+    return StepRate(base, factor);
   } catch (const SimulationError&) {
     return 0.0;
+  }
+}
+
+double NominalStepBudget(const Config& base, double factor, const std::string& context) {
+  try {
+    const double rate = StepRate(base, factor);
+    return factor > 0 ? rate : 0.0;
+  } catch (const SimulationError& e) {
+    throw SimulationError(fmt::format("{}: the nominal run (the config as given) failed, so no perturbed run is "
+                                      "tried: {}",
+                                      context, e.what()),
+                          e.reason());
   }
 }
 
@@ -43,7 +61,9 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
   table.shard = options.shard;
   table.parameter_names = parameter_names;
   table.output_names = evaluator.names();
-  const auto [first, last] = ShardRange(total_runs, options.shard);
+  // not a structured binding: OpenMP loops below use them (clang 14 cannot capture bindings)
+  const std::pair<long, long> range = ShardRange(total_runs, options.shard);
+  const long first = range.first, last = range.second;
   const long count = last - first;
   const int threads = ResolveThreads(options.threads);
 

@@ -1,7 +1,7 @@
 #pragma once
 /// @file sweep.hpp
 /// Parameter sweeps: a full grid, uniform random samples or a Latin hypercube over parameter
-/// ranges, one run (and one CSV row) per sample, in parallel and shardable (runs.hpp).
+/// ranges, one run (and one CSV row) per sample, in parallel and shardable (plan.hpp).
 /// The [sweep] TOML table is documented in docs/analysis.md.
 ///
 /// Sample i depends only on (spec, i): random samples use SplitMix64 of a hash of
