@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,8 @@ struct TrajectoryCase {
   double min_travel;               // max |q| over the run must exceed this, rad
   double min_speed;                // max |q'| over the run must exceed this, rad/s
 };
+// how ctest and gtest name a case ("GetParam() = free_swing"), instead of its raw bytes
+inline void PrintTo(const TrajectoryCase& c, std::ostream* os) { *os << c.name; }
 
 const char* kSkewedFinger = R"(
 [finger]

@@ -24,6 +24,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/model/system.hpp"
 
 namespace tcpfinger::analysis {
@@ -426,8 +427,7 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
     for (std::size_t s = 0; s < e.signals.size(); ++s) {
       const std::string& name = e.signals[s].name;
       double v = 0.0;
-      if (name[0] == 'q') v = x[idx::kQ + (name[1] - '1')];
-      else if (name[0] == 'd') v = x[idx::kQd + (name[2] - '1')];
+      if (const int j = AngleColumnIndex(name); j >= 0) v = j < 3 ? x[idx::kQ + j] : x[idx::kQd + (j - 3)];
       else if (name == "F") v = sg.force;
       else if (name == "T") v = sg.temperature;
       else if (name == "P") v = sg.power;

@@ -15,6 +15,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/results/columns.hpp"
 
@@ -29,8 +30,8 @@ constexpr std::size_t kMaxExperimentSamples = 50'000'000;
 
 const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3", "F", "T", "P"};
 
-bool IsAngle(const std::string& s) { return s.size() == 2 && s[0] == 'q'; }
-bool IsRate(const std::string& s) { return s.size() == 3 && s[0] == 'd'; }
+bool IsAngle(const std::string& s) { return AngleColumnIndex(s) >= 0 && AngleColumnIndex(s) < 3; }
+bool IsRate(const std::string& s) { return AngleColumnIndex(s) >= 3; }
 
 std::string SignalList() {
   std::string out;
