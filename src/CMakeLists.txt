@@ -11,6 +11,7 @@ add_library(tcpfinger_core
   model/dynamics_jacobian.cpp
   model/input_signal.cpp
   model/muscle.cpp
+  model/muscle_geometry.cpp
   model/muscles/direct_force.cpp
   model/muscles/thermal.cpp
   model/muscles/transfer_function.cpp

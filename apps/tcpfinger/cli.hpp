@@ -52,6 +52,8 @@ void AddReport(CLI::App& app, Action& action);
 int PlotAfterSimulate(const std::string& csv_text, const std::string& csv_path,
                       const std::string& record_text, const std::string& dir);
 void AddModelDiff(CLI::App& app, Action& action);
+/// muscle: the thermal muscle's lumped values, derived or given (cmd_simulate.cpp)
+void AddMuscle(CLI::App& app, Action& action);
 void AddFit(CLI::App& app, Action& action);
 // export-mjcf (cmd_export.cpp): the finger as a MuJoCo model
 void AddExportMjcf(CLI::App& app, Action& action);

@@ -12,6 +12,7 @@
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
+#include "tcpfinger/model/muscle_geometry.hpp"
 #include "tcpfinger/output/plot.hpp"
 #include "tcpfinger/results/mat.hpp"
 #include "tcpfinger/params/names.hpp"
@@ -118,6 +119,30 @@ void AddSimulate(CLI::App& app, Action& action) {
       if (plot_dir->empty()) return code;
       const int plot_code = PlotAfterSimulate(r.csv, *out, RunRecord(config, CommandLine()), *plot_dir);
       return code != 0 ? code : plot_code;
+    };
+  });
+}
+
+void AddMuscle(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "muscle", "Print the thermal muscle's lumped values (derived from its geometry, or as given) with units "
+                "and formulas, and its time constant");
+  auto args = std::make_shared<ConfigArgs>();
+  args->Add(cmd);
+  cmd->callback([&action, args]() {
+    action = [args]() {
+      const Config config = args->Load();
+      args->WarnUnused(config);
+      if (config.muscle.model != MuscleKind::kThermal)
+        throw InputError(fmt::format("{}: muscle.model: expected a thermal muscle (tcpfinger muscle describes it), "
+                                     "got {}", args->path,
+                                     config.muscle.model == MuscleKind::kNone ? "no [muscle] table"
+                                                                               : "\"transfer_function\""));
+      const char* how = config.muscle.parameters == MuscleParameters::kGeometry
+                            ? "derived from its geometry" : "as given (parameters = \"lumped\")";
+      WriteStdout(fmt::format("thermal muscle of {}, {}:\n{}", args->path, how,
+                              DescribeDerivedMuscle(config.muscle, "  ")));
+      return 0;
     };
   });
 }

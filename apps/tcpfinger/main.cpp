@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   cli::AddAnimate(app, action);
   cli::AddReport(app, action);
   cli::AddModelDiff(app, action);
+  cli::AddMuscle(app, action);
   cli::AddFit(app, action);
   cli::AddCompare(app, action);
   cli::AddSensitivity(app, action);

@@ -111,12 +111,15 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   // tables that other commands read (fit, sweep, sensitivity, plot) are checked by them
   for (const char* k : {"fit", "sweep", "sensitivity", "plot"}) top.MarkUsed(k);
   top.Finish();
+  // a muscle given by its geometry has its resistance per metre of fibre instead of R0
+  const bool geometry = c.muscle.model == MuscleKind::kThermal && c.muscle.parameters == MuscleParameters::kGeometry;
+  const char* resistance_key = geometry ? "muscle.resistance_per_length" : "muscle.resistance";
   if ((c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
-      !positions.count("muscle.resistance")) {
+      !positions.count(resistance_key)) {
     const auto where = root.get("muscle") ? root.get("muscle")->source() : root.get("input")->source();
-    top.Fail(where, "muscle.resistance",
-             fmt::format("missing required key: a {} input needs the muscle's resistance R0 in ohm",
-                         QuantityName(c.input.quantity)));
+    top.Fail(where, resistance_key,
+             fmt::format("missing required key: a {} input needs the muscle's {}", QuantityName(c.input.quantity),
+                         geometry ? "resistance per metre of fibre in ohm/m" : "resistance R0 in ohm"));
   }
   for (const auto& [key, _] : positions) c.keys_given.insert(key.substr(0, key.find('[')));
   if (auto v = FindViolation(c)) {

@@ -570,6 +570,32 @@ Group<MuscleParams> MuscleGroup() {
     return NotApplicable{"to muscle model \"thermal\" (it is a transfer_function key)",
                          "muscle.model = \"thermal\" does not use it (it is a transfer-function value)"};
   };
+  // parameters = "lumped" takes C_th, lambda, k, c and R0; "geometry" derives them
+  const auto lumped_only = [](const M& m, const Context&) -> std::optional<NotApplicable> {
+    if (m.parameters != MuscleParameters::kGeometry) return std::nullopt;
+    return NotApplicable{"to muscle.parameters = \"geometry\" (the value is derived from the geometry; "
+                         "tcpfinger muscle prints it)",
+                         "muscle.parameters = \"geometry\" derives it"};
+  };
+  const auto geometry_only = [](const M& m, const Context&) -> std::optional<NotApplicable> {
+    if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kGeometry) return std::nullopt;
+    return NotApplicable{"unless muscle.parameters = \"geometry\" (a muscle described by its geometry)",
+                         "muscle.parameters = \"lumped\" does not read it"};
+  };
+  const auto thermal_only = [](const M& m, const Context&) -> std::optional<NotApplicable> {
+    if (m.model == MuscleKind::kThermal) return std::nullopt;
+    return NotApplicable{"to muscle model \"transfer_function\" (it is a thermal-model key)",
+                         "muscle.model = \"transfer_function\" does not use it"};
+  };
+  // an optional geometry value (NaN: not given) must be positive when given
+  const auto positive_if_given = [](double M::*key, const char* what) {
+    return [key, what](const M& m, const Context&, const std::string& path) -> std::optional<Violation> {
+      const double v = m.*key;
+      if (std::isnan(v) || (v > 0 && std::isfinite(v))) return std::nullopt;
+      return Violation{path, fmt::format("expected {}, got {}", what, Num(v))};
+    };
+  };
+  const std::string geo = "parameters = geometry";
   auto ambient = [](const M& m) { return Value(m.ambient_temperature); };
   const Range kelvin = Interval(-273.15, kInf, true, false, "a temperature above -273.15 deg C");
   const std::string tf = "model = transfer_function";
@@ -579,12 +605,20 @@ Group<MuscleParams> MuscleGroup() {
           .ChoiceDocs({"lumped electro-thermo-mechanical model (Yip & Niemeyer)",
                        "a linear transfer function from power to force (the journal paper's form)"})
           .Means("the muscle model (docs/muscle.md)"),
+      Choice("parameters", &M::parameters, kMuscleParametersNames)
+          .ChoiceDocs({"C_th, lambda, k, c and R0 given as lumped values",
+                       "the muscle as built (length, fibre and coil diameters, turns, materials, air): "
+                       "C_th, lambda, R0, k and c derived (docs/muscle.md; `tcpfinger muscle` prints them)"})
+          .RefusedWhen(thermal_only).OmitDefault().Applies("model = thermal")
+          .Means("how the thermal muscle is described"),
       Member("heat_capacity", KeyType::kNumber, &M::heat_capacity)
           .Unit("J/K").Source("derived").In(Positive("a positive heat capacity in J/K"))
+          .RefusedWhen(lumped_only).Applies("parameters = lumped")
           .UnusedWhen(FirstOf({thermal_value, heat_balance})).Means("C_th (175 mm of thread)")
           .Plausible(1e-5, 50.0, UnitMistake{1e-3, 0.0, "mJ/K"}),
       Member("heat_loss", KeyType::kNumber, &M::heat_loss)
           .Unit("W/K").Source("derived").In(Positive("a positive heat-loss coefficient in W/K"))
+          .RefusedWhen(lumped_only).Applies("parameters = lumped")
           .UnusedWhen(FirstOf({thermal_value, heat_balance}))
           .Means("lambda, heat-transfer coefficient x area")
           .Plausible(1e-5, 10.0, UnitMistake{1e-3, 0.0, "mW/K"}),
@@ -597,13 +631,15 @@ Group<MuscleParams> MuscleGroup() {
           .Plausible(-50.0, 300.0, kKelvin),
       Member("stiffness", KeyType::kNumber, &M::stiffness)
           .Unit("N/m").Source("est").In(NonNegative("a stiffness >= 0 in N/m")).UnusedWhen(thermal_value)
+          .RefusedWhen(lumped_only).Applies("parameters = lumped")
           .Means("k of the force law")
           .Plausible(0.0, 1e5),
       Member("damping", KeyType::kNumber, &M::damping)
           .Unit("N s/m").Source("est").In(NonNegative("a damping >= 0 in N s/m")).UnusedWhen(thermal_value)
           .Means("b of the force law"),
       Member("thermal_coefficient", KeyType::kNumber, &M::thermal_coefficient)
-          .Unit("N/K").Source("est").UnusedWhen(thermal_value).Means("c of the force law (c/lambda = 1.25 N/W)")
+          .Unit("N/K").Source("est").UnusedWhen(thermal_value)
+          .RefusedWhen(lumped_only).Applies("parameters = lumped").Means("c of the force law (c/lambda = 1.25 N/W)")
           .Plausible(0.0, 1.0),
       Member("pretension", KeyType::kNumber, &M::pretension)
           .Unit("N").Source("est").In(NonNegative("a pretension >= 0 in N"))
@@ -614,6 +650,7 @@ Group<MuscleParams> MuscleGroup() {
                  "false: the plain Yip & Niemeyer model"),
       Member("resistance", KeyType::kNumber, &M::resistance)
           .Unit("ohm").Source("est").In(Positive("a positive resistance in ohm")).UnusedWhen(electric_only)
+          .RefusedWhen(lumped_only).Applies("parameters = lumped")
           .Means("R0 at `reference_temperature`; **required** for voltage and current inputs")
           .Plausible(0.01, 1e5),
       Member("resistance_tempco", KeyType::kNumber, &M::resistance_tempco)
@@ -623,6 +660,69 @@ Group<MuscleParams> MuscleGroup() {
           .Unit("deg C").DefaultOf(ambient, "`ambient_temperature`")
           .UnusedWhen(FirstOf({thermal_value, electric_only})).Means("T0 of R(T)")
           .Plausible(-50.0, 300.0, kKelvin),
+      Member("length", KeyType::kNumber, &M::length)
+          .Unit("m").Required().In(Positive("a positive length in m")).RefusedWhen(geometry_only).Applies(geo)
+          .Means("L, the coiled muscle's length at rest (as mounted, between its clamps)")
+          .Plausible(0.005, 1.0, kMm),
+      Member("fiber_diameter", KeyType::kNumber, &M::fiber_diameter)
+          .Unit("m").Required().In(Positive("a positive diameter in m")).RefusedWhen(geometry_only).Applies(geo)
+          .Means("d, the fibre's (thread's) diameter")
+          .Plausible(5e-5, 3e-3, kMm),
+      Member("coil_diameter", KeyType::kNumber, &M::coil_diameter)
+          .Unit("m").Required().In(Positive("a positive diameter in m")).RefusedWhen(geometry_only).Applies(geo)
+          .Check([](const M& m, const Context&, const std::string& path) -> std::optional<Violation> {
+            if (!(m.coil_diameter > m.fiber_diameter))
+              return Violation{path, fmt::format("expected a mean coil diameter larger than fiber_diameter ({} m), "
+                                                 "got {}", Num(m.fiber_diameter), Num(m.coil_diameter))};
+            return std::nullopt;
+          })
+          .Means("D, the coil's mean diameter (centre line of the fibre); > fiber_diameter")
+          .Plausible(1e-4, 0.02, kMm),
+      Member("turns", KeyType::kNumber, &M::turns)
+          .Unit("1 (coils)").RefusedWhen(geometry_only).Applies(geo).OmitNonFinite()
+          .Check(positive_if_given(&M::turns, "a positive number of coils"))
+          .Means("N, the number of coils; or give `coil_pitch` (one of the two)")
+          .Plausible(1.0, 1e4),
+      Member("coil_pitch", KeyType::kNumber, &M::coil_pitch)
+          .Unit("m").RefusedWhen(geometry_only).Applies(geo).OmitNonFinite()
+          .Check(positive_if_given(&M::coil_pitch, "a positive pitch in m"))
+          .Means("p, the distance between coils (length / turns); or give `turns`")
+          .Plausible(5e-5, 0.01, kMm),
+      Member("fiber_length", KeyType::kNumber, &M::fiber_length)
+          .Unit("m").RefusedWhen(geometry_only).Applies(geo).OmitNonFinite()
+          .DefaultOf([](const M& m) { return Value(m.fiber_length); }, "`N sqrt((pi D)^2 + p^2)`")
+          .Check(positive_if_given(&M::fiber_length, "a positive length in m"))
+          .Means("L_f, the precursor fibre's length (measured before twisting); default: the helix's")
+          .Plausible(0.005, 50.0, kMm),
+      Member("density", KeyType::kNumber, &M::density)
+          .Unit("kg/m^3").Source("lit").In(Positive("a positive density in kg/m^3")).RefusedWhen(geometry_only)
+          .Applies(geo).Means("rho of the fibre (nylon 6,6, Sun & Zhao 2022)")
+          .Plausible(500.0, 3000.0, UnitMistake{1e3, 0.0, "g/cm^3"}),
+      Member("specific_heat", KeyType::kNumber, &M::specific_heat)
+          .Unit("J/(kg K)").Source("lit").In(Positive("a positive specific heat in J/(kg K)"))
+          .RefusedWhen(geometry_only).Applies(geo).UnusedWhen(heat_balance)
+          .Means("c_p of the fibre (nylon 6,6, Sun & Zhao 2022)")
+          .Plausible(500.0, 5000.0, UnitMistake{1e3, 0.0, "J/(g K)"}),
+      Member("shear_modulus", KeyType::kNumber, &M::shear_modulus)
+          .Unit("Pa").Source("est").In(Positive("a positive shear modulus in Pa")).RefusedWhen(geometry_only)
+          .Applies(geo).Means("G of the twisted fibre, for the coil's spring stiffness k (identify it)")
+          .Plausible(1e7, 1e11, UnitMistake{1e9, 0.0, "GPa"}),
+      Member("heat_transfer_coefficient", KeyType::kNumber, &M::heat_transfer_coefficient)
+          .Unit("W/(m^2 K)").Source("lit").In(Positive("a positive heat transfer coefficient in W/(m^2 K)"))
+          .RefusedWhen(geometry_only).Applies(geo).UnusedWhen(heat_balance)
+          .Means("h, convection from the fibre's surface: about 23 in still air (Sun & Zhao 2022)")
+          .Plausible(1.0, 2000.0),
+      Member("resistance_per_length", KeyType::kNumber, &M::resistance_per_length)
+          .Unit("ohm/m").RefusedWhen(geometry_only).Applies(geo).OmitNonFinite().UnusedWhen(electric_only)
+          .Check(positive_if_given(&M::resistance_per_length, "a positive resistance per length in ohm/m"))
+          .Means("r', the fibre's resistance per metre at `reference_temperature`; **required** for "
+                 "voltage and current inputs")
+          .Plausible(0.1, 1e5),
+      Member("thermal_strain", KeyType::kNumber, &M::thermal_strain)
+          .Unit("1/K").Required().RefusedWhen(geometry_only).Applies(geo)
+          .Means("eps_T, the free contraction per kelvin (a free-strain test: unloaded shortening / "
+                 "(length x rise)); c = k length eps_T")
+          .Plausible(0.0, 0.01, UnitMistake{1e-2, 0.0, "%/K"}),
       Member("max_temperature", KeyType::kNumber, &M::max_temperature)
           .Unit("deg C").Source("est").UnusedWhen(thermal_value)
           .Check([](const M& m, const Context&, const std::string& path) -> std::optional<Violation> {
@@ -674,6 +774,11 @@ Group<MuscleParams> MuscleGroup() {
   g.after_read = [](M& m, detail::TableReader& r, const std::filesystem::path&) {
     if (m.model == MuscleKind::kTransferFunction && m.numerator.empty() != m.denominator.empty())
       r.Missing(m.numerator.empty() ? "numerator" : "denominator", "numerator and denominator together");
+    if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kGeometry) {
+      if (!r.Has("turns") && !r.Has("coil_pitch")) r.Missing("turns", "turns (number of coils) or coil_pitch (m)");
+      if (r.Has("turns") && r.Has("coil_pitch"))
+        r.FailKey("coil_pitch", "expected turns or coil_pitch, not both (coil_pitch = length / turns)");
+    }
   };
   g.check = [](const M& m, const Context& ctx) -> std::optional<Violation> {
     const Quantity q = QuantityOf(ctx);
@@ -682,6 +787,14 @@ Group<MuscleParams> MuscleGroup() {
                                        "\"temperature\"; got \"force\""};
     if (m.model == MuscleKind::kTransferFunction && q == Quantity::kTemperature)
       return Violation{"input.quantity", "a transfer_function muscle takes power, voltage or current, not \"temperature\""};
+    if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kGeometry &&
+        std::isfinite(m.turns) && std::isfinite(m.coil_pitch))
+      return Violation{"muscle.coil_pitch", "expected turns or coil_pitch, not both (coil_pitch = length / turns)"};
+    if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kGeometry &&
+        (q == Quantity::kVoltage || q == Quantity::kCurrent) && std::isnan(m.resistance_per_length))
+      return Violation{"muscle.resistance_per_length",
+                       fmt::format("missing: input.quantity = \"{}\" needs the fibre's resistance per metre (ohm/m)",
+                                   QuantityName(q))};
     return std::nullopt;
   };
   return g;

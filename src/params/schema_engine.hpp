@@ -231,6 +231,7 @@ std::string WriteGroup(const Group<Owner>& group, const Owner& owner, const Cont
     if (k.type == KeyType::kFile) v = k.resolved(const_cast<Owner&>(owner));
     if (k.omit_nonfinite && !std::isfinite(std::get<double>(v))) continue;
     if (k.omit_empty && engine::IsEmpty(k.type, v)) continue;
+    if (k.omit_default && FormatValue(k.type, v) == FormatValue(k.type, k.get(Owner{}))) continue;
     out += k.name + " = " + FormatValue(k.type, v) + "\n";
   }
   return out;

@@ -110,6 +110,9 @@ struct Key {
   std::function<std::optional<std::string>(const Owner&, const Context&)> unused;
   bool omit_nonfinite = false;  ///< the record leaves a non-finite value out (t1 = never)
   bool omit_empty = false;      ///< the record leaves an empty array out
+  /// the record leaves the struct's default value out (a key added later, so that the records
+  /// of configs written before it stay as they were)
+  bool omit_default = false;
   std::string source = "-";     ///< seed | lit | derived | est | -
   std::string applies_doc;      ///< docs: when it applies
   std::string meaning;
@@ -169,6 +172,7 @@ struct Key {
   }
   Key& OmitNonFinite() { omit_nonfinite = true; return *this; }
   Key& OmitEmpty() { omit_empty = true; return *this; }
+  Key& OmitDefault() { omit_default = true; return *this; }
 };
 
 /// A table of the config: its keys, where they live in Config, and how it is read.

@@ -7,6 +7,7 @@
 #include "tcpfinger/errors.hpp"
 
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/model/muscle_geometry.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger {
@@ -59,8 +60,13 @@ std::string ToCsv(const Table& table) {
 }
 
 std::string RunRecord(const Config& config, const std::string& command) {
-  return fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n\n{}", kVersion,
-                     EscapeControl(command), EscapeControl(config.source.string()), ToToml(config));
+  std::string record = fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n\n{}", kVersion,
+                                   EscapeControl(command), EscapeControl(config.source.string()), ToToml(config));
+  // the values a thermal muscle ran on, derived or given (comments: the record reads back as is)
+  if (config.muscle.model == MuscleKind::kThermal)
+    record += "# the thermal muscle's lumped values (docs/muscle.md; tcpfinger muscle prints them):\n" +
+              DescribeDerivedMuscle(config.muscle, "#   ");
+  return record;
 }
 
 }  // namespace tcpfinger

@@ -4,6 +4,7 @@
 /// (shared/docs/science.md section 3; docs/muscle.md has every value's source).
 /// SI units, except temperatures in deg C.
 
+#include <limits>
 #include <vector>
 
 namespace tcpfinger {
@@ -14,8 +15,18 @@ enum class MuscleKind {
   kTransferFunction,  ///< linear transfer function from power to force (journal paper's form)
 };
 
+/// How a thermal muscle is described (docs/muscle.md).
+enum class MuscleParameters {
+  kLumped,    ///< C_th, lambda, k, c and R0 given directly
+  kGeometry,  ///< the muscle as built: its dimensions and materials; the lumped values are derived
+};
+
+/// A value not given in the config (a NaN): a key whose default is derived, or a required key.
+inline constexpr double kNotGiven = std::numeric_limits<double>::quiet_NaN();
+
 struct MuscleParams {
   MuscleKind model = MuscleKind::kNone;
+  MuscleParameters parameters = MuscleParameters::kLumped;  ///< thermal: lumped or geometry
   // thermal
   double heat_capacity = 0.055;       ///< C_th, J/K (derived from Sun & Zhao 2022, 175 mm thread)
   double heat_loss = 0.016;           ///< lambda, W/K (derived, same source)
@@ -31,6 +42,20 @@ struct MuscleParams {
   double resistance = 25.0;             ///< R0 at reference_temperature, ohm (est)
   double resistance_tempco = 0.0;       ///< alpha_R, 1/K (est: identify; bulk silver 3.8e-3)
   double reference_temperature = 25.0;  ///< T0 of R(T) = R0 (1 + alpha_R (T - T0)), deg C
+  // geometry (parameters = "geometry"): the muscle as built (model/muscle_geometry.hpp derives
+  // C_th, lambda, R0, k and c from it; docs/muscle.md has each formula and source)
+  double length = kNotGiven;          ///< L, coiled muscle length at rest, m (required)
+  double fiber_diameter = kNotGiven;  ///< d, m (required)
+  double coil_diameter = kNotGiven;   ///< D, mean coil diameter, m (required)
+  double turns = kNotGiven;           ///< N, number of coils (or coil_pitch)
+  double coil_pitch = kNotGiven;      ///< p, m (or turns)
+  double fiber_length = kNotGiven;    ///< L_f, the precursor fibre's length, m (NaN: from the coil)
+  double density = 1127.0;            ///< rho, kg/m^3 (Sun & Zhao 2022)
+  double specific_heat = 2000.0;      ///< c_p, J/(kg K) (Sun & Zhao 2022)
+  double shear_modulus = 1.0e9;       ///< G of the fibre, Pa (est: identify)
+  double heat_transfer_coefficient = 23.0;   ///< h, W/(m^2 K), still air (Sun & Zhao 2022)
+  double resistance_per_length = kNotGiven;  ///< r', ohm per m of fibre (voltage, current inputs)
+  double thermal_strain = kNotGiven;  ///< eps_T, free contraction per kelvin, 1/K (required)
   // safety
   double max_temperature = 150.0;       ///< deg C (est: nylon 6,6 degrades above 150-180 C)
   bool stop_at_max_temperature = false;  ///< stop the run (error) instead of warning

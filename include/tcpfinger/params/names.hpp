@@ -37,6 +37,9 @@ inline constexpr NamedValue<ProfileKind> kProfileKindNames[] = {
 /// The muscle models a [muscle] table can name (kNone is "no table", so it has no name here).
 inline constexpr NamedValue<MuscleKind> kMuscleKindNames[] = {
     {MuscleKind::kThermal, "thermal"}, {MuscleKind::kTransferFunction, "transfer_function"}};
+/// How a thermal muscle is described ([muscle] parameters).
+inline constexpr NamedValue<MuscleParameters> kMuscleParametersNames[] = {
+    {MuscleParameters::kLumped, "lumped"}, {MuscleParameters::kGeometry, "geometry"}};
 
 /// The name of `value` in `table` ("?" if it has none).
 template <class E, std::size_t N>

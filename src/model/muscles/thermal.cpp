@@ -3,11 +3,13 @@
 //   thermal:    C_th T' = P - lambda (T - T_amb) - [work_coupling] c (T - T_amb) s'
 //   force law:  F_law = pretension - k s - b s' + c (T - T_amb)      (tension only outside)
 //   electrical: P = V^2 / R(T) or I^2 R(T), R(T) = R0 (1 + alpha_R (T - T0))
-// With a temperature input T(t) is prescribed: no heat balance, no state.
+// With a temperature input T(t) is prescribed: no heat balance, no state. A muscle given by its
+// geometry runs on its derived lumped values (model/muscle_geometry.hpp).
 #include <fmt/format.h>
 
 #include "muscles.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/model/muscle_geometry.hpp"
 
 namespace tcpfinger::muscles {
 
@@ -15,7 +17,7 @@ namespace {
 
 class Thermal final : public MuscleModel {
  public:
-  Thermal(const MuscleParams& p, Quantity q) : m_(p), qty_(q) {}
+  Thermal(const MuscleParams& p, Quantity q) : m_(LumpedMuscle(p)), qty_(q) {}
 
   int num_states() const override { return qty_ == Quantity::kTemperature ? 0 : 1; }
   void InitialState(double* z) const override {
@@ -124,7 +126,7 @@ class Thermal final : public MuscleModel {
   }
 
  private:
-  MuscleParams m_;
+  MuscleParams m_;  // lumped
   Quantity qty_;
 };
 

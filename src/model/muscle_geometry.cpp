@@ -1,0 +1,84 @@
+// A thermal muscle's lumped values from its geometry (model/muscle_geometry.hpp,
+// docs/muscle.md "A muscle described by its geometry").
+#include "tcpfinger/model/muscle_geometry.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "tcpfinger/io/csv.hpp"
+
+namespace tcpfinger {
+
+DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
+  DerivedMuscle d;
+  if (m.parameters == MuscleParameters::kLumped) {
+    d.heat_capacity = m.heat_capacity;
+    d.heat_loss = m.heat_loss;
+    d.resistance = m.resistance;
+    d.stiffness = m.stiffness;
+    d.thermal_coefficient = m.thermal_coefficient;
+    d.time_constant = m.heat_capacity / m.heat_loss;
+    return d;
+  }
+  constexpr double pi = std::numbers::pi;
+  const double D = m.coil_diameter, fd = m.fiber_diameter;
+  d.from_geometry = true;
+  // the coil: N turns of pitch p over the length L
+  d.turns = std::isfinite(m.turns) ? m.turns : m.length / m.coil_pitch;
+  d.coil_pitch = m.length / d.turns;
+  // the fibre: a helix of N turns, or as measured before coiling
+  d.fiber_length_from_coil = !std::isfinite(m.fiber_length);
+  d.fiber_length = d.fiber_length_from_coil ? d.turns * std::hypot(pi * D, d.coil_pitch) : m.fiber_length;
+  d.area = pi * fd * d.fiber_length;
+  d.mass = m.density * (pi * fd * fd / 4.0) * d.fiber_length;
+  // the lumped values
+  d.heat_capacity = d.mass * m.specific_heat;
+  d.heat_loss = m.heat_transfer_coefficient * d.area;
+  d.resistance = m.resistance_per_length * d.fiber_length;
+  d.stiffness = m.shear_modulus * std::pow(fd, 4) / (8.0 * D * D * D * d.turns);
+  d.thermal_coefficient = d.stiffness * m.length * m.thermal_strain;
+  d.time_constant = d.heat_capacity / d.heat_loss;
+  return d;
+}
+
+MuscleParams LumpedMuscle(const MuscleParams& m) {
+  if (m.parameters == MuscleParameters::kLumped) return m;
+  const DerivedMuscle d = CalcDerivedMuscle(m);
+  MuscleParams l = m;
+  l.parameters = MuscleParameters::kLumped;
+  l.heat_capacity = d.heat_capacity;
+  l.heat_loss = d.heat_loss;
+  if (std::isfinite(d.resistance)) l.resistance = d.resistance;
+  l.stiffness = d.stiffness;
+  l.thermal_coefficient = d.thermal_coefficient;
+  return l;
+}
+
+std::string DescribeDerivedMuscle(const MuscleParams& m, const std::string& prefix) {
+  const DerivedMuscle d = CalcDerivedMuscle(m);
+  const bool geo = d.from_geometry;
+  std::string s;
+  auto line = [&](const char* what, double v, const char* unit, const char* how) {
+    s += fmt::format("{}{:<24} {:>22} {:<7} {}\n", prefix, what, FormatNumber(v), unit, how);
+  };
+  if (geo) {
+    line("turns N", d.turns, "-", std::isfinite(m.turns) ? "given" : "length / coil_pitch");
+    line("coil pitch p", d.coil_pitch, "m", "length / N");
+    line("fibre length L_f", d.fiber_length, "m", d.fiber_length_from_coil ? "N sqrt((pi D)^2 + p^2)" : "given");
+    line("fibre surface A", d.area, "m^2", "pi d L_f");
+    line("fibre mass m", d.mass, "kg", "density pi d^2 / 4 L_f");
+  }
+  line("heat capacity C_th", d.heat_capacity, "J/K", geo ? "m specific_heat" : "given");
+  line("heat loss lambda", d.heat_loss, "W/K", geo ? "h A" : "given");
+  if (std::isfinite(d.resistance)) line("resistance R0", d.resistance, "ohm", geo ? "resistance_per_length L_f" : "given");
+  line("stiffness k", d.stiffness, "N/m", geo ? "G d^4 / (8 D^3 N)" : "given");
+  line("thermal coefficient c", d.thermal_coefficient, "N/K", geo ? "k length thermal_strain" : "given");
+  line("time constant", d.time_constant, "s", "C_th / lambda");
+  line("steady rise per watt", 1.0 / d.heat_loss, "K/W", "1 / lambda");
+  line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W", "c / lambda");
+  return s;
+}
+
+}  // namespace tcpfinger
