@@ -173,6 +173,79 @@ TEST(Energy, BalancesOverHeatingCoolingCycle) {
   }
 }
 
+// Natural convection with n = 0 and no radiation is the linear law, bit for bit (a heating
+// pulse on a moving finger, work coupling on).
+TEST(NaturalConvection, ExponentZeroWithoutRadiationIsTheLinearLaw) {
+  Config lin = PowerConfig(6.0, 1.0);
+  lin.input.profile.t1 = 3.0;
+  Config nat = lin;
+  nat.muscle.convection = Convection::kNatural;
+  nat.muscle.convection_exponent = 0.0;
+  nat.muscle.radiation_coefficient = 0.0;
+  ValidateConfig(nat, "natural");
+  const FingerSystem sl(lin), sn(nat);
+  const SimulationResult rl = Simulate(sl, lin), rn = Simulate(sn, nat);
+  ASSERT_EQ(rl.t.size(), rn.t.size());
+  for (std::size_t i = 0; i < rl.t.size(); ++i)
+    ASSERT_TRUE((rl.x[i].array() == rn.x[i].array()).all()) << "t = " << rl.t[i];
+}
+
+// Natural convection and radiation: the cooling curve from 150 deg C (isometric, no power)
+// against an independent RK4 integration of C T' = -Q(T) with a 1e-4 s step, and the energy
+// balance E_elec = E_loss + E_stored + W_active over a heating-cooling cycle on a moving finger.
+TEST(NaturalConvection, CoolingCurveMatchesAnIndependentIntegration) {
+  for (Solver s : {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock}) {
+    Config c = PowerConfig(20.0, 0.0);
+    c.simulation.isometric = true;
+    c.simulation.solver = s;
+    MuscleParams& m = c.muscle;
+    m.convection = Convection::kNatural;
+    m.initial_temperature = 150.0;
+    m.radiation_coefficient = 3.6e-11;  // 0.9 sigma A, A = 0.016 / 23 m^2
+    ValidateConfig(c, "cooling");
+    const FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys, c);
+    // Q(T) written out again: lambda (dT / 50)^(1/4) dT + eps sigma A ((T + 273.15)^4 - 298.15^4)
+    auto q = [&](double T) {
+      const double d = T - 25.0;
+      return 0.016 * std::pow(std::abs(d) / 50.0, 0.25) * d +
+             3.6e-11 * (std::pow(T + 273.15, 4) - std::pow(298.15, 4));
+    };
+    auto f = [&](double T) { return -q(T) / 0.055; };
+    double T = 150.0, t = 0.0, worst = 0.0;
+    const double h = 1e-4;
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < r.t.size(); ++i) {
+      while (r.t[i] - t > 0.5 * h) {
+        const double k1 = f(T), k2 = f(T + 0.5 * h * k1), k3 = f(T + 0.5 * h * k2), k4 = f(T + h * k3);
+        T += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+        t = h * static_cast<double>(++k);
+      }
+      worst = std::max(worst, std::abs(r.x[i][idx::kMuscle] - T) / (T - 25.0));
+    }
+    EXPECT_LT(worst, s == Solver::kBdf ? 1e-6 : 1e-8) << "solver " << static_cast<int>(s);
+    // it cooled, and more slowly near ambient than the linear law with lambda at dT_ref would
+    EXPECT_LT(r.x.back()[idx::kMuscle], 40.0);
+  }
+}
+
+TEST(NaturalConvection, EnergyBalancesOverHeatingCoolingCycle) {
+  Config c = PowerConfig(20.0, 1.0);
+  c.input.profile.t1 = 10.0;
+  c.simulation.output_dt = 1e-3;
+  c.muscle.convection = Convection::kNatural;
+  c.muscle.radiation_coefficient = 3.6e-11;
+  const FingerSystem sys(c);
+  const SimulationResult r = Simulate(sys, c);
+  const Table tab = MakeTable(sys, r);
+  const std::size_t n = r.t.size() - 1;
+  const double e_elec = ColumnAt(tab, "E_elec", n), e_loss = ColumnAt(tab, "E_loss", n),
+               e_stored = ColumnAt(tab, "E_stored", n), w_active = ColumnAt(tab, "W_active", n);
+  EXPECT_NEAR(e_elec, 10.0, 1e-9);
+  EXPECT_NEAR(e_elec, e_loss + e_stored + w_active, 1e-9 * e_elec);
+  EXPECT_GT(std::abs(w_active), 1e-6);
+}
+
 // A tendon never pushes: a prescribed temperature that falls faster than the finger can
 // follow makes the force law negative; F stays >= 0 and the slack column says so.
 TEST(Tendon, SlackNeverPushes) {

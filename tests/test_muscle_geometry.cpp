@@ -138,8 +138,10 @@ Config GeometryRun(Quantity q) {
 // the model runs on the lumped values: a geometry muscle and the same muscle given by
 // LumpedMuscle's values give the same states, bit for bit, for power and voltage inputs
 TEST(MuscleGeometry, GeometryAndItsLumpedValuesRunBitIdentically) {
-  for (Quantity q : {Quantity::kPower, Quantity::kVoltage}) {
-    const Config geo = GeometryRun(q);
+  for (int k = 0; k < 3; ++k) {
+    const Quantity q = k == 0 ? Quantity::kPower : Quantity::kVoltage;
+    Config geo = GeometryRun(q);
+    if (k == 2) geo.muscle.convection = Convection::kNatural;  // eps sigma A derived as well
     Config lumped = geo;
     lumped.muscle = LumpedMuscle(geo.muscle);
     ASSERT_EQ(lumped.muscle.parameters, MuscleParameters::kLumped);

@@ -16,6 +16,7 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
   if (m.parameters == MuscleParameters::kLumped) {
     d.heat_capacity = m.heat_capacity;
     d.heat_loss = m.heat_loss;
+    d.radiation_coefficient = m.convection == Convection::kNatural ? m.radiation_coefficient : 0.0;
     d.resistance = m.resistance;
     d.stiffness = m.stiffness;
     d.thermal_coefficient = m.thermal_coefficient;
@@ -36,6 +37,7 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
   // the lumped values
   d.heat_capacity = d.mass * m.specific_heat;
   d.heat_loss = m.heat_transfer_coefficient * d.area;
+  d.radiation_coefficient = m.convection == Convection::kNatural ? m.emissivity * kStefanBoltzmann * d.area : 0.0;
   d.resistance = m.resistance_per_length * d.fiber_length;
   d.stiffness = m.shear_modulus * std::pow(fd, 4) / (8.0 * D * D * D * d.turns);
   d.thermal_coefficient = d.stiffness * m.length * m.thermal_strain;
@@ -50,6 +52,7 @@ MuscleParams LumpedMuscle(const MuscleParams& m) {
   l.parameters = MuscleParameters::kLumped;
   l.heat_capacity = d.heat_capacity;
   l.heat_loss = d.heat_loss;
+  l.radiation_coefficient = d.radiation_coefficient;
   if (std::isfinite(d.resistance)) l.resistance = d.resistance;
   l.stiffness = d.stiffness;
   l.thermal_coefficient = d.thermal_coefficient;
@@ -71,13 +74,16 @@ std::string DescribeDerivedMuscle(const MuscleParams& m, const std::string& pref
     line("fibre mass m", d.mass, "kg", "density pi d^2 / 4 L_f");
   }
   line("heat capacity C_th", d.heat_capacity, "J/K", geo ? "m specific_heat" : "given");
-  line("heat loss lambda", d.heat_loss, "W/K", geo ? "h A" : "given");
+  const bool natural = m.convection == Convection::kNatural;
+  line(natural ? "heat loss lambda at dT_ref" : "heat loss lambda", d.heat_loss, "W/K", geo ? "h A" : "given");
+  if (natural) line("radiation eps sigma A", d.radiation_coefficient, "W/K^4", geo ? "emissivity sigma A" : "given");
   if (std::isfinite(d.resistance)) line("resistance R0", d.resistance, "ohm", geo ? "resistance_per_length L_f" : "given");
   line("stiffness k", d.stiffness, "N/m", geo ? "G d^4 / (8 D^3 N)" : "given");
   line("thermal coefficient c", d.thermal_coefficient, "N/K", geo ? "k length thermal_strain" : "given");
-  line("time constant", d.time_constant, "s", "C_th / lambda");
-  line("steady rise per watt", 1.0 / d.heat_loss, "K/W", "1 / lambda");
-  line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W", "c / lambda");
+  const char* at_ref = natural ? "C_th / lambda (convection alone, at dT_ref)" : "C_th / lambda";
+  line("time constant", d.time_constant, "s", at_ref);
+  line("steady rise per watt", 1.0 / d.heat_loss, "K/W", natural ? "1 / lambda (convection alone, at dT_ref)" : "1 / lambda");
+  line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W", natural ? "c / lambda (at dT_ref)" : "c / lambda");
   return s;
 }
 

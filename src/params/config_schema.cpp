@@ -596,6 +596,22 @@ Group<MuscleParams> MuscleGroup() {
     };
   };
   const std::string geo = "parameters = geometry";
+  const auto natural_only = [](const M& m, const Context&) -> std::optional<NotApplicable> {
+    if (m.model == MuscleKind::kThermal && m.convection == Convection::kNatural) return std::nullopt;
+    return NotApplicable{"unless muscle.convection = \"natural\"", "muscle.convection = \"linear\" does not read it"};
+  };
+  const auto natural_lumped_only = [natural_only](const M& m, const Context& ctx) -> std::optional<NotApplicable> {
+    if (auto na = natural_only(m, ctx)) return na;
+    if (m.parameters == MuscleParameters::kLumped) return std::nullopt;
+    return NotApplicable{"to muscle.parameters = \"geometry\" (eps sigma A follows from emissivity and the fibre's "
+                         "surface)", "muscle.parameters = \"geometry\" derives it"};
+  };
+  const auto natural_geometry_only = [natural_only](const M& m, const Context& ctx) -> std::optional<NotApplicable> {
+    if (auto na = natural_only(m, ctx)) return na;
+    if (m.parameters == MuscleParameters::kGeometry) return std::nullopt;
+    return NotApplicable{"unless muscle.parameters = \"geometry\" (a lumped muscle gives radiation_coefficient)",
+                         "muscle.parameters = \"lumped\" does not read it"};
+  };
   auto ambient = [](const M& m) { return Value(m.ambient_temperature); };
   const Range kelvin = Interval(-273.15, kInf, true, false, "a temperature above -273.15 deg C");
   const std::string tf = "model = transfer_function";
@@ -622,6 +638,34 @@ Group<MuscleParams> MuscleGroup() {
           .UnusedWhen(FirstOf({thermal_value, heat_balance}))
           .Means("lambda, heat-transfer coefficient x area")
           .Plausible(1e-5, 10.0, UnitMistake{1e-3, 0.0, "mW/K"}),
+      Choice("convection", &M::convection, kConvectionNames)
+          .ChoiceDocs({"Q = lambda (T - T_amb)",
+                       "natural convection and radiation: Q = lambda (|dT| / dT_ref)^n dT + eps sigma A "
+                       "(T^4 - T_amb^4), in kelvin (docs/muscle.md)"})
+          .RefusedWhen(thermal_only).OmitDefault().Applies("model = thermal").UnusedWhen(heat_balance)
+          .Means("the heat loss to the air"),
+      Member("convection_exponent", KeyType::kNumber, &M::convection_exponent)
+          .Unit("1").Source("lit").In(Interval(0, 1, false, false, "an exponent in [0, 1]"))
+          .RefusedWhen(natural_only).Applies("convection = natural").UnusedWhen(heat_balance)
+          .Means("n of h ~ dT^n: 1/4 for laminar natural convection from a horizontal cylinder (Churchill & "
+                 "Chu 1975; Morgan 1975); 0 gives the linear law"),
+      Member("convection_reference_rise", KeyType::kNumber, &M::convection_reference_rise)
+          .Unit("K").Source("est").In(Positive("a positive temperature rise in K"))
+          .RefusedWhen(natural_only).Applies("convection = natural").UnusedWhen(heat_balance)
+          .Means("dT_ref, the rise above ambient at which `heat_loss` (or `heat_transfer_coefficient`) holds")
+          .Plausible(1.0, 300.0),
+      Member("radiation_coefficient", KeyType::kNumber, &M::radiation_coefficient)
+          .Unit("W/K^4").In(NonNegative("a coefficient >= 0 in W/K^4"))
+          .RefusedWhen(natural_lumped_only).Applies("convection = natural, parameters = lumped")
+          .UnusedWhen(heat_balance)
+          .Means("eps sigma A of the radiation term (0: none); sigma = 5.670374419e-8 W/(m^2 K^4)")
+          .Plausible(0.0, 1e-8),
+      Member("emissivity", KeyType::kNumber, &M::emissivity)
+          .Unit("1").Source("est").In(Interval(0, 1, false, false, "an emissivity in [0, 1]"))
+          .RefusedWhen(natural_geometry_only).Applies("convection = natural, parameters = geometry")
+          .UnusedWhen(heat_balance)
+          .Means("eps of the fibre's surface for the radiation term (est: bare nylon; a silver coating "
+                 "radiates far less, identify it)"),
       Member("ambient_temperature", KeyType::kNumber, &M::ambient_temperature)
           .Unit("deg C").Source("est").In(kelvin).UnusedWhen(thermal_value).Means("T_amb")
           .Plausible(-50.0, 80.0, kKelvin),

@@ -7,7 +7,7 @@
 ///   turns N = L / p (or given), pitch p = L / N
 ///   fibre length L_f = N sqrt((pi D)^2 + p^2)   (a helix; or `fiber_length`)
 ///   surface A = pi d L_f,  mass m = rho (pi d^2 / 4) L_f
-///   C_th = m c_p,  lambda = h A,  R0 = r' L_f
+///   C_th = m c_p,  lambda = h A,  R0 = r' L_f,  eps sigma A (natural convection's radiation)
 ///   k = G d^4 / (8 D^3 N)                        (close-coiled helical spring)
 ///   c = k L eps_T                                (free contraction eps_T L per kelvin)
 /// A muscle given by geometry and the same muscle given by these lumped values run
@@ -18,6 +18,11 @@
 #include "tcpfinger/params/muscle.hpp"
 
 namespace tcpfinger {
+
+/// Stefan-Boltzmann constant sigma, W/(m^2 K^4) (CODATA 2018; exact in the SI since 2019).
+inline constexpr double kStefanBoltzmann = 5.670374419e-8;
+/// 0 deg C in kelvin.
+inline constexpr double kZeroCelsius = 273.15;
 
 /// The values a thermal muscle runs on, and for a geometry the intermediate quantities.
 struct DerivedMuscle {
@@ -31,7 +36,8 @@ struct DerivedMuscle {
   double mass = kNotGiven;          ///< m, kg
   // the lumped values
   double heat_capacity = 0.0;        ///< C_th, J/K
-  double heat_loss = 0.0;            ///< lambda, W/K
+  double heat_loss = 0.0;            ///< lambda, W/K (natural convection: at the reference rise)
+  double radiation_coefficient = 0.0;  ///< eps sigma A, W/K^4 (natural convection; else 0)
   double resistance = kNotGiven;     ///< R0, ohm (NaN: a geometry without resistance_per_length)
   double stiffness = 0.0;            ///< k, N/m
   double thermal_coefficient = 0.0;  ///< c, N/K
@@ -42,7 +48,7 @@ struct DerivedMuscle {
 DerivedMuscle CalcDerivedMuscle(const MuscleParams& m);
 
 /// `m` as lumped values (parameters = "lumped") with the same physics: for a geometry, the
-/// derived C_th, lambda, R0, k and c in place of the dimensions (R0 unchanged when the
+/// derived C_th, lambda, eps sigma A, R0, k and c in place of the dimensions (R0 unchanged when the
 /// geometry has no resistance_per_length). A lumped `m` is returned as is.
 MuscleParams LumpedMuscle(const MuscleParams& m);
 

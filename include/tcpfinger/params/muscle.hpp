@@ -21,6 +21,12 @@ enum class MuscleParameters {
   kGeometry,  ///< the muscle as built: its dimensions and materials; the lumped values are derived
 };
 
+/// The thermal muscle's heat loss to the air (docs/muscle.md, "Heat loss").
+enum class Convection {
+  kLinear,   ///< lambda (T - T_amb)
+  kNatural,  ///< natural convection, h ~ dT^n, plus radiation eps sigma A (T^4 - T_amb^4)
+};
+
 /// A value not given in the config (a NaN): a key whose default is derived, or a required key.
 inline constexpr double kNotGiven = std::numeric_limits<double>::quiet_NaN();
 
@@ -32,6 +38,12 @@ struct MuscleParams {
   double heat_loss = 0.016;           ///< lambda, W/K (derived, same source)
   double ambient_temperature = 25.0;  ///< T_amb, deg C (est: lab air)
   double initial_temperature = 25.0;  ///< T(0), deg C (default: ambient)
+  // heat loss Q(T): linear lambda dT, or natural lambda (|dT| / dT_ref)^n dT + eps sigma A (T^4 - T_amb^4)
+  Convection convection = Convection::kLinear;
+  double convection_exponent = 0.25;        ///< n of h ~ dT^n (laminar natural convection)
+  double convection_reference_rise = 50.0;  ///< dT_ref, K: the rise at which heat_loss (or h) holds
+  double radiation_coefficient = 0.0;       ///< eps sigma A, W/K^4 (lumped, natural convection)
+  double emissivity = 0.9;                  ///< eps of the fibre's surface (geometry, natural)
   // mechanical: F = pretension - k s - b s' + c (T - T_amb), tension only
   double stiffness = 150.0;            ///< k, N/m (est)
   double damping = 0.5;                ///< b, N s/m (est)

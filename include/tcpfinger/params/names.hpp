@@ -37,6 +37,9 @@ inline constexpr NamedValue<ProfileKind> kProfileKindNames[] = {
 /// The muscle models a [muscle] table can name (kNone is "no table", so it has no name here).
 inline constexpr NamedValue<MuscleKind> kMuscleKindNames[] = {
     {MuscleKind::kThermal, "thermal"}, {MuscleKind::kTransferFunction, "transfer_function"}};
+/// The thermal muscle's heat loss ([muscle] convection).
+inline constexpr NamedValue<Convection> kConvectionNames[] = {{Convection::kLinear, "linear"},
+                                                              {Convection::kNatural, "natural"}};
 /// How a thermal muscle is described ([muscle] parameters).
 inline constexpr NamedValue<MuscleParameters> kMuscleParametersNames[] = {
     {MuscleParameters::kLumped, "lumped"}, {MuscleParameters::kGeometry, "geometry"}};

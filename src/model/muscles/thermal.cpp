@@ -1,11 +1,15 @@
 // The lumped electro-thermo-mechanical TCP muscle (Yip & Niemeyer, ICRA 2015, T-RO 2017),
 // docs/muscle.md:
-//   thermal:    C_th T' = P - lambda (T - T_amb) - [work_coupling] c (T - T_amb) s'
+//   thermal:    C_th T' = P - Q(T) - [work_coupling] c (T - T_amb) s'
+//   heat loss:  Q = lambda (T - T_amb)                                  (convection = "linear")
+//               Q = lambda (|dT| / dT_ref)^n dT + eps sigma A (T_K^4 - T_amb,K^4)  ("natural")
 //   force law:  F_law = pretension - k s - b s' + c (T - T_amb)      (tension only outside)
 //   electrical: P = V^2 / R(T) or I^2 R(T), R(T) = R0 (1 + alpha_R (T - T0))
 // With a temperature input T(t) is prescribed: no heat balance, no state. A muscle given by its
 // geometry runs on its derived lumped values (model/muscle_geometry.hpp).
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "muscles.hpp"
 #include "tcpfinger/errors.hpp"
@@ -45,8 +49,9 @@ class Thermal final : public MuscleModel {
     const double active = taut ? m.thermal_coefficient * dtemp * in.sd : 0.0;
     if (qty_ != Quantity::kTemperature) {
       const double coupling = m.work_coupling ? active : 0.0;
-      dz[0] = (power - m.heat_loss * dtemp - coupling) / m.heat_capacity;
-      out.heat_loss = m.heat_loss * dtemp;
+      const double loss = HeatLoss(temp, dtemp, nullptr);
+      dz[0] = (power - loss - coupling) / m.heat_capacity;
+      out.heat_loss = loss;
     }
     out.power = power;
     out.active_power = active;
@@ -96,11 +101,13 @@ class Thermal final : public MuscleModel {
     if (!prescribed) {
       p.d(P::kPower, P::kU) = dpower_du;
       p.d(P::kPower, P::kState) = dpower_dt;
-      p.d(P::kHeatLoss, P::kState) = m.heat_loss;
-      // C_th T' = P - lambda (T - T_amb) - [coupling] active
+      double dloss = 0.0;
+      HeatLoss(temp, dtemp, &dloss);
+      p.d(P::kHeatLoss, P::kState) = dloss;
+      // C_th T' = P - Q(T) - [coupling] active
       const double cpl = m.work_coupling ? 1.0 : 0.0, inv_c = 1.0 / m.heat_capacity;
       p.d(P::kStateRate, P::kU) = dpower_du * inv_c;
-      p.d(P::kStateRate, P::kState) = (dpower_dt - m.heat_loss - cpl * dactive_dt) * inv_c;
+      p.d(P::kStateRate, P::kState) = (dpower_dt - dloss - cpl * dactive_dt) * inv_c;
       p.d(P::kStateRate, P::kSd) = -cpl * dactive_dsd * inv_c;
     }
   }
@@ -126,6 +133,26 @@ class Thermal final : public MuscleModel {
   }
 
  private:
+  // the heat loss Q(T) to the surroundings, W, and dQ/dT in `slope`
+  double HeatLoss(double temp, double dtemp, double* slope) const {
+    const MuscleParams& m = m_;
+    if (m.convection == Convection::kLinear) {
+      if (slope) *slope = m.heat_loss;
+      return m.heat_loss * dtemp;
+    }
+    // natural convection, h ~ dT^n: Q = lambda (|dT| / dT_ref)^n dT, dQ/dT = (n + 1) lambda (...)^n
+    const double g = std::pow(std::abs(dtemp) / m.convection_reference_rise, m.convection_exponent);
+    double q = m.heat_loss * g * dtemp, dq = (m.convection_exponent + 1.0) * m.heat_loss * g;
+    // radiation to surroundings at T_amb: eps sigma A (T^4 - T_amb^4), in kelvin
+    if (m.radiation_coefficient != 0.0) {
+      const double tk = temp + kZeroCelsius, ta = m.ambient_temperature + kZeroCelsius;
+      q += m.radiation_coefficient * (tk * tk * tk * tk - ta * ta * ta * ta);
+      dq += 4.0 * m.radiation_coefficient * tk * tk * tk;
+    }
+    if (slope) *slope = dq;
+    return q;
+  }
+
   MuscleParams m_;  // lumped
   Quantity qty_;
 };
