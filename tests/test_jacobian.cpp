@@ -195,6 +195,12 @@ std::vector<Variant> Variants() {
   geometry.muscle.resistance_tempco = 3.8e-3;
   geometry.muscle.convection = Convection::kNatural;
   v.push_back({"thermal, voltage, geometry, natural convection", geometry, Piece{12.0, 0.5, 1.0, 4.0, 0.1}, false});
+  Config fan = natural;
+  fan.muscle.heat_loss_fan = 0.05;
+  fan.input.fan = {{0.0, 1.0}};
+  Piece fan_on = watts;
+  fan_on.fan = 1.0;
+  v.push_back({"thermal, power, natural convection, fan on", fan, fan_on, false});
   Config iso = power;
   iso.simulation.isometric = true;
   v.push_back({"thermal, power, isometric", iso, watts, false});

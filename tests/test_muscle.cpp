@@ -246,6 +246,60 @@ TEST(NaturalConvection, EnergyBalancesOverHeatingCoolingCycle) {
   EXPECT_GT(std::abs(w_active), 1e-6);
 }
 
+// The fan: cooling from 100 deg C (isometric, no power) with the fan switched on at 2 s and off at
+// 5 s is three exponentials, lambda, lambda_fan, lambda again, each from where the last ended;
+// a fan that stays off is no fan, bit for bit.
+TEST(Fan, SwitchesTheHeatLossAtItsTimes) {
+  for (Solver s : {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock}) {
+    Config c = PowerConfig(8.0, 0.0);
+    c.simulation.isometric = true;
+    c.simulation.solver = s;
+    c.muscle.initial_temperature = 100.0;
+    c.muscle.heat_loss_fan = 0.05;
+    c.input.fan = {{0.0, 0.0}, {2.0, 1.0}, {5.0, 0.0}};
+    ValidateConfig(c, "fan");
+    const FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys, c);
+    const double C = 0.055, l = 0.016, lf = 0.05;
+    const double d2 = 75.0 * std::exp(-2.0 * l / C), d5 = d2 * std::exp(-3.0 * lf / C);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < r.t.size(); ++i) {
+      const double t = r.t[i];
+      const double rise = t < 2.0 ? 75.0 * std::exp(-t * l / C)
+                          : t < 5.0 ? d2 * std::exp(-(t - 2.0) * lf / C) : d5 * std::exp(-(t - 5.0) * l / C);
+      worst = std::max(worst, std::abs(r.x[i][idx::kMuscle] - 25.0 - rise) / rise);
+    }
+    EXPECT_LT(worst, s == Solver::kBdf ? 1e-6 : 1e-8) << "solver " << static_cast<int>(s);
+  }
+  Config off = PowerConfig(4.0, 1.0);
+  off.input.profile.t1 = 2.0;
+  Config never = off;
+  never.muscle.heat_loss_fan = 0.05;
+  never.input.fan = {{0.0, 0.0}};
+  const FingerSystem so(off), sn(never);
+  const SimulationResult ro = Simulate(so, off), rn = Simulate(sn, never);
+  ASSERT_EQ(ro.t.size(), rn.t.size());
+  for (std::size_t i = 0; i < ro.t.size(); ++i) ASSERT_TRUE((ro.x[i].array() == rn.x[i].array()).all());
+}
+
+TEST(Fan, EnergyBalancesWithTheFanSwitching) {
+  Config c = PowerConfig(20.0, 1.0);
+  c.input.profile.t1 = 10.0;
+  c.input.fan = {{4.0, 1.0}, {7.5, 0.0}, {12.0, 1.0}};
+  c.muscle.heat_loss_fan = 0.05;
+  c.muscle.convection = Convection::kNatural;
+  c.muscle.radiation_coefficient = 3.6e-11;
+  c.simulation.output_dt = 1e-3;
+  const FingerSystem sys(c);
+  const SimulationResult r = Simulate(sys, c);
+  const Table tab = MakeTable(sys, r);
+  const std::size_t n = r.t.size() - 1;
+  const double e_elec = ColumnAt(tab, "E_elec", n), e_loss = ColumnAt(tab, "E_loss", n),
+               e_stored = ColumnAt(tab, "E_stored", n), w_active = ColumnAt(tab, "W_active", n);
+  EXPECT_NEAR(e_elec, 10.0, 1e-9);
+  EXPECT_NEAR(e_elec, e_loss + e_stored + w_active, 1e-9 * e_elec);
+}
+
 // A tendon never pushes: a prescribed temperature that falls faster than the finger can
 // follow makes the force law negative; F stays >= 0 and the slack column says so.
 TEST(Tendon, SlackNeverPushes) {

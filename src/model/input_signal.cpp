@@ -128,4 +128,20 @@ std::vector<double> InputSignal::Breakpoints(double t_begin, double t_end) const
   return bp;
 }
 
+double FanAt(const std::vector<Eigen::Vector2d>& fan, double t) {
+  double on = 0.0;
+  for (const Eigen::Vector2d& p : fan) {
+    if (p[0] > t) break;
+    on = p[1];
+  }
+  return on;
+}
+
+std::vector<double> FanBreakpoints(const std::vector<Eigen::Vector2d>& fan, double t_begin, double t_end) {
+  std::vector<double> out;
+  for (const Eigen::Vector2d& p : fan)
+    if (p[0] > t_begin && p[0] < t_end) out.push_back(p[0]);
+  return out;
+}
+
 }  // namespace tcpfinger

@@ -17,6 +17,7 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
     d.heat_capacity = m.heat_capacity;
     d.heat_loss = m.heat_loss;
     d.radiation_coefficient = m.convection == Convection::kNatural ? m.radiation_coefficient : 0.0;
+    d.heat_loss_fan = m.heat_loss_fan;
     d.resistance = m.resistance;
     d.stiffness = m.stiffness;
     d.thermal_coefficient = m.thermal_coefficient;
@@ -37,6 +38,7 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
   // the lumped values
   d.heat_capacity = d.mass * m.specific_heat;
   d.heat_loss = m.heat_transfer_coefficient * d.area;
+  d.heat_loss_fan = m.heat_transfer_coefficient_fan * d.area;
   d.radiation_coefficient = m.convection == Convection::kNatural ? m.emissivity * kStefanBoltzmann * d.area : 0.0;
   d.resistance = m.resistance_per_length * d.fiber_length;
   d.stiffness = m.shear_modulus * std::pow(fd, 4) / (8.0 * D * D * D * d.turns);
@@ -53,6 +55,7 @@ MuscleParams LumpedMuscle(const MuscleParams& m) {
   l.heat_capacity = d.heat_capacity;
   l.heat_loss = d.heat_loss;
   l.radiation_coefficient = d.radiation_coefficient;
+  l.heat_loss_fan = d.heat_loss_fan;
   if (std::isfinite(d.resistance)) l.resistance = d.resistance;
   l.stiffness = d.stiffness;
   l.thermal_coefficient = d.thermal_coefficient;
@@ -75,13 +78,17 @@ std::string DescribeDerivedMuscle(const MuscleParams& m, const std::string& pref
   }
   line("heat capacity C_th", d.heat_capacity, "J/K", geo ? "m specific_heat" : "given");
   const bool natural = m.convection == Convection::kNatural;
-  line(natural ? "heat loss lambda at dT_ref" : "heat loss lambda", d.heat_loss, "W/K", geo ? "h A" : "given");
+  line(natural ? "heat loss at dT_ref" : "heat loss lambda", d.heat_loss, "W/K", geo ? "h A" : "given");
+  if (std::isfinite(d.heat_loss_fan))
+    line("heat loss, fan on", d.heat_loss_fan, "W/K", geo ? "h_fan A" : "given");
   if (natural) line("radiation eps sigma A", d.radiation_coefficient, "W/K^4", geo ? "emissivity sigma A" : "given");
   if (std::isfinite(d.resistance)) line("resistance R0", d.resistance, "ohm", geo ? "resistance_per_length L_f" : "given");
   line("stiffness k", d.stiffness, "N/m", geo ? "G d^4 / (8 D^3 N)" : "given");
   line("thermal coefficient c", d.thermal_coefficient, "N/K", geo ? "k length thermal_strain" : "given");
   const char* at_ref = natural ? "C_th / lambda (convection alone, at dT_ref)" : "C_th / lambda";
   line("time constant", d.time_constant, "s", at_ref);
+  if (std::isfinite(d.heat_loss_fan))
+    line("time constant, fan on", d.heat_capacity / d.heat_loss_fan, "s", "C_th / lambda_fan");
   line("steady rise per watt", 1.0 / d.heat_loss, "K/W", natural ? "1 / lambda (convection alone, at dT_ref)" : "1 / lambda");
   line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W", natural ? "c / lambda (at dT_ref)" : "c / lambda");
   return s;

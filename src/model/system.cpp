@@ -12,6 +12,7 @@ FingerSystem::FingerSystem(const Config& config)
       quantity_(config.input.quantity),
       muscle_(MakeMuscleModel(config.muscle, config.input.quantity)),
       delay_(muscle_->input_delay()),
+      fan_(config.input.fan),
       isometric_(config.simulation.isometric) {}
 
 State FingerSystem::MakeState(const Eigen::Vector3d& q, const Eigen::Vector3d& qd) const {
@@ -26,6 +27,7 @@ std::vector<double> FingerSystem::Breakpoints(double t_begin, double t_end) cons
   std::vector<double> bp = input_.Breakpoints(t_begin - delay_, t_end - delay_);
   for (double& t : bp) t += delay_;
   if (delay_ > t_begin && delay_ < t_end) bp.push_back(delay_);
+  for (double t : FanBreakpoints(fan_, t_begin, t_end)) bp.push_back(t);
   std::sort(bp.begin(), bp.end());
   bp.erase(std::unique(bp.begin(), bp.end()), bp.end());
   return bp;
@@ -47,7 +49,7 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, Stat
 
   // muscle: force law, power and heat, its own states
   MuscleOut m;
-  muscle_->Evaluate({t, u, s, sd}, x.data() + idx::kMuscle, m, dx.data() + idx::kMuscle);
+  muscle_->Evaluate({t, u, s, sd, piece.fan}, x.data() + idx::kMuscle, m, dx.data() + idx::kMuscle);
   dx[idx::kEElec] = m.power;
   dx[idx::kELoss] = m.heat_loss;
   dx[idx::kWActive] = m.active_power;
@@ -97,9 +99,9 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, StateM
 
   MuscleOut m;
   State dz_scratch = State::Zero();
-  muscle_->Evaluate({t, u, s, sd}, z, m, dz_scratch.data());
+  muscle_->Evaluate({t, u, s, sd, piece.fan}, z, m, dz_scratch.data());
   MusclePartials mp;
-  muscle_->Partials({t, u, s, sd}, z, mp);
+  muscle_->Partials({t, u, s, sd, piece.fan}, z, mp);
 
   // muscle output `row` (a MusclePartials row) into state row `i`, scaled: the chain rule
   // through s = r . q, s' = r . q' and the input's rate

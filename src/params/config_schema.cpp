@@ -477,6 +477,23 @@ Group<InputSpec> MakeInputGroup() {
           .UnitOf(qty_unit, qty_doc).RefusedWhen(OnlyFor(timed)).Applies(TypesText(timed))
           .Means("the value outside [t0, t1)")
           .PlausibleOf(InputPlausible),
+      Member("fan", KeyType::kPoints, &In::fan)
+          .Unit("s, 1 (0 off, 1 on)").OmitEmpty()
+          .Check([](const In& in, const Context& ctx, const std::string& path) -> std::optional<Violation> {
+            if (in.fan.empty()) return std::nullopt;
+            for (std::size_t i = 0; i < in.fan.size(); ++i)
+              if (in.fan[i][1] != 0.0 && in.fan[i][1] != 1.0)
+                return Violation{fmt::format("{}[{}]", path, i),
+                                 fmt::format("expected the fan off (0) or on (1), got {}", Num(in.fan[i][1]))};
+            if (ctx.config && (ctx.config->muscle.model != MuscleKind::kThermal ||
+                               in.quantity == Quantity::kTemperature))
+              return Violation{path, "expected a thermal muscle with a heat balance (power, voltage or current input): "
+                                     "the fan changes its heat loss"};
+            return std::nullopt;
+          })
+          .Means("the fan, `[[t, 0 or 1], ...]`, t strictly increasing: each value holds from its time to "
+                 "the next (off before the first); on, the muscle loses heat by forced convection "
+                 "(`muscle.heat_loss_fan` or `heat_transfer_coefficient_fan`)"),
   };
   g.after_read = [](In& in, detail::TableReader&, const std::filesystem::path&) {
     Profile& p = in.profile;
@@ -666,6 +683,19 @@ Group<MuscleParams> MuscleGroup() {
           .UnusedWhen(heat_balance)
           .Means("eps of the fibre's surface for the radiation term (est: bare nylon; a silver coating "
                  "radiates far less, identify it)"),
+      Member("heat_loss_fan", KeyType::kNumber, &M::heat_loss_fan)
+          .Unit("W/K").RefusedWhen(lumped_only).Applies("parameters = lumped, input.fan")
+          .OmitNonFinite().UnusedWhen(FirstOf({thermal_value, heat_balance}))
+          .Check(positive_if_given(&M::heat_loss_fan, "a positive heat-loss coefficient in W/K"))
+          .Means("lambda_fan, the heat loss with the fan on (forced convection, linear); **required** "
+                 "with `input.fan`")
+          .Plausible(1e-5, 10.0, UnitMistake{1e-3, 0.0, "mW/K"}),
+      Member("heat_transfer_coefficient_fan", KeyType::kNumber, &M::heat_transfer_coefficient_fan)
+          .Unit("W/(m^2 K)").Source("derived").In(Positive("a positive heat transfer coefficient in W/(m^2 K)"))
+          .RefusedWhen(geometry_only).Applies(geo + ", input.fan").UnusedWhen(heat_balance)
+          .Means("h_fan with the fan on: about 300 for a 0.42 mm fibre across air at 3 m/s (Churchill & "
+                 "Bernstein 1977; docs/muscle.md)")
+          .Plausible(1.0, 5000.0),
       Member("ambient_temperature", KeyType::kNumber, &M::ambient_temperature)
           .Unit("deg C").Source("est").In(kelvin).UnusedWhen(thermal_value).Means("T_amb")
           .Plausible(-50.0, 80.0, kKelvin),
@@ -831,6 +861,10 @@ Group<MuscleParams> MuscleGroup() {
                                        "\"temperature\"; got \"force\""};
     if (m.model == MuscleKind::kTransferFunction && q == Quantity::kTemperature)
       return Violation{"input.quantity", "a transfer_function muscle takes power, voltage or current, not \"temperature\""};
+    if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kLumped && ctx.input &&
+        !ctx.input->fan.empty() && std::isnan(m.heat_loss_fan))
+      return Violation{"muscle.heat_loss_fan",
+                       "missing required key: input.fan needs the heat loss with the fan on, W/K"};
     if (m.model == MuscleKind::kThermal && m.parameters == MuscleParameters::kGeometry &&
         std::isfinite(m.turns) && std::isfinite(m.coil_pitch))
       return Violation{"muscle.coil_pitch", "expected turns or coil_pitch, not both (coil_pitch = length / turns)"};

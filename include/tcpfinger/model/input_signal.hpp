@@ -17,6 +17,7 @@ struct Piece {
   double c0 = 0.0, c1 = 0.0, amp = 0.0, omega = 0.0, phase = 0.0;
   double rate = 0.0;  ///< rad/s^2: d omega / dt (0: a plain sine)
   double tr = 0.0;    ///< s: the reference time of a chirp's phase
+  double fan = 0.0;   ///< the fan on this segment (input.fan): 0 off, 1 on
   double operator()(double t) const;
   /// du/dt.
   double Derivative(double t) const;
@@ -35,5 +36,12 @@ class InputSignal {
  private:
   Profile p_;
 };
+
+/// The fan (0 or 1) at t from its switching points [[t, 0 or 1], ...] (InputSpec::fan): the
+/// value of the last point at or before t, 0 before the first (right-continuous).
+double FanAt(const std::vector<Eigen::Vector2d>& fan, double t);
+
+/// The fan's switching times strictly inside (t_begin, t_end).
+std::vector<double> FanBreakpoints(const std::vector<Eigen::Vector2d>& fan, double t_begin, double t_end);
 
 }  // namespace tcpfinger

@@ -24,6 +24,7 @@ struct MuscleIn {
   double u = 0.0;   ///< the input's value in its quantity's unit
   double s = 0.0;   ///< tendon excursion, m (positive as the finger flexes: the muscle shortens)
   double sd = 0.0;  ///< its rate, m/s
+  double fan = 0.0; ///< the fan (input.fan): 0 off, 1 on; constant between breakpoints
 };
 
 /// What a muscle gives back. Power and heat terms are rates of the energy-audit states.

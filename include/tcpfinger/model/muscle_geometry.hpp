@@ -7,7 +7,7 @@
 ///   turns N = L / p (or given), pitch p = L / N
 ///   fibre length L_f = N sqrt((pi D)^2 + p^2)   (a helix; or `fiber_length`)
 ///   surface A = pi d L_f,  mass m = rho (pi d^2 / 4) L_f
-///   C_th = m c_p,  lambda = h A,  R0 = r' L_f,  eps sigma A (natural convection's radiation)
+///   C_th = m c_p,  lambda = h A,  lambda_fan = h_fan A,  R0 = r' L_f,  eps sigma A (natural convection's radiation)
 ///   k = G d^4 / (8 D^3 N)                        (close-coiled helical spring)
 ///   c = k L eps_T                                (free contraction eps_T L per kelvin)
 /// A muscle given by geometry and the same muscle given by these lumped values run
@@ -38,6 +38,7 @@ struct DerivedMuscle {
   double heat_capacity = 0.0;        ///< C_th, J/K
   double heat_loss = 0.0;            ///< lambda, W/K (natural convection: at the reference rise)
   double radiation_coefficient = 0.0;  ///< eps sigma A, W/K^4 (natural convection; else 0)
+  double heat_loss_fan = kNotGiven;    ///< lambda_fan, W/K (NaN: a lumped muscle without it)
   double resistance = kNotGiven;     ///< R0, ohm (NaN: a geometry without resistance_per_length)
   double stiffness = 0.0;            ///< k, N/m
   double thermal_coefficient = 0.0;  ///< c, N/K

@@ -39,7 +39,12 @@ class FingerSystem {
   /// Breakpoints of the (possibly delayed) input inside (t_begin, t_end).
   std::vector<double> Breakpoints(double t_begin, double t_end) const;
   /// The input piece for the segment that starts at t (integrators hold it for the segment).
-  Piece SegmentPiece(double t) const { return input_.PieceAt(t - delay_); }
+  /// The fan (input.fan) is not delayed: it acts on the heat loss, not through the muscle's input.
+  Piece SegmentPiece(double t) const {
+    Piece p = input_.PieceAt(t - delay_);
+    p.fan = FanAt(fan_, t);
+    return p;
+  }
 
   /// x' = f(t, x) with the input given by `piece`; fills `signals` if not null.
   void Derivative(double t, const State& x, const Piece& piece, State& dx,
@@ -64,6 +69,7 @@ class FingerSystem {
   Quantity quantity_;
   std::shared_ptr<const MuscleModel> muscle_;
   double delay_ = 0.0;
+  std::vector<Eigen::Vector2d> fan_;  ///< input.fan's switching points
   bool isometric_ = false;
 };
 

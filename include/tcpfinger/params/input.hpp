@@ -49,6 +49,9 @@ struct Profile {
 struct InputSpec {
   Quantity quantity = Quantity::kForce;
   Profile profile;
+  /// the fan, [[t (s), 0 or 1], ...], t strictly increasing: each value holds from its time to
+  /// the next, off before the first; empty: no fan (docs/muscle.md, "Heat loss")
+  std::vector<Eigen::Vector2d> fan;
 };
 
 const char* QuantityName(Quantity q);

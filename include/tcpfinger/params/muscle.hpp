@@ -44,6 +44,9 @@ struct MuscleParams {
   double convection_reference_rise = 50.0;  ///< dT_ref, K: the rise at which heat_loss (or h) holds
   double radiation_coefficient = 0.0;       ///< eps sigma A, W/K^4 (lumped, natural convection)
   double emissivity = 0.9;                  ///< eps of the fibre's surface (geometry, natural)
+  // with the fan on (input.fan): forced convection, Q = lambda_fan dT (+ radiation)
+  double heat_loss_fan = kNotGiven;              ///< lambda_fan, W/K (lumped; required with a fan)
+  double heat_transfer_coefficient_fan = 300.0;  ///< h_fan, W/(m^2 K) (geometry; derived, see docs)
   // mechanical: F = pretension - k s - b s' + c (T - T_amb), tension only
   double stiffness = 150.0;            ///< k, N/m (est)
   double damping = 0.5;                ///< b, N s/m (est)

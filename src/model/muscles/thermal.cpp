@@ -3,6 +3,7 @@
 //   thermal:    C_th T' = P - Q(T) - [work_coupling] c (T - T_amb) s'
 //   heat loss:  Q = lambda (T - T_amb)                                  (convection = "linear")
 //               Q = lambda (|dT| / dT_ref)^n dT + eps sigma A (T_K^4 - T_amb,K^4)  ("natural")
+//               with the fan on: lambda_fan dT (forced convection) in place of the convective term
 //   force law:  F_law = pretension - k s - b s' + c (T - T_amb)      (tension only outside)
 //   electrical: P = V^2 / R(T) or I^2 R(T), R(T) = R0 (1 + alpha_R (T - T0))
 // With a temperature input T(t) is prescribed: no heat balance, no state. A muscle given by its
@@ -49,7 +50,7 @@ class Thermal final : public MuscleModel {
     const double active = taut ? m.thermal_coefficient * dtemp * in.sd : 0.0;
     if (qty_ != Quantity::kTemperature) {
       const double coupling = m.work_coupling ? active : 0.0;
-      const double loss = HeatLoss(temp, dtemp, nullptr);
+      const double loss = HeatLoss(temp, dtemp, in.fan, nullptr);
       dz[0] = (power - loss - coupling) / m.heat_capacity;
       out.heat_loss = loss;
     }
@@ -102,7 +103,7 @@ class Thermal final : public MuscleModel {
       p.d(P::kPower, P::kU) = dpower_du;
       p.d(P::kPower, P::kState) = dpower_dt;
       double dloss = 0.0;
-      HeatLoss(temp, dtemp, &dloss);
+      HeatLoss(temp, dtemp, in.fan, &dloss);
       p.d(P::kHeatLoss, P::kState) = dloss;
       // C_th T' = P - Q(T) - [coupling] active
       const double cpl = m.work_coupling ? 1.0 : 0.0, inv_c = 1.0 / m.heat_capacity;
@@ -134,15 +135,25 @@ class Thermal final : public MuscleModel {
 
  private:
   // the heat loss Q(T) to the surroundings, W, and dQ/dT in `slope`
-  double HeatLoss(double temp, double dtemp, double* slope) const {
+  double HeatLoss(double temp, double dtemp, double fan, double* slope) const {
     const MuscleParams& m = m_;
+    const bool fan_on = fan > 0.5;
     if (m.convection == Convection::kLinear) {
-      if (slope) *slope = m.heat_loss;
-      return m.heat_loss * dtemp;
+      const double lambda = fan_on ? m.heat_loss_fan : m.heat_loss;
+      if (slope) *slope = lambda;
+      return lambda * dtemp;
     }
-    // natural convection, h ~ dT^n: Q = lambda (|dT| / dT_ref)^n dT, dQ/dT = (n + 1) lambda (...)^n
-    const double g = std::pow(std::abs(dtemp) / m.convection_reference_rise, m.convection_exponent);
-    double q = m.heat_loss * g * dtemp, dq = (m.convection_exponent + 1.0) * m.heat_loss * g;
+    // natural convection, h ~ dT^n: Q = lambda (|dT| / dT_ref)^n dT, dQ/dT = (n + 1) lambda (...)^n;
+    // forced by the fan: lambda_fan dT
+    double q = 0.0, dq = 0.0;
+    if (fan_on) {
+      q = m.heat_loss_fan * dtemp;
+      dq = m.heat_loss_fan;
+    } else {
+      const double g = std::pow(std::abs(dtemp) / m.convection_reference_rise, m.convection_exponent);
+      q = m.heat_loss * g * dtemp;
+      dq = (m.convection_exponent + 1.0) * m.heat_loss * g;
+    }
     // radiation to surroundings at T_amb: eps sigma A (T^4 - T_amb^4), in kelvin
     if (m.radiation_coefficient != 0.0) {
       const double tk = temp + kZeroCelsius, ta = m.ambient_temperature + kZeroCelsius;
