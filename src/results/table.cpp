@@ -12,6 +12,7 @@
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/sha256.hpp"
+#include "tcpfinger/model/muscle_geometry.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger {
@@ -71,8 +72,13 @@ constexpr std::string_view kRecordExtension = ".config.toml";
 
 std::string RunRecord(const Config& config, const std::string& command, std::optional<std::string_view> csv) {
   const std::string hash = csv ? fmt::format("{}{}\n", kCsvHashKey, Sha256Hex(*csv)) : std::string();
-  return fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n{}\n{}", kVersion,
-                     EscapeControl(command), EscapeControl(config.source.string()), hash, ToToml(config));
+  std::string record = fmt::format("# written by tcpfinger {}\n# command: {}\n# source config: {}\n{}\n{}", kVersion,
+                                   EscapeControl(command), EscapeControl(config.source.string()), hash, ToToml(config));
+  // the values a thermal muscle ran on, derived or given (comments: the record reads back as is)
+  if (config.muscle.model == MuscleKind::kThermal)
+    record += "# the thermal muscle's lumped values (docs/muscle.md; tcpfinger muscle prints them):\n" +
+              DescribeDerivedMuscle(config.muscle, "#   ");
+  return record;
 }
 
 std::optional<std::string> RecordedCsvHash(std::string_view record) {
