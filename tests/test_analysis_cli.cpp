@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 
 #include "tcpfinger/io/csv.hpp"
 #include "temp_dir.hpp"
@@ -262,6 +263,38 @@ TEST(AnalysisCli, ShardedSensitivityMergedEqualsWholeRun) {
   r = RunCli("sensitivity '" + cfg + "' --set finger.masses[2]=0.0025 --from-runs " + p("runs.csv"), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("different config"), std::string::npos) << r.err;
+}
+
+// sweep and sensitivity say on stderr how many runs went above muscle.max_temperature (the
+// power finger at 60 deg C: 25 + 42.9 P deg C after 4 s, so 1 and 1.5 W are hot, 0.5 W not)
+TEST(AnalysisCli, SweepAndSensitivityReportRunsAboveTheTemperatureLimit) {
+  const auto dir = TempDir("cli_hot");
+  std::string base = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/power_1.0W.toml");
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"duration = 20.0", "duration = 4.0"},
+                                 {"output_dt = 0.001", "output_dt = 0.01"},
+                                 {"max_temperature = 150.0", "max_temperature = 60.0"}})
+    base.replace(base.find(from), from.size(), to);
+  WriteFile(dir / "sw.toml", base + "\n[sweep]\nmethod = \"grid\"\noutputs = [\"max_T\"]\n[[sweep.parameters]]\n"
+                                    "path = \"input.value\"\nvalues = [0.5, 1.0, 1.5]\n");
+  auto r = RunCli("sweep sw.toml -o sw.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: sweep: 2 of 3 runs exceeded muscle.max_temperature; the hottest, run 2 "
+                       "(input.value = 1.5), reached "),
+            std::string::npos)
+      << r.err;
+  WriteFile(dir / "se.toml", base + "\n[sensitivity]\nparameters = [\"input.value\"]\noutputs = [\"max_T\"]\n");
+  r = RunCli("sensitivity se.toml", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: sensitivity: 3 of 3 runs exceeded muscle.max_temperature; the hottest, run 2 "
+                       "(input.value = 1.05), reached "),
+            std::string::npos)
+      << r.err;
+  // a cool sweep says nothing of it
+  WriteFile(dir / "cool.toml", base + "\n[sweep]\nmethod = \"grid\"\noutputs = [\"max_T\"]\n[[sweep.parameters]]\n"
+                                      "path = \"input.value\"\nvalues = [0.25, 0.5]\n");
+  r = RunCli("sweep cool.toml -o cool.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("max_temperature"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -332,5 +332,77 @@ TEST(Sweep, RunTableReadsBack) {
   }
 }
 
+// The power-input finger heated for 4 s with a limit of 60 deg C, the power swept over
+// 0.25 .. 1.5 W: a first-order muscle (C_th T' = P - lambda (T - T_amb), the small work term
+// aside) reaches T_amb + P / lambda (1 - exp(-lambda t / C_th)) = 25 + 42.9 P deg C at 4 s, so
+// the runs at 1, 1.25 and 1.5 W are above the limit and 0.25 .. 0.75 W (at most 57.2 deg C)
+// are not. The count, the hottest run and its temperature are checked against the closed form
+// and against simulating each run on its own (simulate's warning, the T column's maximum).
+std::string HotBase() {
+  std::string s = testing::ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/power_1.0W.toml");
+  auto swap = [&](const std::string& from, const std::string& to) {
+    const auto at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    s.replace(at, from.size(), to);
+  };
+  swap("duration = 20.0", "duration = 4.0");
+  swap("output_dt = 0.001", "output_dt = 0.01");
+  swap("max_temperature = 150.0", "max_temperature = 60.0");
+  return s;
+}
+
+TEST(Sweep, RunsAboveTheTemperatureLimitAreCountedAsSimulateWarnsThem) {
+  const std::string text = HotBase() + R"(
+[sweep]
+method = "grid"
+outputs = ["max_T"]
+[[sweep.parameters]]
+path = "input.value"
+values = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
+)";
+  const Config base = ParseConfig(text, "hot.toml");
+  const SweepSpec spec = ParseSweepSpec(text, "hot.toml", base);
+  const RunTable t = RunSweep(base, spec, ParallelOptions{}, "hot.toml");
+  ASSERT_EQ(t.rows(), 6u);
+  const double ta = base.muscle.ambient_temperature, lambda = base.muscle.heat_loss, c = base.muscle.heat_capacity;
+  long warned = 0;
+  double hottest = -1e300;
+  long hottest_run = -1;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    const double p = t.parameters[r][0];
+    const Config cr = ApplySample(base, spec, {p});
+    const SimulationResult sim = Simulate(FingerSystem(cr), cr);
+    bool warns = false;
+    for (const auto& w : sim.warnings) warns |= w.find("max_temperature") != std::string::npos;
+    warned += warns;
+    const double closed = ta + p / lambda * (1.0 - std::exp(-lambda * 4.0 / c));
+    EXPECT_NEAR(t.outcomes[r].peak_temperature, closed, 0.5) << p;
+    EXPECT_EQ(t.outcomes[r].over_temperature(), warns) << p;
+    EXPECT_EQ(t.outcomes[r].over_temperature(), closed > 60.0) << p;
+    EXPECT_EQ(t.outcomes[r].max_temperature, 60.0);
+    EXPECT_DOUBLE_EQ(t.outcomes[r].peak_temperature, t.outcomes[r].values[0]);  // the max_T output
+    if (t.outcomes[r].peak_temperature > hottest) {
+      hottest = t.outcomes[r].peak_temperature;
+      hottest_run = t.run[r];
+    }
+  }
+  EXPECT_EQ(warned, 3);
+  const HotRuns h = FindHotRuns(t);
+  EXPECT_EQ(h.count, warned);
+  EXPECT_EQ(h.runs, 6);
+  EXPECT_EQ(t.run[h.worst_row], hottest_run);
+  EXPECT_EQ(t.parameters[h.worst_row][0], 1.5);
+  EXPECT_EQ(h.worst_temperature, hottest);
+  EXPECT_EQ(h.limit, 60.0);
+  EXPECT_EQ(HotRunsWarning(t, "sweep"),
+            fmt::format("sweep: 3 of 6 runs exceeded muscle.max_temperature; the hottest, run {} (input.value = "
+                        "1.5), reached {:.2f} deg C (its limit 60 deg C)", hottest_run, hottest));
+  // under the limit everywhere: no line
+  RunTable cool = t;
+  for (auto& o : cool.outcomes) o.max_temperature = 1000.0;
+  EXPECT_EQ(FindHotRuns(cool).count, 0);
+  EXPECT_EQ(HotRunsWarning(cool, "sweep"), "");
+}
+
 }  // namespace
 }  // namespace tcpfinger::analysis

@@ -86,6 +86,7 @@ RunTable RunWithProgress(const char* label, long count, ParallelOptions options,
   if (failed + stopped > 0)
     std::fprintf(stderr, "warning: %s: %ld run(s) failed (outputs nan), %ld stopped at the temperature limit\n",
                  label, failed, stopped);
+  if (const std::string hot = HotRunsWarning(t, label); !hot.empty()) std::fprintf(stderr, "warning: %s\n", hot.c_str());
   if (StderrIsTerminal())
     std::fprintf(stderr, "%s: %zu runs in %.2f s (%.0f runs/s) on %d threads\n", label, t.rows(), s,
                  s > 0 ? static_cast<double>(t.rows()) / s : 0.0, threads);

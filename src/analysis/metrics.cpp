@@ -105,6 +105,12 @@ RunOutcome OutputEvaluator::Run(const Config& config) const {
     out.status = RunStatus::kStopped;
     out.message = r.stop_reason;
   }
+  if (const auto limit = sys.muscle().temperature_limit()) {  // checked on the samples, as Simulate does
+    out.max_temperature = limit->max;
+    double peak = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < r.t.size(); ++i) peak = std::max(peak, sys.Temperature(r.t[i], r.x[i]));
+    if (!r.t.empty()) out.peak_temperature = peak;
+  }
   Table table;
   if (needs_table_) table = MakeTable(sys, r);
   const std::size_t n = r.t.size();

@@ -74,6 +74,35 @@ std::pair<long, long> ShardRange(long total, Shard s) {
   return {at(s.k - 1), at(s.k)};
 }
 
+HotRuns FindHotRuns(const RunTable& table) {
+  HotRuns h;
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    const RunOutcome& o = table.outcomes[r];
+    if (o.max_temperature == o.max_temperature) ++h.runs;  // has a limit
+    if (!o.over_temperature()) continue;
+    if (h.count++ == 0 || o.peak_temperature > h.worst_temperature) {
+      h.worst_row = r;
+      h.worst_temperature = o.peak_temperature;
+      h.limit = o.max_temperature;
+    }
+  }
+  return h;
+}
+
+std::string HotRunsWarning(const RunTable& table, const std::string& label) {
+  const HotRuns h = FindHotRuns(table);
+  if (h.count == 0) return {};
+  std::string assign;
+  const auto& p = table.parameters[h.worst_row];
+  for (std::size_t j = 0; j < table.parameter_names.size() && j < p.size(); ++j)
+    assign += fmt::format("{}{} = {}", j ? ", " : "", table.parameter_names[j], FormatNumber(p[j]));
+  return fmt::format("{}: {} of {} run{} exceeded muscle.max_temperature; the hottest, run {} ({}), reached "
+                     "{:.2f} deg C (its limit {} deg C)",
+                     label, h.count, table.rows(), table.rows() == 1 ? "" : "s",
+                     table.run[h.worst_row], assign, h.worst_temperature,
+                     FormatNumber(h.limit));
+}
+
 std::string RunTableCsv(const RunTable& t) {
   std::string out = fmt::format("# tcpfinger {}: total_runs={} parameters={} outputs={}{}{}\n", t.kind,
                                 t.total_runs, t.parameter_names.size(), t.output_names.size(),

@@ -3,6 +3,7 @@
 /// Scalar outputs of a run for `sensitivity` and `sweep` (peak angle, final angle, time to 90 %
 /// of peak, RMSE against an experiment, ...; docs/analysis.md), and how a run ended.
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,13 @@ struct RunOutcome {
   std::vector<double> values;  ///< one per output; NaN when failed
   std::string message;         ///< why it stopped or failed
   SimulationError::Reason failure = SimulationError::Reason::kOther;  ///< what a failed run hit
+  /// the muscle's highest temperature over the output samples, deg C, and its
+  /// muscle.max_temperature; both NaN for a muscle without a temperature limit, a failed run,
+  /// or an outcome read back from a run-table CSV
+  double peak_temperature = std::numeric_limits<double>::quiet_NaN();
+  double max_temperature = std::numeric_limits<double>::quiet_NaN();
+  /// the muscle went above its muscle.max_temperature (as `simulate` warns)
+  bool over_temperature() const { return peak_temperature > max_temperature; }
 };
 
 /// Computes the outputs of runs. Immutable after construction; Run() is thread-safe.

@@ -5,6 +5,7 @@
 /// shards of a plan into the whole run byte for byte (docs/analysis.md).
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,20 @@ struct RunTable {
   std::vector<RunOutcome> outcomes;
   std::size_t rows() const { return run.size(); }
 };
+
+/// The runs of a table whose muscle went above its muscle.max_temperature (RunOutcome).
+struct HotRuns {
+  long count = 0;              ///< runs above their limit
+  long runs = 0;               ///< runs with a temperature limit (the rest cannot be judged)
+  std::size_t worst_row = 0;   ///< the row of the hottest of them (valid when count > 0)
+  double worst_temperature = std::numeric_limits<double>::quiet_NaN();  ///< its peak, deg C
+  double limit = std::numeric_limits<double>::quiet_NaN();              ///< its max_temperature
+};
+HotRuns FindHotRuns(const RunTable& table);
+/// One line for stderr when runs went above the limit, e.g. "sweep: 3 of 6 runs exceeded
+/// muscle.max_temperature; the hottest, run 5 (input.value = 1.5), reached 89.39 deg C (its
+/// limit 60 deg C)"; empty when none did.
+std::string HotRunsWarning(const RunTable& table, const std::string& label);
 
 /// The run table as CSV: a line "# tcpfinger <kind>: total_runs=<T> <metadata>", for a shard
 /// a line "# shard K/N: runs <first> to <last - 1>", then the header
