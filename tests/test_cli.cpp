@@ -1,8 +1,10 @@
 // The command line: every bad-input class gives one clear line naming the file and the key or
 // line, exit code 2 and no output file; good runs write whole files and a runnable run record.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 
@@ -393,4 +395,82 @@ TEST(BadInput, OptionValuesGetOneShortClearLine) {
 }
 
 }  // namespace
+// The t column prints the grid's times as written: row k holds k x output_dt, the exact decimal
+// product of k and output_dt's shortest decimal (0.035, not 0.035000000000000003), in the
+// shortest text that reads back as the same double; every t of an example run is checked
+// against decimal arithmetic done here on the digits, and against std::to_chars' shortest form.
+namespace {
+// "0.0350" -> digits "35", exponent -3 (value = digits x 10^exponent), trailing zeros dropped
+std::pair<std::string, int> Decimal(const std::string& text) {
+  std::string digits;
+  int exponent = 0;
+  bool point = false;
+  std::size_t i = 0;
+  for (; i < text.size() && text[i] != 'e' && text[i] != 'E'; ++i) {
+    if (text[i] == '.') point = true;
+    else {
+      digits += text[i];
+      if (point) --exponent;
+    }
+  }
+  if (i < text.size()) exponent += std::stoi(text.substr(i + 1));
+  while (digits.size() > 1 && digits.front() == '0') digits.erase(digits.begin());
+  while (digits.size() > 1 && digits.back() == '0') {
+    digits.pop_back();
+    ++exponent;
+  }
+  if (digits == "0") exponent = 0;
+  return {digits, exponent};
+}
+// k x (digits x 10^e), by schoolbook multiplication of the digit string
+std::pair<std::string, int> Times(long k, std::pair<std::string, int> d) {
+  std::string out(d.first.size() + 20, '0');
+  for (std::size_t i = 0; i < d.first.size(); ++i) {
+    long carry = 0;
+    const long digit = d.first[d.first.size() - 1 - i] - '0';
+    std::size_t j = i;
+    // add digit * k at position i (from the right)
+    long add = digit * k;
+    while (add > 0 || carry > 0) {
+      const long cur = (out[out.size() - 1 - j] - '0') + add % 10 + carry;
+      out[out.size() - 1 - j] = static_cast<char>('0' + cur % 10);
+      carry = cur / 10;
+      add /= 10;
+      ++j;
+    }
+  }
+  return Decimal(fmt::format("{}e{}", out, d.second));
+}
+}  // namespace
+
+TEST(Cli, TimeColumnIsTheGridAsWritten) {
+  const auto dir = TempDir("cli_tcol");
+  for (const char* example : {"power_1.0W.toml", "reference_finger_fis.toml", "sweep.toml"}) {
+    SCOPED_TRACE(example);
+    const auto r = RunCli(fmt::format("simulate '{}/examples/{}' -o out.csv", TCPFINGER_SOURCE_DIR, example), dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string csv = ReadFile(dir / "out.csv");
+    const auto rec = ReadFile(dir / "out.config.toml");
+    const auto at = rec.find("output_dt = ");
+    ASSERT_NE(at, std::string::npos);
+    const double dt = std::stod(rec.substr(at + 12));
+    char buf[64];
+    const std::string dt_text(buf, std::to_chars(buf, buf + sizeof buf, dt).ptr);
+    std::size_t pos = csv.find('\n') + 1;
+    long k = 0, checked = 0;
+    for (; pos < csv.size(); ++k) {
+      const std::size_t comma = csv.find(',', pos);
+      const std::string t = csv.substr(pos, comma - pos);
+      pos = csv.find('\n', pos) + 1;
+      ASSERT_EQ(Decimal(t), Times(k, Decimal(dt_text))) << "row " << k << ": t = " << t;
+      double v = 0.0;
+      std::from_chars(t.data(), t.data() + t.size(), v);
+      ASSERT_EQ(std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr), t) << "row " << k;
+      ++checked;
+      if (pos == 0) break;
+    }
+    EXPECT_GT(checked, 100);
+  }
+}
+
 }  // namespace tcpfinger

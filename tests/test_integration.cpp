@@ -145,7 +145,7 @@ TEST(Equilibrium, SettlesAtRootOfPotentialGradient) {
   EXPECT_LT(r.x.back().segment<3>(3).norm(), 1e-8);
 }
 
-// Output sampling: exactly k * output_dt from 0 to duration.
+// Output sampling: exactly k * output_dt (the decimal product, rounded once) from 0 to duration.
 TEST(Sampling, OutputTimesAreExactMultiples) {
   for (Solver s : {Solver::kRk45, Solver::kRk4, Solver::kBdf, Solver::kRosenbrock}) {
     Config c = ReferenceConfig(0.35);
@@ -154,7 +154,9 @@ TEST(Sampling, OutputTimesAreExactMultiples) {
     FingerSystem sys(c);
     const SimulationResult r = Simulate(sys, c);
     ASSERT_EQ(r.t.size(), 36u);
-    for (std::size_t k = 0; k < r.t.size(); ++k) EXPECT_EQ(r.t[k], static_cast<double>(k) * 0.01);
+    // the double nearest to the decimal k / 100 (0.35, not the product 35 * 0.01 = 0.35000000000000003)
+    for (std::size_t k = 0; k < r.t.size(); ++k) EXPECT_EQ(r.t[k], static_cast<double>(k) / 100.0);
+    EXPECT_EQ(r.t.back(), 0.35);
   }
 }
 

@@ -42,7 +42,10 @@ struct SimulationResult {
   std::string stop_reason;
 };
 
-/// Output sample times k * output_dt, k = 0 .. floor(duration / output_dt).
+/// Output sample times t_k = k * output_dt, k = 0 .. floor(duration / output_dt): each the
+/// double nearest to the exact decimal product of k and output_dt's shortest decimal (a product,
+/// never a running sum), so t_35 of output_dt = 0.01 is 0.35, not 35 * 0.01 =
+/// 0.35000000000000003, and prints as 0.35 in shortest round-trip form.
 std::vector<double> OutputTimes(double duration, double output_dt);
 
 /// The state a run of `config` starts from: initial.q and initial.dq (at rest when isometric)
