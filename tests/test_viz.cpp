@@ -552,24 +552,39 @@ TEST(VizPlot, MeasuredDataIsOverlaidAndWidensTheAxes) {
   const std::string gp = ReadFile(dir / "deg/angles.gp");
   EXPECT_NE(gp.find("index 1 using 1:2 with points"), std::string::npos) << gp;
   EXPECT_NE(gp.find("index 1 using 1:3 with points"), std::string::npos) << gp;
+  // the measured points are drawn first, hollow (pt 6) and small, the model lines on top of them
+  const auto first_points = gp.find("with points"), first_line = gp.find("index 0 using 1:2 with lines");
+  ASSERT_NE(first_line, std::string::npos) << gp;
+  EXPECT_LT(first_points, first_line) << gp;
+  EXPECT_EQ(gp.find("with points", first_line), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set style line 41 lc rgb '"), std::string::npos) << gp;
+  {
+    const auto at = gp.find("set style line 41 ");
+    const std::string style = gp.substr(at, gp.find('\n', at) - at);
+    EXPECT_NE(style.find(" pt 6 "), std::string::npos) << style;  // a hollow circle
+    const double ps = std::stod(style.substr(style.find(" ps ") + 4));
+    EXPECT_LT(ps, 1.0) << style;
+  }
   auto drawn = ReadSvgCurves(ReadFile(dir / "deg/angles.svg"));
-  ASSERT_EQ(drawn.size(), 5u);  // three simulated lines, two measured point sets
-  EXPECT_EQ(drawn[3].title, "measured q1 (MCP)");
-  EXPECT_EQ(drawn[3].points.size(), 5u);
-  EXPECT_EQ(drawn[4].points.size(), 5u);
-  EXPECT_EQ(drawn[4].title, "measured q3 (DIP)");
+  ASSERT_EQ(drawn.size(), 5u);  // two measured point sets, then three model lines
+  EXPECT_EQ(drawn[0].title, "measured q1 (MCP)");
+  EXPECT_EQ(drawn[0].points.size(), 5u);
+  EXPECT_EQ(drawn[1].points.size(), 5u);
+  EXPECT_EQ(drawn[1].title, "measured q3 (DIP)");
+  EXPECT_EQ(drawn[2].title, "model q1 (MCP)");
+  EXPECT_EQ(drawn[4].title, "model q3 (DIP)");
   // the measured points sit on the same axes as the simulated lines
   {
     std::vector<double> t = csv.Numbers("t"), px, py, v = blocks[0].Column("q1");
-    for (const Pt& p : drawn[0].line) {
+    for (const Pt& p : drawn[2].line) {
       px.push_back(p.x);
       py.push_back(p.y);
     }
     const LineFit fx = FitLine(t, px), fy = FitLine(v, py);
     const std::vector<double> et = blocks[1].Column("time"), ev = blocks[1].Column("mcp_deg");
     for (std::size_t i = 0; i < et.size(); ++i) {
-      EXPECT_NEAR(drawn[3].points[i].x, fx.a + fx.b * et[i], 0.05) << i;
-      EXPECT_NEAR(drawn[3].points[i].y, fy.a + fy.b * ev[i], 0.05) << i;
+      EXPECT_NEAR(drawn[0].points[i].x, fx.a + fx.b * et[i], 0.05) << i;
+      EXPECT_NEAR(drawn[0].points[i].y, fy.a + fy.b * ev[i], 0.05) << i;
     }
   }
   // the axes cover the measured data too

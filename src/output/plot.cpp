@@ -181,7 +181,7 @@ std::string Header(const PlotFigure& f, const Provenance& p, const std::string& 
   for (int i = 0; i < kNumColours; ++i) {
     s += fmt::format("set style line {} lc rgb '{}' lw 2\n", i + 1, kColours[i]);
     s += fmt::format("set style line {} lc rgb '{}' dt 2 lw 2\n", i + 21, kColours[i]);
-    s += fmt::format("set style line {} lc rgb '{}' pt 7 ps 0.6\n", i + 41, kColours[i]);
+    s += fmt::format("set style line {} lc rgb '{}' pt 6 ps 0.5\n", i + 41, kColours[i]);  // hollow
   }
   // the key below the plot; the provenance line on top, above the title
   s += "set grid lc rgb '#dddddd'\nset key bmargin center horizontal samplen 3 width 1\nset tmargin 4\n";
@@ -344,10 +344,14 @@ PlotFigure TimeFigure(const FigureSpec& spec0, const CsvTable& res, const Proven
   // the script
   std::string plot = "plot \\\n";
   std::vector<std::string> items;
+  // with measured points: they go first (hollow, small), the model lines on top of them, and
+  // the key says which is which ("measured ...", "model ...")
+  std::vector<std::string> lines;
   for (std::size_t i = 0; i < f.curves.size(); ++i) {
-    const auto& c = f.curves[i];
+    auto& c = f.curves[i];
+    if (!measured.empty()) c.title = "model " + c.title;
     const int ls = static_cast<int>(i % kNumColours) + (c.y2 ? 21 : 1);
-    items.push_back(fmt::format("  {} index 0 using {}:{}{} with lines ls {} title {}",
+    lines.push_back(fmt::format("  {} index 0 using {}:{}{} with lines ls {} title {}",
                                 Q(f.dat.filename().string()), c.x_column, c.y_column,
                                 c.y2 ? " axes x1y2" : "", ls, Q(c.title)));
   }
@@ -359,6 +363,7 @@ PlotFigure TimeFigure(const FigureSpec& spec0, const CsvTable& res, const Proven
                                 41 + si % kNumColours, Q(c.title)));
     f.curves.push_back(c);
   }
+  items.insert(items.end(), lines.begin(), lines.end());
   for (std::size_t i = 0; i < items.size(); ++i) plot += items[i] + (i + 1 < items.size() ? ", \\\n" : "\n");
 
   std::string gp = Header(f, prov, f.title + " vs time");
