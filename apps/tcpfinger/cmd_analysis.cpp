@@ -110,6 +110,7 @@ RunTable RunWithProgress(const char* label, long count, ParallelOptions options,
                  "warning: %s: %ld of %zu run(s) failed (%ld could not finish, %ld gave nan outputs), %ld stopped "
                  "at the temperature limit\n",
                  label, failed + nan_runs, t.rows(), failed, nan_runs, stopped);
+  if (const std::string hot = HotRunsWarning(t, label); !hot.empty()) std::fprintf(stderr, "warning: %s\n", hot.c_str());
   if (t.rows() > 0 && failed + nan_runs == static_cast<long>(t.rows()))
     throw SimulationError(fmt::format("{}: none of the {} run(s) succeeded, so nothing is written (the first: {})",
                                       label, t.rows(), first_failure));
