@@ -347,6 +347,7 @@ TEST(AnalysisCli, SensitivityWhoseNominalRunFailsExits3AfterOneRun) {
       << r.err;
   EXPECT_NE(r.err.find("simulation.max_steps"), std::string::npos) << r.err;
   for (const char* f : {"s.csv", "s.json", "runs.csv"}) EXPECT_FALSE(std::filesystem::exists(dir / f)) << f;
+}
 
 // sweep and sensitivity say on stderr how many runs went above muscle.max_temperature (the
 // power finger at 60 deg C: 25 + 42.9 P deg C after 4 s, so 1 and 1.5 W are hot, 0.5 W not)
