@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "fuzz_support.hpp"
 #include "tcpfinger/analysis/compare.hpp"
@@ -50,11 +51,34 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::Check(c.t_begin <= c.t_end, "a comparison grid that ends before it begins");
   const std::string csv = ComparisonCsv(c), json = ComparisonJson(c);
   (void)ComparisonText(c);
-  for (const char* bad : {"nan", "inf"}) {
-    fuzz::Check(json.find(std::string(": ") + bad) == std::string::npos &&
-                    json.find(std::string(":") + bad) == std::string::npos,
-                std::string("a comparison JSON holds ") + bad + ":\n" + json);
-    fuzz::Check(csv.find(std::string(",") + bad) == std::string::npos, std::string("a comparison CSV holds ") + bad);
+  // no value is nan or inf: JSON tokens outside strings (a column may be named "x:inf"), and CSV
+  // fields after the signal and unit fields
+  std::string outside;  // the JSON with every string literal removed
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    if (json[i] != '"') {
+      outside += json[i];
+      continue;
+    }
+    for (++i; i < json.size() && json[i] != '"'; ++i)
+      if (json[i] == '\\') ++i;
+  }
+  for (const char* bad : {"nan", "inf"})
+    fuzz::Check(outside.find(bad) == std::string::npos, std::string("a comparison JSON holds ") + bad + ":\n" + json);
+  std::size_t line_start = csv.find('\n');  // the rows after the header
+  while (line_start != std::string::npos && line_start + 1 < csv.size()) {
+    const std::size_t end = std::min(csv.find('\n', line_start + 1), csv.size());
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (std::size_t i = line_start + 1; i < end; ++i) {
+      const char ch = csv[i];
+      if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) fields.emplace_back();
+      else fields.back() += ch;
+    }
+    for (std::size_t f = 2; f < fields.size(); ++f)
+      for (const char* bad : {"nan", "inf", "-inf"})
+        fuzz::Check(fields[f] != bad, std::string("a comparison CSV holds ") + bad);
+    line_start = end < csv.size() ? end : std::string::npos;
   }
   return 0;
 }
