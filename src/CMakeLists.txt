@@ -62,6 +62,11 @@ target_link_libraries(tcpfinger_core
 target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)
 # compare / sensitivity / sweep (issue 4): OpenMP-parallel runs
 target_link_libraries(tcpfinger_core PRIVATE OpenMP::OpenMP_CXX)
+# tune (issue 13): NLopt's derivative-free local optimisers (Nelder-Mead by default) for the
+# closed-loop cost, which saturation, the supervisor and the penalties make non-smooth
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+target_link_libraries(tcpfinger_core PRIVATE PkgConfig::NLOPT)
 # the CSV's SHA-256 in its run record (io/sha256.cpp): OpenSSL libcrypto
 target_link_libraries(tcpfinger_core PRIVATE OpenSSL::Crypto)
 # MAT-files (results/mat.cpp): matio, with HDF5 for version 7.3 (Debian libmatio-dev)

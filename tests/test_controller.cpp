@@ -72,18 +72,18 @@ struct Law {
   double i = 0, d = 0, e_prev = 0;
   bool first = true;
   int holds = 0, saturated = 0;
-  double Step(double r, double y) {
+  double Step(double r, double y, double ff = 0.0) {
     const double e = r - y;
     if (first) e_prev = e;
     const double d_new = (tf * d + kd * (e - e_prev)) / (tf + ts);
-    const double v = kp * e + i + ki * ts * e + d_new;
+    const double v = kp * e + i + ki * ts * e + d_new + ff;
     const bool hold = clamp && ((v > hi && e > 0) || (v < lo && e < 0));
     holds += hold;
     if (!hold) i += ki * ts * e;
     d = d_new;
     e_prev = e;
     first = false;
-    const double raw = kp * e + i + d;
+    const double raw = kp * e + i + d + ff;
     saturated += raw > hi || raw < lo;
     return std::min(std::max(raw, lo), hi);
   }
@@ -128,6 +128,73 @@ points = [[0.0, -0.25], [1.0, -0.25], [1.2, -0.05], [6.0, -0.05], [6.5, -0.3]]
   EXPECT_EQ(*std::max_element(u.begin(), u.end()), 0.9);
   EXPECT_EQ(*std::min_element(u.begin(), u.end()), 0.0);
   EXPECT_EQ(u.back(), u[u.size() - 2]);  // the last row holds the last sample
+}
+
+// feedforward: ff(t_k) = feedforward_gain r(t_k) + the [controller.feedforward] profile at t_k,
+// inside the law (before the clamp, in the anti-windup test)
+TEST(Controller, FeedforwardEntersTheLawBeforeTheClamp) {
+  const auto dir = TempDir("ctrl_ff");
+  const std::string ctrl = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+kp = 6.0
+ki = 3.0
+kd = 0.1
+derivative_filter = 0.02
+feedforward_gain = 2.5
+sample_time = 0.01
+output_max = 1.2
+[controller.reference]
+type = "table"
+points = [[0.0, -0.25], [1.0, -0.25], [1.5, -0.1], [5.0, -0.1], [5.5, -0.2]]
+[controller.feedforward]
+type = "step"
+before = 0.4
+value = 0.9
+t0 = 2.0
+t1 = 4.0
+)";
+  const CsvTable c = Simulated(dir, "ff", Config(ctrl, 8.0, 0.01));
+  const auto t = c.Numbers("t"), ref = c.Numbers("ref"), y = c.Numbers("y"), u = c.Numbers("u");
+  Law law{6.0, 3.0, 0.1, 0.01, 0.02, 0.0, 1.2};
+  double worst = 0;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    const double profile = t[k] >= 2.0 && t[k] < 4.0 ? 0.9 : 0.4;
+    worst = std::max(worst, std::abs(u[k] - law.Step(ref[k], y[k], 2.5 * ref[k] + profile)));
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(law.saturated, 10);
+  // feedforward alone (no feedback): u = clamp(ff) exactly
+  const std::string open = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+feedforward_gain = -4.0
+sample_time = 0.01
+output_max = 1.0
+[controller.reference]
+type = "table"
+points = [[0.0, -0.05], [2.0, -0.3]]
+[controller.feedforward]
+type = "constant"
+value = 0.1
+)";
+  const CsvTable o = Simulated(dir, "ff_open", Config(open, 2.0, 0.01));
+  const auto ro = o.Numbers("ref"), uo = o.Numbers("u");
+  for (std::size_t k = 0; k + 1 < uo.size(); ++k)
+    EXPECT_EQ(uo[k], std::clamp(-4.0 * ro[k] + 0.1, 0.0, 1.0)) << k;
+  EXPECT_DOUBLE_EQ(uo.front(), 0.3);
+  EXPECT_EQ(uo[uo.size() - 2], 1.0);  // clamped at the end
+  // the run record keeps both, and reruns to the same CSV
+  auto r = RunCli("simulate ff.config.toml -o ff2.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "ff.csv"), ReadFile(dir / "ff2.csv"));
+  // a feedforward table with a quantity (it has the controller's) is refused, naming the key
+  WriteFile(dir / "bad.toml", Config(std::string(ctrl) + "quantity = \"power\"\n", 1.0, 0.01));
+  r = RunCli("simulate bad.toml -o bad.csv", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("controller.feedforward.quantity"), std::string::npos) << r.err;
 }
 
 TEST(Controller, OutputChangesOnlyAtSampleTimes) {
@@ -508,6 +575,205 @@ TEST(Tune, SimcGainsFollowTheReportedModelAndImproveTheExample) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no [controller] table"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "none.toml"));
+}
+
+// Ziegler-Nichols' reaction-curve PID from the same step test: the formulas on the reported model
+TEST(Tune, ZieglerNicholsGainsFollowTheReportedModel) {
+  const auto dir = TempDir("ctrl_tune_zn");
+  const std::string example = std::string(TCPFINGER_SOURCE_DIR) + "/examples/control_step.toml";
+  auto r = RunCli("tune '" + example + "' --method zn -o zn.toml --report zn.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = ReadFile(dir / "zn.json");
+  auto number = [&](const std::string& key) {
+    const auto at = json.find("\"" + key + "\": ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return std::stod(json.substr(at + key.size() + 4));
+  };
+  const double K = number("gain"), tau = number("time_constant_s"), theta = number("dead_time_s");
+  const double kp = number("kp"), ki = number("ki"), kd = number("kd"),
+               tf = number("derivative_filter_s");
+  ASSERT_GT(theta, 0.0);
+  EXPECT_NEAR(kp, 1.2 * tau / (K * theta), 1e-12 * kp);
+  EXPECT_NEAR(ki, kp / (2 * theta), 1e-12 * ki);
+  EXPECT_NEAR(kd, kp * theta / 2, 1e-12 * kd);
+  EXPECT_NEAR(tf, theta / 20, 1e-15);
+  r = RunCli("simulate zn.toml -o zn.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // --tau-c is SIMC's
+  r = RunCli("tune '" + example + "' --method zn --tau-c 0.1 -o x.toml", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--tau-c"), std::string::npos) << r.err;
+}
+
+// a small step the loop can follow without saturating: the faster the loop the more it overshoots
+std::string TuneConfig(const std::string& tune_extra) {
+  const std::string ctrl = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+kp = 5.0
+ki = 1.5
+sample_time = 0.01
+output_max = 1.5
+[controller.reference]
+type = "step"
+before = -0.25
+value = -0.22
+t0 = 2.0
+)";
+  return Config(ctrl, 8.0, 0.01) + R"(
+[tune]
+cost = "iae"
+parameters = [
+  { name = "kp", min = 0.5, max = 300.0 },
+  { name = "ki", min = 0.0, max = 300.0 },
+]
+)" + tune_extra;
+}
+
+double JsonNumberAt(const std::string& json, const std::string& key, std::size_t from = 0) {
+  const auto at = json.find("\"" + key + "\": ", from);
+  EXPECT_NE(at, std::string::npos) << key;
+  return at == std::string::npos ? std::nan("") : std::stod(json.substr(at + key.size() + 4));
+}
+
+// the optimiser: a lower cost than the start, inside the bounds, the overshoot limit met where
+// the unconstrained optimum breaks it, the same result twice, and a tuned config that simulate
+// runs to the metrics the report gives
+TEST(Tune, OptimiserImprovesTheCostWithinBoundsAndMeetsTheOvershootLimit) {
+  const auto dir = TempDir("ctrl_tune_opt");
+  WriteFile(dir / "free.toml", TuneConfig(""));
+  WriteFile(dir / "limited.toml", TuneConfig("overshoot_limit = 0.3\n"));
+  auto r = RunCli("tune free.toml -o free_tuned.toml --report free.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("tune limited.toml -o tuned.toml --report tune.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string free = ReadFile(dir / "free.json"), json = ReadFile(dir / "tune.json");
+  // the unconstrained optimum overshoots more than 0.3 %: the limit binds
+  EXPECT_GT(JsonNumberAt(free, "overshoot_percent", free.find("\"tuned\": {")), 0.3);
+  const double c0 = JsonNumberAt(json, "cost_start"), c1 = JsonNumberAt(json, "cost_tuned");
+  EXPECT_EQ(c0, 1.0);  // normalised by the start (no overshoot there: no penalty)
+  EXPECT_LT(c1, 0.5);  // the tuned loop's IAE is less than half the start's
+  EXPECT_NE(json.find("\"limits_met\": true"), std::string::npos) << json;
+  const auto tuned_at = json.find("\"tuned\": {");
+  EXPECT_LE(JsonNumberAt(json, "overshoot_percent", tuned_at), 0.3);
+  // inside the bounds
+  const double kp = JsonNumberAt(json, "tuned", json.find("\"name\": \"kp\"")),
+               ki = JsonNumberAt(json, "tuned", json.find("\"name\": \"ki\""));
+  EXPECT_GE(kp, 0.5);
+  EXPECT_LE(kp, 300.0);
+  EXPECT_GE(ki, 0.0);
+  EXPECT_LE(ki, 300.0);
+  // deterministic: the same gains and config again
+  r = RunCli("tune limited.toml -o again.toml", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string tuned = ReadFile(dir / "tuned.toml"), again = ReadFile(dir / "again.toml");
+  auto body = [](const std::string& t) { return t.substr(t.find("\n[finger]")); };
+  EXPECT_EQ(body(tuned), body(again));
+  EXPECT_NE(tuned.find(fmt::format("kp = {}", FormatNumber(kp))), std::string::npos) << tuned;
+  // the tuned config runs to the report's metrics
+  r = RunCli("simulate tuned.toml -o tuned.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("metrics tuned.csv --json m.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string m = ReadFile(dir / "m.json");
+  const double iae = JsonNumberAt(json, "iae", tuned_at);
+  EXPECT_NEAR(JsonNumberAt(m, "iae"), iae, 1e-9 * iae);
+  EXPECT_NEAR(JsonNumberAt(m, "overshoot_percent"),
+              JsonNumberAt(json, "overshoot_percent", tuned_at), 1e-6);
+}
+
+// several references at once, with sensor noise: the same result on one thread and on two
+TEST(Tune, SeveralNoisyReferencesGiveTheSameResultOnAnyThreadCount) {
+  const auto dir = TempDir("ctrl_tune_threads");
+  auto config = [](int threads) {
+    std::string c = TuneConfig(fmt::format(R"(max_evaluations = 30
+threads = {}
+[[tune.reference]]
+name = "up"
+type = "step"
+before = -0.25
+value = -0.22
+t0 = 2.0
+[[tune.reference]]
+name = "down"
+type = "table"
+points = [[0.0, -0.2], [2.0, -0.2], [2.5, -0.24]]
+duration = 6.0
+)",
+                                           threads));
+    const std::string at = "output_max = 1.5\n";
+    return c.replace(c.find(at), at.size(), at + "noise = 0.001\nseed = 11\n");
+  };
+  WriteFile(dir / "one.toml", config(1));
+  WriteFile(dir / "two.toml", config(2));
+  auto r = RunCli("tune one.toml -o one_tuned.toml --report one.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("tune two.toml -o two_tuned.toml --report two.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto history = [](const std::string& j) { return j.substr(j.find("\"history\"")); };
+  const std::string one = ReadFile(dir / "one.json"), two = ReadFile(dir / "two.json");
+  EXPECT_EQ(history(one), history(two));
+  EXPECT_EQ(JsonNumberAt(one, "cost_tuned"), JsonNumberAt(two, "cost_tuned"));
+  EXPECT_NE(one.find("\"name\": \"down\", \"duration_s\": 6"), std::string::npos) << one;
+  EXPECT_EQ(JsonNumberAt(one, "evaluations"), 30);
+}
+
+TEST(Tune, BadTuneTablesNameTheKey) {
+  const auto dir = TempDir("ctrl_tune_bad");
+  struct Case {
+    std::string tune, key;
+  };
+  const std::string params = "parameters = [{ name = \"kp\", min = 0.5, max = 50.0 }]\n";
+  const std::vector<Case> cases = {
+      {"cost = \"rms\"\n" + params, "tune.cost"},
+      {"algorithm = \"lbfgs\"\n" + params, "tune.algorithm"},
+      {"costs = \"iae\"\n" + params, "tune.costs"},
+      {"parameters = []\n", "tune.parameters"},
+      {"parameters = [{ name = \"stiffness\", min = 0.5, max = 50.0 }]\n",
+       "tune.parameters[0].name"},
+      {"parameters = [{ name = \"kp\", min = 5.0, max = 1.0 }]\n", "tune.parameters[0].max"},
+      {"parameters = [{ name = \"kp\", min = 6.0, max = 10.0 }]\n", "tune.parameters[0].min"},
+      {"parameters = [{ name = \"kp\", min = 0.5, max = 10.0, step = 1 }]\n",
+       "tune.parameters[0].step"},
+      {"parameters = [{ name = \"kp\", min = 0.5, max = 9 }, { name = \"kp\", min = 1, max = 2 "
+       "}]\n",
+       "tune.parameters[1].name"},
+      {"overshoot_limit = -1\n" + params, "tune.overshoot_limit"},
+      {"max_evaluations = 1\n" + params, "tune.max_evaluations"},
+      {params + "[[tune.reference]]\ntype = \"constant\"\nvalue = 30.0\n", "controller.reference"},
+      {params + "[[tune.reference]]\ntype = \"constant\"\nvalue = -0.2\nduration = -1\n",
+       "tune.reference[0].duration"},
+      {params + "[[tune.reference]]\nquantity = \"power\"\ntype = \"constant\"\nvalue = -0.2\n",
+       "tune.reference[0].quantity"},
+  };
+  const std::string ctrl = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+kp = 5.0
+sample_time = 0.01
+output_max = 1.5
+[controller.reference]
+type = "constant"
+value = -0.2
+)";
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    WriteFile(dir / "bad.toml", Config(ctrl, 2.0, 0.01) + "\n[tune]\n" + cases[i].tune);
+    const auto r = RunCli("tune bad.toml -o out.toml", dir);
+    EXPECT_EQ(r.exit_code, 2) << i << ": " << r.err;
+    EXPECT_NE(r.err.find(cases[i].key), std::string::npos) << i << ": " << r.err;
+    EXPECT_NE(r.err.find("bad.toml"), std::string::npos) << i << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.toml")) << i;
+  }
+  // simulate ignores the [tune] table; without one, the optimiser is refused by name
+  WriteFile(dir / "plain.toml", Config(ctrl, 1.0, 0.01));
+  auto r = RunCli("tune plain.toml --method optimize -o out.toml", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing [tune] table"), std::string::npos) << r.err;
+  WriteFile(dir / "ok.toml", Config(ctrl, 1.0, 0.01) + "\n[tune]\n" + params);
+  r = RunCli("simulate ok.toml -o ok.csv", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
 }  // namespace

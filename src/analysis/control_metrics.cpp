@@ -36,10 +36,30 @@ ControlMetrics ComputeControlMetrics(const CsvTable& r,
           "y, u, e)",
           r.source(), c));
   if (r.rows() < 2) throw InputError(fmt::format("{}: expected at least 2 rows", r.source()));
+  ControlSeries s;
+  s.source = r.source();
+  s.t = r.Times("t");
+  s.ref = r.Numbers("ref");
+  s.y = r.Numbers("y");
+  s.u = r.Numbers("u");
+  s.e = r.Numbers("e");
+  if (r.Has("P")) s.power = r.Numbers("P");
+  if (r.Has("T")) s.temperature = r.Numbers("T");
+  if (r.Has("E_elec")) s.electrical_energy = r.Numbers("E_elec");
+  return ComputeControlMetrics(s, bounds);
+}
+
+ControlMetrics ComputeControlMetrics(const ControlSeries& s,
+                                     std::optional<std::array<double, 2>> bounds) {
+  const std::vector<double>&t = s.t, &ref = s.ref, &y = s.y, &u = s.u, &e = s.e;
+  for (const auto* v : {&ref, &y, &u, &e, &s.power, &s.temperature, &s.electrical_energy})
+    if (!v->empty() && v->size() != t.size())
+      throw InputError(fmt::format("{}: the control columns differ in length", s.source));
+  if (ref.empty() || y.empty() || u.empty() || e.empty())
+    throw InputError(fmt::format("{}: no ref, y, u or e: not a controlled run", s.source));
+  if (t.size() < 2) throw InputError(fmt::format("{}: expected at least 2 rows", s.source));
   ControlMetrics m;
-  m.source = r.source();
-  const std::vector<double> t = r.Times("t"), ref = r.Numbers("ref"), y = r.Numbers("y"),
-                            u = r.Numbers("u"), e = r.Numbers("e");
+  m.source = s.source;
   const std::size_t n = t.size();
   m.duration = t.back() - t.front();
   m.steady_state_error = ref.back() - y.back();
@@ -102,18 +122,16 @@ ControlMetrics ComputeControlMetrics(const CsvTable& r,
       }
     }
   }
-  if (r.Has("P")) {
-    const std::vector<double> p = r.Numbers("P");
+  if (!s.power.empty()) {
+    const std::vector<double>& p = s.power;
     m.peak_power = *std::max_element(p.begin(), p.end());
     double w = 0.0;
     for (std::size_t i = 0; i + 1 < n; ++i) w += p[i] * (t[i + 1] - t[i]);
-    m.energy = r.Has("E_elec") ? r.Numbers("E_elec").back() : w;
+    m.energy = !s.electrical_energy.empty() ? s.electrical_energy.back() : w;
     m.mean_power = m.duration > 0 ? m.energy / m.duration : ControlMetrics::kNaN;
   }
-  if (r.Has("T")) {
-    const std::vector<double> temp = r.Numbers("T");
-    m.peak_temperature = *std::max_element(temp.begin(), temp.end());
-  }
+  if (!s.temperature.empty())
+    m.peak_temperature = *std::max_element(s.temperature.begin(), s.temperature.end());
   if (bounds) {
     m.saturated_time = 0.0;
     for (std::size_t i = 0; i + 1 < n; ++i)

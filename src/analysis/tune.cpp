@@ -1,9 +1,18 @@
 #include "tcpfinger/analysis/tune.hpp"
 
 #include <fmt/format.h>
+#include <nlopt.h>
+#include <omp.h>
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <set>
+
+#include "../params/toml_reader.hpp"
+#include "tcpfinger/params/names.hpp"
+#include "tcpfinger/results/table.hpp"
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
@@ -46,8 +55,7 @@ StepModel FitStepModel(const std::vector<double>& t, const std::vector<double>& 
   return m;
 }
 
-SimcTuning TuneSimc(const Config& config, std::optional<double> tau_c, std::optional<double> u_step,
-                    double duration) {
+StepModel StepTest(const Config& config, std::optional<double> u_step, double duration) {
   const ControllerParams& k = config.controller;
   if (!k.enabled())
     throw InputError(
@@ -94,8 +102,28 @@ SimcTuning TuneSimc(const Config& config, std::optional<double> tau_c, std::opti
         "the open-loop step response has not settled in {} s (the last 10 % moves it by {:.3g} "
         "of {:.3g}): give a longer --step-duration",
         FormatNumber(duration), hi - lo, change));
-  SimcTuning s;
-  s.model = FitStepModel(t, y, 1.0, u1 - u0);
+  return FitStepModel(t, y, 1.0, u1 - u0);
+}
+
+namespace {
+
+std::string ModelSummary(const ControllerParams& k, const StepModel& m, double duration) {
+  const std::string yu = MeasureUnit(k.measure), uu = QuantityUnit(k.quantity);
+  return fmt::format(
+      "open-loop step of {} from {} to {} {} at t = 1 s ({} s):\n"
+      "  FOPDT model: K = {:.6g} {}/{}, tau = {:.6g} s, theta = {:.6g} s (two-point: t28 = "
+      "{:.6g} s, t63 = {:.6g} s)\n",
+      QuantityName(k.quantity), FormatNumber(k.output_min), FormatNumber(k.output_min + m.u_step),
+      uu, FormatNumber(duration), m.gain, yu, uu, m.time_constant, m.dead_time, m.t28, m.t63);
+}
+
+}  // namespace
+
+RuleTuning TuneSimc(const Config& config, std::optional<double> tau_c, std::optional<double> u_step,
+                    double duration) {
+  RuleTuning s;
+  s.method = "simc";
+  s.model = StepTest(config, u_step, duration);
   const StepModel& m = s.model;
   s.tau_c = tau_c.value_or(std::max(m.dead_time, 0.25 * m.time_constant));
   if (!(s.tau_c > 0))
@@ -106,16 +134,404 @@ SimcTuning TuneSimc(const Config& config, std::optional<double> tau_c, std::opti
   s.kp = kc;
   s.ki = kc / tau_i;
   s.kd = 0.0;
+  s.derivative_filter = config.controller.derivative_filter;
+  const ControllerParams& k = config.controller;
   const std::string yu = MeasureUnit(k.measure), uu = QuantityUnit(k.quantity);
-  s.summary = fmt::format(
-      "open-loop step of {} from {} to {} {} at t = 1 s ({} s):\n"
-      "  FOPDT model: K = {:.6g} {}/{}, tau = {:.6g} s, theta = {:.6g} s (two-point: t28 = "
-      "{:.6g} s, t63 = {:.6g} s)\n"
-      "  SIMC PI with tau_c = {:.6g} s: kp = {:.6g} {}/{}, ki = {:.6g} {}/({} s), kd = 0\n",
-      QuantityName(k.quantity), FormatNumber(u0), FormatNumber(u1), uu, FormatNumber(duration),
-      m.gain, yu, uu, m.time_constant, m.dead_time, m.t28, m.t63, s.tau_c, s.kp, uu, yu, s.ki, uu,
-      yu);
+  s.summary = ModelSummary(k, m, duration) +
+              fmt::format(
+                  "  SIMC PI with tau_c = {:.6g} s: kp = {:.6g} {}/{}, ki = {:.6g} {}/({} "
+                  "s), kd = 0\n",
+                  s.tau_c, s.kp, uu, yu, s.ki, uu, yu);
   return s;
+}
+
+RuleTuning TuneZieglerNichols(const Config& config, std::optional<double> u_step, double duration) {
+  RuleTuning s;
+  s.method = "zn";
+  s.model = StepTest(config, u_step, duration);
+  const StepModel& m = s.model;
+  if (!(m.dead_time > 0))
+    throw InputError(
+        "the step response has no dead time (theta = 0): the Ziegler-Nichols rules divide by it; "
+        "use --method simc");
+  const double td = 0.5 * m.dead_time, ti = 2.0 * m.dead_time;
+  s.kp = 1.2 * m.time_constant / (m.gain * m.dead_time);
+  s.ki = s.kp / ti;
+  s.kd = s.kp * td;
+  s.derivative_filter = td / 10.0;
+  const ControllerParams& k = config.controller;
+  const std::string yu = MeasureUnit(k.measure), uu = QuantityUnit(k.quantity);
+  s.summary = ModelSummary(k, m, duration) +
+              fmt::format(
+                  "  Ziegler-Nichols PID (T_I = 2 theta = {:.6g} s, T_D = theta / 2 = {:.6g} s): "
+                  "kp = {:.6g} {}/{}, ki = {:.6g} {}/({} s), kd = {:.6g} {} s/{}, "
+                  "derivative_filter = T_D / 10 = {:.6g} s\n",
+                  ti, td, s.kp, uu, yu, s.ki, uu, yu, s.kd, uu, yu, s.derivative_filter);
+  return s;
+}
+
+// --- [tune] ---------------------------------------------------------------------------------
+
+namespace {
+
+using detail::TableReader;
+
+const std::vector<std::string> kTunable = {"kp", "ki", "kd", "derivative_filter",
+                                           "feedforward_gain"};
+const std::vector<std::string> kAlgorithms = {"neldermead", "bobyqa", "sbplx", "cobyla"};
+
+nlopt_algorithm AlgorithmOf(const std::string& name) {
+  if (name == "bobyqa") return NLOPT_LN_BOBYQA;
+  if (name == "sbplx") return NLOPT_LN_SBPLX;
+  if (name == "cobyla") return NLOPT_LN_COBYLA;
+  return NLOPT_LN_NELDERMEAD;
+}
+
+double& GainOf(ControllerParams& c, const std::string& name) {
+  if (name == "kp") return c.kp;
+  if (name == "ki") return c.ki;
+  if (name == "kd") return c.kd;
+  if (name == "derivative_filter") return c.derivative_filter;
+  return c.feedforward_gain;
+}
+
+}  // namespace
+
+bool HasTuneTable(const std::filesystem::path& path) {
+  const toml::table root = detail::ParseToml(detail::ReadText(path), path.string());
+  return root.get("tune") != nullptr;
+}
+
+TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base) {
+  const std::string file = path.string();
+  const toml::table root = detail::ParseToml(detail::ReadText(path), file);
+  const toml::node* node = root.get("tune");
+  if (!node || !node->is_table())
+    throw InputError(fmt::format(
+        "{}: tune: missing [tune] table: the optimiser needs tune.parameters (docs/control.md, "
+        "\"Tuning\"); --method simc or zn needs none",
+        file));
+  if (!base.controller.enabled())
+    throw InputError(fmt::format("{}: no [controller] table: nothing to tune", file));
+  TuneSpec s;
+  s.base = base;
+  TableReader r(*node->as_table(), "tune", file);
+  const std::string cost = r.Choice("cost", "iae", {"iae", "ise", "itae"});
+  s.cost = cost == "ise" ? TuneCost::kIse : cost == "itae" ? TuneCost::kItae : TuneCost::kIae;
+  s.algorithm = r.Choice("algorithm", s.algorithm, kAlgorithms);
+  s.max_evaluations = static_cast<int>(
+      r.Integer("max_evaluations", s.max_evaluations, 2, 100000, "a number of evaluations"));
+  s.threads = static_cast<int>(r.Integer("threads", s.threads, 0, 4096, "a number of threads"));
+  auto number = [&](const std::string& key, double& v, const char* unit, bool positive) {
+    bool present = false;
+    v = r.Number(key, v, unit, &present);
+    if (present && !(positive ? v > 0 : v >= 0))
+      r.FailKey(key, fmt::format("expected a number {} 0 ({}), got {}", positive ? ">" : ">=", unit,
+                                 FormatNumber(v)));
+  };
+  number("tolerance", s.tolerance, "1, a fraction of each parameter's range", true);
+  if (s.tolerance >= 1.0)
+    r.FailKey("tolerance",
+              fmt::format("expected a fraction below 1, got {}", FormatNumber(s.tolerance)));
+  number("overshoot_limit", s.overshoot_limit, "%", false);
+  number("overshoot_weight", s.overshoot_weight, "cost per %", false);
+  number("temperature_limit", s.temperature_limit, "deg C", false);
+  number("temperature_weight", s.temperature_weight, "cost per K", false);
+  number("energy_weight", s.energy_weight, "1 (cost per start energy)", false);
+  if (std::isfinite(s.temperature_limit) && base.muscle.model != MuscleKind::kThermal)
+    r.FailKey("temperature_limit", "expected a thermal muscle: the limit is on its temperature");
+
+  // the free gains
+  const toml::array* params = r.Array("parameters", "an array of { name, min, max } tables");
+  if (!params || params->empty()) {
+    const std::string what =
+        "no free gains: list at least one, e.g. parameters = [{ name = \"kp\", min = 0.1, max = "
+        "50 }]";
+    if (params) r.FailKey("parameters", what);
+    throw InputError(fmt::format("{}: tune.parameters: {}", r.At(), what));
+  }
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < params->size(); ++i) {
+    const toml::node& pn = (*params)[i];
+    const std::string prefix = fmt::format("tune.parameters[{}]", i);
+    if (!pn.is_table())
+      throw InputError(
+          fmt::format("{}: {}: expected a table {{ name = \"kp\", min = ..., max = ... }}, got {}",
+                      detail::Where(file, pn), prefix, detail::DescribeNode(pn)));
+    TableReader pr(*pn.as_table(), prefix, file);
+    TuneParameter par;
+    par.name = pr.Choice("name", "", kTunable, true);
+    if (!seen.insert(par.name).second)
+      pr.FailKey("name", fmt::format("'{}' is listed twice", par.name));
+    ControllerParams c = base.controller;
+    bool has_start = false;
+    par.start = pr.Number("start", GainOf(c, par.name), "the gain's unit", &has_start);
+    par.min = pr.RequiredNumber("min", "the gain's unit");
+    par.max = pr.RequiredNumber("max", "the gain's unit");
+    if (!(par.min < par.max))
+      pr.FailKey("max", fmt::format("expected max > min = {}, got {}", FormatNumber(par.min),
+                                    FormatNumber(par.max)));
+    if (par.name == "derivative_filter" && par.min < 0)
+      pr.FailKey("min",
+                 fmt::format("expected a filter time >= 0 s, got {}", FormatNumber(par.min)));
+    const std::string start_what =
+        has_start ? "start" : fmt::format("controller.{} (no start given)", par.name);
+    if (par.start < par.min || par.start > par.max)
+      pr.FailKey(par.start < par.min ? "min" : "max",
+                 fmt::format("the bounds [{}, {}] do not hold {} = {}", FormatNumber(par.min),
+                             FormatNumber(par.max), start_what, FormatNumber(par.start)));
+    pr.Finish({}, "", "unknown key (name, start, min, max)");
+    s.parameters.push_back(par);
+  }
+  // the references: [[tune.reference]] tables, or the controller's own
+  if (const toml::node* refs = r.Node("reference")) {
+    if (!refs->is_array_of_tables() || refs->as_array()->empty())
+      r.Fail(*refs, "tune.reference",
+             "expected [[tune.reference]] tables (a profile like [controller.reference], with an "
+             "optional name and duration)");
+    for (std::size_t i = 0; i < refs->as_array()->size(); ++i) {
+      const toml::table& rt = *(*refs->as_array())[i].as_table();
+      TableReader rr(rt, fmt::format("tune.reference[{}]", i), file);
+      TuneReference ref;
+      ref.name = rr.String("name", fmt::format("reference {}", i));
+      bool has_duration = false;
+      ref.duration = rr.Number("duration", base.simulation.duration, "s", &has_duration);
+      if (has_duration && !(ref.duration > 0 && ref.duration <= 1e6))
+        rr.FailKey("duration", fmt::format("expected a run length in (0, 1e6] s, got {}",
+                                           FormatNumber(ref.duration)));
+      ref.reference = detail::ReadReferenceTable(rr, path);
+      Config c = base;
+      c.controller.reference = ref.reference;
+      c.simulation.duration = ref.duration;
+      if (auto v = FindViolation(c))
+        throw InputError(
+            fmt::format("{}: tune.reference[{}]: {}: {}", rr.At(), i, v->key, v->message));
+      s.references.push_back(std::move(ref));
+    }
+  } else {
+    s.references.push_back(
+        {"controller.reference", base.controller.reference, base.simulation.duration});
+  }
+  r.Finish({}, "", "unknown key (docs/control.md lists the [tune] keys)");
+  // the start must be a valid controller
+  Config c = base;
+  for (const auto& par : s.parameters) GainOf(c.controller, par.name) = par.start;
+  if (auto v = FindViolation(c))
+    throw InputError(fmt::format("{}: tune.parameters: the start gives an invalid config: {}: {}",
+                                 r.At(), v->key, v->message));
+  return s;
+}
+
+namespace {
+
+Config WithValues(const TuneSpec& spec, const std::vector<double>& values) {
+  Config c = spec.base;
+  for (std::size_t i = 0; i < spec.parameters.size(); ++i)
+    GainOf(c.controller, spec.parameters[i].name) = values[i];
+  return c;
+}
+
+const std::vector<double>& ColumnOf(const Table& t, const char* name) {
+  static const std::vector<double> none;
+  const Column* c = t.Find(name);
+  return c ? c->values : none;
+}
+
+// one closed-loop run of reference r: its metrics, or the reason it failed
+ControlMetrics RunReference(const Config& tuned, const TuneReference& ref, std::string& failure) {
+  Config c = tuned;
+  c.controller.reference = ref.reference;
+  c.simulation.duration = ref.duration;
+  try {
+    if (auto v = FindViolation(c)) {
+      failure = fmt::format("{}: {}", v->key, v->message);
+      return {};
+    }
+    const FingerSystem system(c);
+    const SimulationResult r = Simulate(system, c);
+    if (r.stopped_early) {
+      failure = "stopped early: " + r.stop_reason;
+      return {};
+    }
+    const Table t = MakeTable(system, r);
+    ControlSeries s;
+    s.source = ref.name;
+    s.t = ColumnOf(t, "t");
+    s.ref = ColumnOf(t, "ref");
+    s.y = ColumnOf(t, "y");
+    s.u = ColumnOf(t, "u");
+    s.e = ColumnOf(t, "e");
+    s.power = ColumnOf(t, "P");
+    s.temperature = ColumnOf(t, "T");
+    s.electrical_energy = ColumnOf(t, "E_elec");
+    return ComputeControlMetrics(
+        s, std::array<double, 2>{c.controller.output_min, c.controller.output_max});
+  } catch (const SimulationError& e) {
+    failure = e.what();
+  } catch (const InputError& e) {
+    failure = e.what();
+  }
+  return {};
+}
+
+double RawCost(const TuneSpec& spec, const ControlMetrics& m) {
+  switch (spec.cost) {
+    case TuneCost::kIse:
+      return m.ise;
+    case TuneCost::kItae:
+      return m.itae;
+    case TuneCost::kIae:
+      break;
+  }
+  return m.iae;
+}
+
+constexpr double kFailedCost = 1e3;
+
+}  // namespace
+
+TuneEvaluation EvaluateTune(const TuneSpec& spec, const std::vector<double>& values,
+                            const TuneEvaluation* start) {
+  TuneEvaluation ev;
+  ev.values = values;
+  const Config tuned = WithValues(spec, values);
+  const int n = static_cast<int>(spec.references.size());
+  ev.metrics.assign(spec.references.size(), ControlMetrics{});
+  std::vector<std::string> failures(spec.references.size());
+  const int threads = spec.threads > 0 ? spec.threads : std::max(1, omp_get_num_procs());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads, n)))
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    ev.metrics[k] = RunReference(tuned, spec.references[k], failures[k]);
+  }
+  for (std::size_t i = 0; i < failures.size(); ++i)
+    if (!failures[i].empty() && ev.failure.empty())
+      ev.failure = fmt::format("{}: {}", spec.references[i].name, failures[i]);
+  if (!ev.failure.empty()) {
+    ev.cost = kFailedCost;
+    return ev;
+  }
+  double total = 0.0;
+  for (std::size_t i = 0; i < ev.metrics.size(); ++i) {
+    const ControlMetrics& m = ev.metrics[i];
+    const double raw = RawCost(spec, m);
+    ev.raw.push_back(raw);
+    const double c0 = start ? start->raw[i] : raw;
+    double part = c0 > 0 ? raw / c0 : 1.0;
+    if (std::isfinite(spec.overshoot_limit) && std::isfinite(m.overshoot))
+      part += spec.overshoot_weight * std::max(0.0, m.overshoot - spec.overshoot_limit);
+    if (std::isfinite(spec.temperature_limit) && std::isfinite(m.peak_temperature))
+      part += spec.temperature_weight * std::max(0.0, m.peak_temperature - spec.temperature_limit);
+    if (spec.energy_weight > 0 && std::isfinite(m.energy)) {
+      const double e0 = start ? start->metrics[i].energy : m.energy;
+      part += spec.energy_weight * (e0 > 0 ? m.energy / e0 : 0.0);
+    }
+    total += part;
+  }
+  ev.cost = total / static_cast<double>(ev.metrics.size());
+  if (!std::isfinite(ev.cost)) {
+    ev.failure = "the cost is not finite";
+    ev.cost = kFailedCost;
+  }
+  return ev;
+}
+
+namespace {
+
+struct OptimiserState {
+  const TuneSpec* spec;
+  const TuneEvaluation* start;
+  const TuneProgress* progress;
+  TuneResult* result;
+  std::exception_ptr error;
+  nlopt_opt opt;
+};
+
+double Objective(unsigned n, const double* z, double* grad, void* data) {
+  auto* st = static_cast<OptimiserState*>(data);
+  (void)grad;  // derivative-free algorithms only
+  try {
+    std::vector<double> x(n);
+    for (unsigned i = 0; i < n; ++i) {
+      const TuneParameter& p = st->spec->parameters[i];
+      x[i] = std::clamp(p.min + z[i] * (p.max - p.min), p.min, p.max);
+    }
+    TuneEvaluation ev = EvaluateTune(*st->spec, x, st->start);
+    TuneResult& r = *st->result;
+    ++r.evaluations;
+    r.history.push_back(ev.cost);
+    if (ev.failure.empty() && ev.cost < r.best.cost) r.best = std::move(ev);
+    if (*st->progress) (*st->progress)(r.evaluations, r.history.back(), r.best.cost);
+    return r.history.back();
+  } catch (...) {
+    st->error = std::current_exception();
+    nlopt_force_stop(st->opt);
+    return kFailedCost;
+  }
+}
+
+std::string ResultText(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS:
+      return "converged";
+    case NLOPT_STOPVAL_REACHED:
+      return "reached the stop value";
+    case NLOPT_FTOL_REACHED:
+      return "the cost changed by less than its tolerance";
+    case NLOPT_XTOL_REACHED:
+      return "the gains moved by less than tune.tolerance";
+    case NLOPT_MAXEVAL_REACHED:
+      return "reached tune.max_evaluations";
+    case NLOPT_MAXTIME_REACHED:
+      return "reached the time limit";
+    case NLOPT_ROUNDOFF_LIMITED:
+      return "limited by round-off";
+    case NLOPT_FORCED_STOP:
+      return "stopped";
+    default:
+      return fmt::format("NLopt failed (code {})", static_cast<int>(r));
+  }
+}
+
+}  // namespace
+
+TuneResult TuneOptimize(const TuneSpec& spec, const TuneProgress& progress) {
+  const std::size_t n = spec.parameters.size();
+  std::vector<double> x0(n);
+  for (std::size_t i = 0; i < n; ++i) x0[i] = spec.parameters[i].start;
+  TuneResult result;
+  result.start = EvaluateTune(spec, x0);
+  if (!result.start.failure.empty())
+    throw SimulationError(fmt::format("{}: the closed loop with the start gains fails: {}",
+                                      spec.base.source.string(), result.start.failure));
+  result.evaluations = 1;
+  result.history.push_back(result.start.cost);
+  result.best = result.start;
+  if (progress) progress(1, result.start.cost, result.start.cost);
+  // the search runs on z in [0, 1]^n, x = min + z (max - min): every gain on the same scale
+  nlopt_opt opt = nlopt_create(AlgorithmOf(spec.algorithm), static_cast<unsigned>(n));
+  if (!opt) throw std::runtime_error("NLopt: cannot create the optimiser");
+  std::vector<double> z(n), lo(n, 0.0), hi(n, 1.0), step(n), xtol(n, spec.tolerance);
+  for (std::size_t i = 0; i < n; ++i) {
+    const TuneParameter& p = spec.parameters[i];
+    z[i] = (p.start - p.min) / (p.max - p.min);
+    // the first steps: a fifth of the range, into the box
+    step[i] = z[i] + 0.2 <= 1.0 ? 0.2 : -0.2;
+  }
+  OptimiserState st{&spec, &result.start, &progress, &result, nullptr, opt};
+  nlopt_set_lower_bounds(opt, lo.data());
+  nlopt_set_upper_bounds(opt, hi.data());
+  nlopt_set_initial_step(opt, step.data());
+  nlopt_set_xtol_abs(opt, xtol.data());
+  nlopt_set_maxeval(opt, spec.max_evaluations - 1);  // the start was the first
+  nlopt_set_min_objective(opt, Objective, &st);
+  double f = 0.0;
+  const nlopt_result code = nlopt_optimize(opt, z.data(), &f);
+  nlopt_destroy(opt);
+  if (st.error) std::rethrow_exception(st.error);
+  result.stop_reason = ResultText(code);
+  result.tuned = WithValues(spec, result.best.values);
+  return result;
 }
 
 }  // namespace tcpfinger::analysis

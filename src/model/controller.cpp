@@ -81,7 +81,11 @@ double Uniform(std::uint64_t bits) {
 class ControllerEvent final : public Event {
  public:
   ControllerEvent(const FingerSystem& system, RunContext& run)
-      : system_(system), p_(system.controller()), run_(run), reference_(p_.reference.profile) {}
+      : system_(system),
+        p_(system.controller()),
+        run_(run),
+        reference_(p_.reference.profile),
+        feedforward_(p_.has_feedforward ? p_.feedforward.profile : Profile{}) {}
 
   bool located() const override { return false; }
   double Value(double, const State&) const override { return 1.0; }
@@ -113,7 +117,9 @@ class ControllerEvent final : public Event {
           c.supervisor_off = false;
         }
       }
-      PidSample(p_, k, reference_(t), y, 0.0, c, c.supervisor_off);
+      const double r = reference_(t);
+      const double ff = p_.feedforward_gain * r + (p_.has_feedforward ? feedforward_(t) : 0.0);
+      PidSample(p_, k, r, y, ff, c, c.supervisor_off);
       if (c.supervisor_off) c.u = 0.0;
       held.c0 = c.u;
     }
@@ -139,7 +145,7 @@ class ControllerEvent final : public Event {
   const FingerSystem& system_;
   const ControllerParams& p_;
   RunContext& run_;
-  InputSignal reference_;
+  InputSignal reference_, feedforward_;
   long next_ = 0;
   std::deque<std::pair<double, double>> history_;
 };

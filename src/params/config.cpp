@@ -49,6 +49,13 @@ InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix
                     source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
   return in;
 }
+
+InputSpec ReadReferenceTable(TableReader& r, const std::filesystem::path& source) {
+  InputSpec in;
+  schema::ReadGroup(schema::ReferenceGroup(), in, schema::Context{nullptr, nullptr}, r,
+                    source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
+  return in;
+}
 }  // namespace detail
 
 const char* QuantityName(Quantity q) { return NameIn(kQuantityNames, q); }
@@ -110,8 +117,8 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   TableReader top(root, "", source.string(), &positions);
   // an unknown table first: a misspelt [simulaton] is that, not a missing [simulation]
   std::vector<std::string> tables = schema::ReadOrder();
-  const std::vector<std::string> others = {"fit", "sweep", "sensitivity",
-                                           "plot"};  // read by those commands
+  const std::vector<std::string> others = {"fit", "sweep", "sensitivity", "plot",
+                                           "tune"};  // read by those commands
   for (auto&& [k, v] : root) {
     const std::string key(k.str());
     if (std::find(tables.begin(), tables.end(), key) != tables.end() ||
@@ -149,8 +156,8 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
       g.on_absent(c);
     }
   }
-  // tables that other commands read (fit, sweep, sensitivity, plot) are checked by them
-  for (const char* k : {"fit", "sweep", "sensitivity", "plot"}) top.MarkUsed(k);
+  // tables that other commands read (fit, sweep, sensitivity, plot, tune) are checked by them
+  for (const char* k : {"fit", "sweep", "sensitivity", "plot", "tune"}) top.MarkUsed(k);
   top.Finish();
   // a muscle given by its geometry has its resistance per metre of fibre instead of R0
   const bool geometry =

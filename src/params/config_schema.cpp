@@ -702,20 +702,31 @@ std::optional<Plausibility> InputPlausible(const InputSpec& in) {
   return std::nullopt;
 }
 
-// [input], or with `reference` the profile of [controller.reference]: the same profile keys
-// (type, value, points, ...) in the measured signal's unit, without quantity and fan
-Group<InputSpec> MakeProfileGroup(const std::string& table, bool reference) {
+// [input], or the profile of [controller.reference] (in the measured signal's unit) or of
+// [controller.feedforward] (in the controller output's unit): the same profile keys (type,
+// value, points, ...), the two controller profiles without quantity and fan
+enum class ProfileRole { kInput, kReference, kFeedforward };
+
+Group<InputSpec> MakeProfileGroup(const std::string& table, ProfileRole role) {
   using In = InputSpec;
   using P = Profile;
   using PK = ProfileKind;
   Group<In> g;
   g.table = table;
-  if (reference) {
+  if (role == ProfileRole::kReference) {
     g.summary = "required with [controller]";
     g.owner = [](Config& c) -> In& { return c.controller.reference; };
     g.context = [](const Config& c) { return Context{&c, nullptr}; };
     g.present = [](const Config& c) { return c.controller.enabled(); };
     g.absent_why = "without a [controller]";
+  } else if (role == ProfileRole::kFeedforward) {
+    g.summary = "optional with [controller]";
+    g.owner = [](Config& c) -> In& { return c.controller.feedforward; };
+    g.context = [](const Config& c) { return Context{&c, nullptr}; };
+    g.present = [](const Config& c) {
+      return c.controller.enabled() && c.controller.has_feedforward;
+    };
+    g.absent_why = "without a [controller.feedforward] table";
   } else {
     g.summary = "required (unless a [controller] computes the input)";
     g.required = true;
@@ -729,9 +740,12 @@ Group<InputSpec> MakeProfileGroup(const std::string& table, bool reference) {
     return std::string(QuantityUnit(in.quantity));
   };
   std::string qty_doc = "quantity's unit";
-  if (reference) {
+  if (role == ProfileRole::kReference) {
     qty_unit = [](const In&) { return std::string("controller.measure's unit"); };
     qty_doc = "controller.measure's unit (rad, m or N)";
+  } else if (role == ProfileRole::kFeedforward) {
+    qty_unit = [](const In&) { return std::string("controller.quantity's unit"); };
+    qty_doc = "controller.quantity's unit (N, W, V or A)";
   }
   auto only = [table](std::vector<ProfileKind> kinds) { return OnlyFor(std::move(kinds), table); };
   const auto timed = {PK::kStep, PK::kSine, PK::kPwm, PK::kChirp};
@@ -923,17 +937,18 @@ Group<InputSpec> MakeProfileGroup(const std::string& table, bool reference) {
     if (t.empty()) throw InputError(fmt::format("{}: no data rows", p.file_resolved));
     for (std::size_t i = 0; i < t.size(); ++i) p.points.emplace_back(t[i], u[i]);
   };
-  if (reference) {
-    // the reference has no quantity and no fan; its values are the measured signal's, any sign
+  if (role != ProfileRole::kInput) {
+    // the controller's profiles have no quantity and no fan; their values are the measured
+    // signal's (reference) or the output's (feedforward), any sign
     std::erase_if(g.keys, [](const Key<In>& k) {
       return std::string_view(k.name) == "quantity" || std::string_view(k.name) == "fan";
     });
     for (Key<In>& k : g.keys) k.plausible = nullptr;
-    g.check = [](const In& in, const Context&) -> std::optional<Violation> {
+    g.check = [table](const In& in, const Context&) -> std::optional<Violation> {
       const Profile& p = in.profile;
       if ((p.kind == ProfileKind::kTable || p.kind == ProfileKind::kCsv) &&
           p.points.size() > 10'000'000)
-        return Violation{"controller.reference.points", "expected at most 1e7 points"};
+        return Violation{table + ".points", "expected at most 1e7 points"};
       return std::nullopt;
     };
     return g;
@@ -1548,12 +1563,19 @@ std::string FormatValue(KeyType type, const Value& v) {
 }
 
 const Group<InputSpec>& InputGroup() {
-  static const Group<InputSpec> g = MakeProfileGroup("input", false);
+  static const Group<InputSpec> g = MakeProfileGroup("input", ProfileRole::kInput);
   return g;
 }
 
 const Group<InputSpec>& ReferenceGroup() {
-  static const Group<InputSpec> g = MakeProfileGroup("controller.reference", true);
+  static const Group<InputSpec> g =
+      MakeProfileGroup("controller.reference", ProfileRole::kReference);
+  return g;
+}
+
+const Group<InputSpec>& FeedforwardGroup() {
+  static const Group<InputSpec> g =
+      MakeProfileGroup("controller.feedforward", ProfileRole::kFeedforward);
   return g;
 }
 
@@ -1597,6 +1619,10 @@ Group<ControllerParams> ControllerGroup() {
       Member("kd", KeyType::kNumber, &C::kd)
           .UnitOf(gain_unit("/s"), "output unit s / measured unit")
           .Means("derivative gain"),
+      Member("feedforward_gain", KeyType::kNumber, &C::feedforward_gain)
+          .UnitOf(gain_unit(""), "output unit / measured unit")
+          .Means("static feedforward: ff(t) = feedforward_gain r(t) (plus the "
+                 "[controller.feedforward] profile) is added to the law's output"),
       Member("sample_time", KeyType::kNumber, &C::sample_time)
           .Unit("s")
           .In(Positive("a positive sample time in s"))
@@ -1695,10 +1721,19 @@ Group<ControllerParams> ControllerGroup() {
                 "a [controller.reference] table (type, value, ...) in controller.measure's unit");
     detail::TableReader sub = r.Sub(*t, r.Path("reference"));
     ReadGroup(ReferenceGroup(), c.reference, Context{nullptr, nullptr}, sub, base);
+    c.has_feedforward = false;
+    if (const toml::table* f = r.Table("feedforward")) {
+      c.has_feedforward = true;
+      detail::TableReader fsub = r.Sub(*f, r.Path("feedforward"));
+      ReadGroup(FeedforwardGroup(), c.feedforward, Context{nullptr, nullptr}, fsub, base);
+    }
   };
   g.check = [](const C& c, const Context& ctx) -> std::optional<Violation> {
     if (auto v = ValidateGroup(ReferenceGroup(), c.reference, ctx, "controller.reference."))
       return v;
+    if (c.has_feedforward)
+      if (auto v = ValidateGroup(FeedforwardGroup(), c.feedforward, ctx, "controller.feedforward."))
+        return v;
     // the reference in the measured signal's unit: angles in rad, lengths in m, a force >= 0
     const Profile& p = c.reference.profile;
     double lo = ProfileMin(p), hi = -ProfileMin([&] {
@@ -1733,11 +1768,11 @@ Group<ControllerParams> ControllerGroup() {
 }
 
 const std::vector<BoundGroup>& ConfigSchema() {
-  static const std::vector<BoundGroup> schema = {Bind(FingerGroup()),      Bind(TendonGroup()),
-                                                 Bind(InitialGroup()),     Bind(InputGroup()),
-                                                 Bind(ControllerGroup()),  Bind(ReferenceGroup()),
-                                                 Bind(MuscleGroup()),      Bind(SimulationGroup()),
-                                                 BindArray(ObjectGroup()), Bind(ContactGroup())};
+  static const std::vector<BoundGroup> schema = {
+      Bind(FingerGroup()),      Bind(TendonGroup()),     Bind(InitialGroup()),
+      Bind(InputGroup()),       Bind(ControllerGroup()), Bind(ReferenceGroup()),
+      Bind(FeedforwardGroup()), Bind(MuscleGroup()),     Bind(SimulationGroup()),
+      BindArray(ObjectGroup()), Bind(ContactGroup())};
   return schema;
 }
 

@@ -283,6 +283,8 @@ const std::vector<BoundGroup>& ConfigSchema();
 const std::vector<std::string>& ReadOrder();
 /// The [input] table on its own (fit experiments' inline inputs).
 const Group<InputSpec>& InputGroup();
+/// The [controller.reference] profile on its own (tune's [[tune.reference]] tables).
+const Group<InputSpec>& ReferenceGroup();
 
 /// TOML text of a value ("[0.045, 0.025, 0.02]", "\"full\"", "true").
 std::string FormatValue(KeyType type, const Value& v);

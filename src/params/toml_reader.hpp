@@ -135,4 +135,9 @@ std::string Closest(const std::string& name, const std::vector<std::string>& can
 InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix,
                          const std::filesystem::path& source);
 
+/// Reads a [controller.reference]-style profile table (type, value, points, ...; no quantity)
+/// from `r`, with exactly the checks of the config's [controller.reference]; keys `r` has
+/// already read (tune's `duration`) are allowed. Throws InputError like ReadInputTable.
+InputSpec ReadReferenceTable(TableReader& r, const std::filesystem::path& source);
+
 }  // namespace tcpfinger::detail

@@ -2,7 +2,7 @@
 # Every bundled example, run by the CLI, against the SHA-256 of its outputs recorded in
 # examples.sha256: the CSV of `simulate` for every example config, its run record (comment
 # lines, which hold the command line and paths, left out), and the outputs of the sweep,
-# sensitivity and fit examples. A refactor must leave every one bit-identical; a change that
+# sensitivity, fit and tune examples. A refactor must leave every one bit-identical; a change that
 # means to change results updates examples.sha256 in the same commit and says why.
 #   check_examples.sh TCPFINGER_CLI SOURCE_DIR [--write]
 set -euo pipefail
@@ -22,6 +22,8 @@ done
 "$cli" sensitivity "$ex/sensitivity.toml" -o sensitivity.csv >/dev/null
 "$cli" fit "$ex/fit/fit_power.toml" -o fitted.toml --residuals residuals.csv >/dev/null
 strip fitted.toml
+"$cli" tune "$ex/control_tune.toml" -o tuned.toml >/dev/null
+strip tuned.toml
 if [ "$mode" = --write ]; then
   sha256sum -- *.csv *.toml | sort -k2 > "$sums"
   echo "wrote $sums"

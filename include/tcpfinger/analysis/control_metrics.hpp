@@ -8,6 +8,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tcpfinger/io/csv.hpp"
 
@@ -37,6 +38,18 @@ struct ControlMetrics {
   double peak_temperature = kNaN;               ///< deg C (column T)
   double saturated_time = kNaN;  ///< s with u at output_min or output_max (needs the bounds)
 };
+
+/// A controlled run's columns: t, ref, y, u, e (equal lengths, t increasing), and P, T, E_elec
+/// where the run has them (else empty).
+struct ControlSeries {
+  std::string source;  ///< names the run in messages and in ControlMetrics::source
+  std::vector<double> t, ref, y, u, e;
+  std::vector<double> power, temperature, electrical_energy;
+};
+
+/// The metrics of a controlled run's columns (the CSV overload's rules; at least 2 rows).
+ControlMetrics ComputeControlMetrics(const ControlSeries& series,
+                                     std::optional<std::array<double, 2>> bounds = std::nullopt);
 
 /// The metrics of a controlled result. The integrals use the rows as the held samples they are
 /// (the left-rectangle sum, exact for e held between samples when the rows are the samples).

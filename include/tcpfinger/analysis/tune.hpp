@@ -1,9 +1,13 @@
 #pragma once
 /// @file tune.hpp
-/// Starting gains for a [controller] from the model (docs/control.md, "Tuning"): an open-loop
-/// step test of the plant, a first-order-plus-dead-time (FOPDT) model fitted to it by the
-/// two-point method, and Skogestad's SIMC rules for a PI controller.
+/// Gains for a [controller] from the model (docs/control.md, "Tuning"): an open-loop step test
+/// of the plant, a first-order-plus-dead-time (FOPDT) model fitted to it by the two-point
+/// method, and the SIMC or Ziegler-Nichols rules; or an optimiser (NLopt) that minimises a
+/// closed-loop cost over one or several references ([tune] table).
 
+#include <filesystem>
+#include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,21 +36,109 @@ struct StepModel {
 StepModel FitStepModel(const std::vector<double>& t, const std::vector<double>& y, double t_step,
                        double u_step);
 
-struct SimcTuning {
+/// The open-loop step test of the plant of `config` (which must have a [controller]): the
+/// controller's output stepped from output_min to `u_step` (default: the middle of
+/// [output_min, output_max]) at t = 1 s, simulated for `duration` s (it must settle: the last
+/// 10 % of the run moves y by less than 1 % of its change) and measured as the controller
+/// measures (no sensor noise), fitted by FitStepModel.
+StepModel StepTest(const Config& config, std::optional<double> u_step = std::nullopt,
+                   double duration = 60.0);
+
+/// Gains from a rule applied to a StepTest's FOPDT model.
+struct RuleTuning {
+  std::string method;  ///< "simc" or "zn"
   StepModel model;
-  double tau_c = 0.0;  ///< s, the closed-loop time constant asked for
+  double tau_c = 0.0;  ///< s, the closed-loop time constant asked for (SIMC)
   double kp = 0.0, ki = 0.0, kd = 0.0;
-  std::string summary;  ///< what was done, a few lines
+  double derivative_filter = 0.0;  ///< Tf, s (ZN: Td / 10)
+  std::string summary;             ///< what was done, a few lines
 };
 
-/// SIMC PI gains (Skogestad 2003) for the controller of `config` (which must have one): the
-/// plant's open-loop response to a step of the controller's output from output_min to
-/// `u_step` (default: the middle of [output_min, output_max]) at t = 1 s, simulated for
-/// `duration` s (it must settle: the last 10 % of the run moves y by less than 1 % of its
-/// change), fitted by FitStepModel; then Kc = tau / (K (tau_c + theta)), tau_I = min(tau,
-/// 4 (tau_c + theta)), kp = Kc, ki = Kc / tau_I, kd = 0, with tau_c = theta (the "tight"
-/// setting), but not below tau / 4 (default; `tau_c` gives it).
-SimcTuning TuneSimc(const Config& config, std::optional<double> tau_c = std::nullopt,
+/// SIMC PI gains (Skogestad 2003) from StepTest(config, u_step, duration): Kc = tau / (K (tau_c
+/// + theta)), tau_I = min(tau, 4 (tau_c + theta)), kp = Kc, ki = Kc / tau_I, kd = 0, with tau_c
+/// = theta (the "tight" setting), but not below tau / 4 (default; `tau_c` gives it).
+RuleTuning TuneSimc(const Config& config, std::optional<double> tau_c = std::nullopt,
                     std::optional<double> u_step = std::nullopt, double duration = 60.0);
+
+/// Ziegler-Nichols' reaction-curve PID rules (Ziegler & Nichols 1942) from StepTest: kp = 1.2
+/// tau / (K theta), T_I = 2 theta, T_D = theta / 2, so ki = kp / T_I, kd = kp T_D, with the
+/// derivative filtered by Tf = T_D / 10. Needs a dead time theta > 0 (InputError otherwise).
+RuleTuning TuneZieglerNichols(const Config& config, std::optional<double> u_step = std::nullopt,
+                              double duration = 60.0);
+
+// --- the optimiser: `tcpfinger tune` with a [tune] table (docs/control.md, "Tuning") --------
+
+enum class TuneCost { kIae, kIse, kItae };
+
+/// A free controller gain: `name` is a [controller] key (kp, ki, kd, derivative_filter or
+/// feedforward_gain), searched in [min, max] from `start`.
+struct TuneParameter {
+  std::string name;
+  double start = 0.0, min = 0.0, max = 0.0;
+};
+
+/// One closed-loop test: the controller follows `reference` for `duration` s.
+struct TuneReference {
+  std::string name;
+  InputSpec reference;  ///< a [controller.reference] profile (measured signal's unit)
+  double duration = 0.0;
+};
+
+struct TuneSpec {
+  Config base;  ///< the config whose [controller] is tuned (its gains: the default start)
+  TuneCost cost = TuneCost::kIae;
+  std::vector<TuneParameter> parameters;
+  std::vector<TuneReference> references;  ///< default: the [controller.reference] itself
+  /// penalties, per reference: weight x (overshoot - limit) per % above the limit, weight x
+  /// (peak temperature - limit) per K above the limit, weight x energy / the start's energy
+  double overshoot_limit = std::numeric_limits<double>::infinity();    ///< %
+  double overshoot_weight = 10.0;                                      ///< per %
+  double temperature_limit = std::numeric_limits<double>::infinity();  ///< deg C
+  double temperature_weight = 10.0;                                    ///< per K
+  double energy_weight = 0.0;                                          ///< 1
+  std::string algorithm = "neldermead";  ///< NLopt LN_ algorithm: neldermead, bobyqa, sbplx, cobyla
+  int max_evaluations = 200;
+  double tolerance = 1e-3;  ///< stop when a step moves every parameter by less (x (max - min))
+  int threads = 0;          ///< references simulated at once (0: all cores)
+};
+
+/// Reads the [tune] table of the config file `path` (already loaded, with any --set, as
+/// `base`). Keys and checks: docs/control.md; every error an InputError naming the file, line
+/// and key.
+TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base);
+/// Whether the config file's text has a [tune] table.
+bool HasTuneTable(const std::filesystem::path& path);
+
+/// One evaluation of the cost at `values` (one per TuneSpec::parameters).
+struct TuneEvaluation {
+  std::vector<double> values;
+  double cost = 0.0;                    ///< the normalised total (the start's = 1 + penalties)
+  std::vector<ControlMetrics> metrics;  ///< per reference
+  std::vector<double> raw;              ///< per reference: its IAE, ISE or ITAE
+  std::string failure;                  ///< why a run failed ("" if none; then cost = 1e3)
+};
+
+struct TuneResult {
+  TuneEvaluation start, best;
+  int evaluations = 0;
+  std::string stop_reason;
+  std::vector<double> history;  ///< the cost of every evaluation, in order
+  Config tuned;                 ///< base with the best values (and its own reference)
+};
+
+/// Called after every evaluation: its number (from 1), its cost, the best so far.
+using TuneProgress = std::function<void(int, double, double)>;
+
+/// Minimises the cost over the parameters' box with NLopt (deterministic: the same spec gives
+/// the same result). The cost of values x: the mean over the references r of
+///   C_r(x) / C_r(start) + w_os max(0, OS_r(x) - OS_lim) + w_T max(0, T_r(x) - T_lim)
+///   + w_E E_r(x) / E_r(start)
+/// with C the IAE, ISE or ITAE of the run, OS its overshoot (%), T its peak temperature and E
+/// its electrical energy (ControlMetrics). A run that stops early costs 1e3.
+TuneResult TuneOptimize(const TuneSpec& spec, const TuneProgress& progress = {});
+
+/// The cost at `values`, normalised by `start` (nullptr: `values` is the start).
+TuneEvaluation EvaluateTune(const TuneSpec& spec, const std::vector<double>& values,
+                            const TuneEvaluation* start = nullptr);
 
 }  // namespace tcpfinger::analysis

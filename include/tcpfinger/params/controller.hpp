@@ -24,9 +24,14 @@ struct ControllerParams {
   MeasureKind measure = MeasureKind::kQ1;
   /// the reference r(t), in the measured signal's unit (its `quantity` is not used)
   InputSpec reference;
-  double kp = 0.0;                 ///< output unit per measured unit
-  double ki = 0.0;                 ///< output unit per measured unit per s
-  double kd = 0.0;                 ///< output unit s per measured unit
+  double kp = 0.0;  ///< output unit per measured unit
+  double ki = 0.0;  ///< output unit per measured unit per s
+  double kd = 0.0;  ///< output unit s per measured unit
+  /// feedforward ff(t) = feedforward_gain r(t) + the [controller.feedforward] profile (when
+  /// has_feedforward), added to the law's output before the clamp (docs/control.md)
+  double feedforward_gain = 0.0;   ///< output unit per measured unit
+  InputSpec feedforward;           ///< in the output's unit (its `quantity` is not used)
+  bool has_feedforward = false;    ///< a [controller.feedforward] table was given
   double sample_time = 0.01;       ///< Ts, s
   double derivative_filter = 0.0;  ///< Tf, s (0: the plain difference quotient)
   double output_min = 0.0;         ///< output unit (a heater cannot cool)
