@@ -312,6 +312,13 @@ value = 0.2
   EXPECT_LT(*std::max_element(th.begin(), th.end()), 61.0);
   EXPECT_GT(*std::max_element(th.begin(), th.end()), 57.0);  // it heats up to the limit
   EXPECT_NE(err.find("temperature supervisor switched the output off"), std::string::npos) << err;
+  // the run record says so too, with the same count and first time
+  const std::string record = ReadFile(dir / "held.config.toml");
+  const auto w = err.find("controller: the temperature supervisor");
+  ASSERT_NE(w, std::string::npos);
+  const std::string line = err.substr(w, err.find('\n', w) - w);
+  EXPECT_NE(record.find("# the run's warnings:\n#   " + line), std::string::npos) << record;
+  EXPECT_EQ(ReadFile(dir / "free.config.toml").find("warnings"), std::string::npos);
 }
 
 TEST(Controller, SensorDelayNoiseAndQuantization) {

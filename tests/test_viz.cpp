@@ -425,6 +425,33 @@ value = -0.2
   r = RunCli("plot pis.csv -o open2 --format svg --only control", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("figure control needs columns"), std::string::npos) << r.err;
+  // the report shows the control metrics, the numbers `metrics` gives (time saturated from the
+  // record's bounds); an open-loop run's report has none
+  r = RunCli("report ctrl.csv -o ctrl.html --no-figures", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("metrics ctrl.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = ReadFile(dir / "ctrl.html"), text = r.out;
+  const auto table = html.find("<table id=\"control-metrics\">");
+  ASSERT_NE(table, std::string::npos);
+  auto after = [&](const std::string& s, const std::string& label) {
+    const auto at = s.find(label, table);
+    EXPECT_NE(at, std::string::npos) << label;
+    return std::stod(s.substr(s.find_first_of("-0123456789", at + label.size())));
+  };
+  auto text_after = [&](const std::string& label) {
+    const auto at = text.find(label);
+    EXPECT_NE(at, std::string::npos) << label;
+    return std::stod(text.substr(text.find_first_of("-0123456789", at + label.size())));
+  };
+  const double iae = after(html, "IAE, ISE, ITAE</td><td>");
+  EXPECT_NEAR(iae, text_after("IAE, ISE, ITAE"), 1e-3 * iae);
+  const double sat = after(html, "time saturated (s)</td><td>");
+  EXPECT_NEAR(sat, text_after("time saturated"), 1e-3 * std::max(sat, 1e-3));
+  EXPECT_GT(sat, 0.0);  // kp = 20 from rest: the heater starts at its limit
+  r = RunCli("report pis.csv -o pis.html --no-figures", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "pis.html").find("control-metrics"), std::string::npos);
 }
 
 TEST(VizPlot, EveryCurveIsTheCsvDataInPlottingUnitsAndIsDrawn) {

@@ -3,6 +3,7 @@
 // action to run after parsing. Errors are thrown (tcpfinger::InputError -> exit 2).
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -105,6 +106,12 @@ class Progress {
   struct Impl;
   Impl* impl_;
 };
+
+/// A controlled run's output bounds {output_min, output_max} from the run record beside `csv`
+/// (for the time saturated), or nullopt: no record, no controller, or a record that does not
+/// read (a warning on stderr naming `command`).
+std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv,
+                                                          const char* command);
 
 /// Reconstructs the command line for run records.
 std::string CommandLine();

@@ -344,21 +344,7 @@ void AddMetrics(CLI::App& app, Action& action) {
     action = [a]() {
       CheckOutputs("metrics", {{a->csv, "the result CSV"}}, {{a->json, "--json"}});
       const CsvTable r = CsvTable::Read(a->csv);
-      // the output bounds, for the time saturated, from the run record beside the CSV
-      std::optional<std::array<double, 2>> bounds;
-      const std::filesystem::path record =
-          std::filesystem::path(a->csv).replace_extension(".config.toml");
-      if (std::filesystem::is_regular_file(record)) {
-        try {
-          const Config c = LoadConfig(record);
-          if (c.controller.enabled()) bounds = {{c.controller.output_min, c.controller.output_max}};
-        } catch (const InputError& e) {
-          std::fprintf(stderr,
-                       "warning: metrics: the run record cannot be read (%s): no time "
-                       "saturated\n",
-                       e.what());
-        }
-      }
+      const auto bounds = RecordedOutputBounds(a->csv, "metrics");
       const analysis::ControlMetrics m = analysis::ComputeControlMetrics(r, bounds);
       WriteStdout(analysis::ControlMetricsText(m));
       if (!a->json.empty()) WriteFileAtomic(a->json, analysis::ControlMetricsJson(m));

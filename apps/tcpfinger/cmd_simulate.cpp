@@ -57,7 +57,8 @@ void WriteOutputs(const std::filesystem::path& out, const Config& config, const 
   const bool in_place = IsInPlaceOutput(out);
   const bool csv_beside = !IsMatPath(out) && out.extension() == ".csv";
   const std::string record = RunRecord(
-      config, CommandLine(), csv_beside ? std::optional<std::string_view>(r.csv) : std::nullopt);
+      config, CommandLine(), csv_beside ? std::optional<std::string_view>(r.csv) : std::nullopt,
+      r.result.warnings);
   if (IsMatPath(out))
     WriteMatTable(out, r.table, record, mat_format);
   else

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli.hpp"
+#include "tcpfinger/analysis/control_metrics.hpp"
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -282,6 +283,11 @@ void AddReport(CLI::App& app, Action& action) {
       o.figures_dir = *keep;
       o.max_samples = *samples;
       const CsvTable table = CsvTable::Read(*csv);
+      // a controlled run: its control metrics (docs/control.md, "Metrics")
+      if (table.Has("ref") && table.Has("y") && table.Has("u") && table.Has("e"))
+        o.tables.push_back({"control-metrics", "Control",
+                            analysis::ControlMetricsRows(analysis::ComputeControlMetrics(
+                                table, RecordedOutputBounds(*csv, "report")))});
       WriteReport(table, LoadProvenance(*csv), *out, o);
       std::fprintf(stderr, "report: %s\n", out->c_str());
       return 0;

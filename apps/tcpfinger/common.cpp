@@ -139,6 +139,21 @@ std::filesystem::path RunRecordPath(const std::filesystem::path& out) {
   return rec;
 }
 
+std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv,
+                                                          const char* command) {
+  const std::filesystem::path record = std::filesystem::path(csv).replace_extension(".config.toml");
+  if (!std::filesystem::is_regular_file(record)) return std::nullopt;
+  try {
+    const Config c = LoadConfig(record);
+    if (c.controller.enabled())
+      return std::array<double, 2>{c.controller.output_min, c.controller.output_max};
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "warning: %s: the run record cannot be read (%s): no time saturated\n",
+                 command, e.what());
+  }
+  return std::nullopt;
+}
+
 void WriteStdout(const std::string& s) { std::fwrite(s.data(), 1, s.size(), stdout); }
 
 bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }

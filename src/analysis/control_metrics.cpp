@@ -146,6 +146,25 @@ std::string Shown(double v, const char* unit) {
 }
 }  // namespace
 
+std::vector<std::array<std::string, 2>> ControlMetricsRows(const ControlMetrics& m) {
+  auto v = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("-"); };
+  std::vector<std::array<std::string, 2>> rows;
+  rows.push_back({"last reference step",
+                  m.has_step ? fmt::format("at t = {:.6g} s, from {:.6g} to {:.6g}", m.step_time,
+                                           m.step_from, m.step_to)
+                             : std::string("none (the reference still changes at the end)")});
+  rows.push_back({"rise time, 10-90 % (s)", v(m.rise_time)});
+  rows.push_back({"overshoot (%)", v(m.overshoot)});
+  rows.push_back({"settling time, 2 % (s)", v(m.settling_time)});
+  rows.push_back({"steady-state error (ref - y at the end)", v(m.steady_state_error)});
+  rows.push_back({"IAE, ISE, ITAE", fmt::format("{}, {}, {}", v(m.iae), v(m.ise), v(m.itae))});
+  rows.push_back({"peak, mean power (W)", fmt::format("{}, {}", v(m.peak_power), v(m.mean_power))});
+  rows.push_back({"energy (J)", v(m.energy)});
+  rows.push_back({"peak temperature (deg C)", v(m.peak_temperature)});
+  rows.push_back({"time saturated (s)", v(m.saturated_time)});
+  return rows;
+}
+
 std::string ControlMetricsText(const ControlMetrics& m) {
   std::string s =
       fmt::format("control metrics of {} ({} s):\n", m.source, FormatNumber(m.duration));

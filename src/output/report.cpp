@@ -373,6 +373,24 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
   return s;
 }
 
+namespace {
+
+std::string TablesHtml(const std::vector<ReportTable>& tables) {
+  std::string h;
+  for (const ReportTable& t : tables) {
+    h += fmt::format(
+        "<h3>{}</h3>\n<table id=\"{}\"><tr><th class=\"name\">quantity</th><th>value</th>"
+        "</tr>\n",
+        H(t.title), H(t.id));
+    for (const auto& [name, value] : t.rows)
+      h += fmt::format("<tr><td class=\"name\">{}</td><td>{}</td></tr>\n", H(name), H(value));
+    h += "</table>\n";
+  }
+  return h;
+}
+
+}  // namespace
+
 void WriteReport(const CsvTable& result, const Provenance& prov, const std::filesystem::path& out,
                  const ReportOptions& options) {
   const ReportSummary summary = Summarise(result, prov);
@@ -457,7 +475,8 @@ void WriteReport(const CsvTable& result, const Provenance& prov, const std::file
                                     H(prov.record_path)));
   h += "<nav><a href=\"#summary\">Summary</a><a href=\"#animation\">Finger motion</a>"
        "<a href=\"#figures\">Figures</a><a href=\"#config\">Config</a></nav>\n</header>\n";
-  h += "<section id=\"summary\">\n<h2>Summary</h2>\n" + SummaryHtml(summary) + "</section>\n";
+  h += "<section id=\"summary\">\n<h2>Summary</h2>\n" + SummaryHtml(summary) +
+       TablesHtml(options.tables) + "</section>\n";
   h += fmt::format(
       "<section id=\"animation\">\n<h2>Finger motion</h2>\n"
       "<p>The finger in its plane (MCP joint fixed; PIP red, DIP orange, fingertip green), the "

@@ -74,7 +74,8 @@ constexpr std::string_view kRecordExtension = ".config.toml";
 }  // namespace
 
 std::string RunRecord(const Config& config, const std::string& command,
-                      std::optional<std::string_view> csv) {
+                      std::optional<std::string_view> csv,
+                      const std::vector<std::string>& warnings) {
   const std::string hash =
       csv ? fmt::format("{}{}\n", kCsvHashKey, Sha256Hex(*csv)) : std::string();
   std::string record = fmt::format(
@@ -85,6 +86,10 @@ std::string RunRecord(const Config& config, const std::string& command,
     record +=
         "# the thermal muscle's lumped values (docs/muscle.md; tcpfinger muscle prints them):\n" +
         DescribeDerivedMuscle(config.muscle, "#   ");
+  if (!warnings.empty()) {
+    record += "# the run's warnings:\n";
+    for (const std::string& w : warnings) record += "#   " + EscapeControl(w) + "\n";
+  }
   return record;
 }
 

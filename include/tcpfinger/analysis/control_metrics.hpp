@@ -58,6 +58,8 @@ ControlMetrics ComputeControlMetrics(const ControlSeries& series,
 ControlMetrics ComputeControlMetrics(const CsvTable& result,
                                      std::optional<std::array<double, 2>> bounds = std::nullopt);
 
+/// The metrics as (name with unit, value) rows for a table (the report); NaN values as "-".
+std::vector<std::array<std::string, 2>> ControlMetricsRows(const ControlMetrics& m);
 /// A few lines for a terminal; NaN values shown as "-".
 std::string ControlMetricsText(const ControlMetrics& m);
 /// One JSON object; NaN values as null.

@@ -55,7 +55,16 @@ struct ReportSummary {
 /// The summary of a result (needs t, q1..q3, F and the energy columns).
 ReportSummary Summarise(const CsvTable& result, const Provenance& provenance);
 
+/// A table of (name, value) rows shown in the report's Summary (plain text; escaped there), e.g.
+/// the control metrics that the CLI computes for a controlled run.
+struct ReportTable {
+  std::string id;     ///< the HTML table's id
+  std::string title;  ///< its heading
+  std::vector<std::array<std::string, 2>> rows;
+};
+
 struct ReportOptions {
+  std::vector<ReportTable> tables;    ///< extra Summary tables, in order
   PlotOptions plot;                   ///< the figures (their SVGs are embedded)
   bool figures = true;                ///< false: no figures (no gnuplot needed)
   std::filesystem::path figures_dir;  ///< keep the figure files here; empty: a temporary folder

@@ -36,8 +36,11 @@ std::string ToCsv(const Table& table);
 /// `csv`, the exact bytes of the CSV written beside the record, also the comment line
 /// "# csv_sha256 = <64 hex digits>" (docs/output.md): a CSV and a record of different runs (a
 /// SIGKILL between their two renames) can then be told apart (RecordCsvMismatch).
+/// `warnings` (the run's SimulationResult::warnings, e.g. when the temperature supervisor acted)
+/// are listed in comments at the end.
 std::string RunRecord(const Config& config, const std::string& command,
-                      std::optional<std::string_view> csv = std::nullopt);
+                      std::optional<std::string_view> csv = std::nullopt,
+                      const std::vector<std::string>& warnings = {});
 
 /// The csv_sha256 that the header comments of a run record's text hold, or nullopt.
 std::optional<std::string> RecordedCsvHash(std::string_view record);
