@@ -690,6 +690,29 @@ TEST(Tune, OptimiserImprovesTheCostWithinBoundsAndMeetsTheOvershootLimit) {
               JsonNumberAt(json, "overshoot_percent", tuned_at), 1e-6);
 }
 
+// the bundled example (two references, overshoot and temperature limits): a lower cost than the
+// start, gains inside the bounds, both limits met
+TEST(Tune, BundledExampleImprovesWithinBoundsAndLimits) {
+  const auto dir = TempDir("ctrl_tune_example");
+  const std::string example = std::string(TCPFINGER_SOURCE_DIR) + "/examples/control_tune.toml";
+  const auto r = RunCli("tune '" + example + "' -o tuned.toml --report tune.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = ReadFile(dir / "tune.json");
+  EXPECT_LT(JsonNumberAt(json, "cost_tuned"), 0.6 * JsonNumberAt(json, "cost_start"));
+  EXPECT_NE(json.find("\"limits_met\": true"), std::string::npos) << json;
+  const double kp = JsonNumberAt(json, "tuned", json.find("\"name\": \"kp\"")),
+               ki = JsonNumberAt(json, "tuned", json.find("\"name\": \"ki\""));
+  EXPECT_GE(kp, 0.5);
+  EXPECT_LE(kp, 60.0);
+  EXPECT_GE(ki, 0.0);
+  EXPECT_LE(ki, 30.0);
+  for (const char* ref : {"\"name\": \"small step\"", "\"name\": \"large step\""}) {
+    const auto tuned = json.find("\"tuned\": {", json.find(ref));
+    EXPECT_LE(JsonNumberAt(json, "overshoot_percent", tuned), 5.0) << ref;
+    EXPECT_LE(JsonNumberAt(json, "peak_temperature_degC", tuned), 110.0) << ref;
+  }
+}
+
 // several references at once, with sensor noise: the same result on one thread and on two
 TEST(Tune, SeveralNoisyReferencesGiveTheSameResultOnAnyThreadCount) {
   const auto dir = TempDir("ctrl_tune_threads");
