@@ -51,6 +51,19 @@ thermal_coefficient = 0.02
 pretension = 0.5
 )";
 
+// a P controller holding q1 at -0.2 rad (the bad-table tests change one key of it)
+const char* kHoldAngle = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+kp = 5.0
+sample_time = 0.01
+output_max = 1.5
+[controller.reference]
+type = "constant"
+value = -0.2
+)";
+
 std::string Config(const std::string& controller, double duration, double output_dt) {
   return fmt::format("{}\n{}\n[simulation]\nduration = {}\noutput_dt = {}\n", kPlant, controller,
                      duration, output_dt);
@@ -368,17 +381,7 @@ value = -0.2
 
 TEST(Controller, BadControllerTablesNameTheKey) {
   const auto dir = TempDir("ctrl_bad");
-  const std::string good = R"([controller]
-type = "pid"
-quantity = "power"
-measure = "q1"
-kp = 5.0
-sample_time = 0.01
-output_max = 1.5
-[controller.reference]
-type = "constant"
-value = -0.2
-)";
+  const std::string good = kHoldAngle;
   struct Case {
     std::string from, to, want;
   };
@@ -777,17 +780,7 @@ TEST(Tune, BadTuneTablesNameTheKey) {
       {params + "[[tune.reference]]\nquantity = \"power\"\ntype = \"constant\"\nvalue = -0.2\n",
        "tune.reference[0].quantity"},
   };
-  const std::string ctrl = R"([controller]
-type = "pid"
-quantity = "power"
-measure = "q1"
-kp = 5.0
-sample_time = 0.01
-output_max = 1.5
-[controller.reference]
-type = "constant"
-value = -0.2
-)";
+  const std::string ctrl = kHoldAngle;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     WriteFile(dir / "bad.toml", Config(ctrl, 2.0, 0.01) + "\n[tune]\n" + cases[i].tune);
     const auto r = RunCli("tune bad.toml -o out.toml", dir);

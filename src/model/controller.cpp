@@ -10,6 +10,7 @@
 #include "tcpfinger/model/kinematics.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/model/time_grid.hpp"
+#include "tcpfinger/random.hpp"
 
 namespace tcpfinger {
 
@@ -64,19 +65,6 @@ double MeasureSignal(const FingerSystem& system, MeasureKind measure, double t, 
 }
 
 namespace {
-
-// SplitMix64's finaliser (Steele, Lea & Flood 2014), a bijective 64-bit mix
-std::uint64_t Mix(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// (0, 1): 53 random bits, never 0
-double Uniform(std::uint64_t bits) {
-  return (static_cast<double>(bits >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-}
 
 class ControllerEvent final : public Event {
  public:
@@ -153,8 +141,9 @@ class ControllerEvent final : public Event {
 }  // namespace
 
 double NoiseSample(std::uint64_t seed, long k) {
-  const std::uint64_t h = Mix(Mix(seed) ^ static_cast<std::uint64_t>(k));
-  const double u1 = Uniform(Mix(h ^ 0x632BE59BD9B4E019ull)), u2 = Uniform(Mix(h));
+  const std::uint64_t h = SplitMix64(SplitMix64(seed) ^ static_cast<std::uint64_t>(k));
+  const double u1 = UnitInterval(SplitMix64(h ^ 0x632BE59BD9B4E019ull)),
+               u2 = UnitInterval(SplitMix64(h));
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 

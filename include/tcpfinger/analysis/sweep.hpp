@@ -18,6 +18,7 @@
 
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/io/measured.hpp"
+#include "tcpfinger/random.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -77,9 +78,6 @@ class SweepDesign {
   SweepSpec spec_;
   long size_ = 0;
 };
-
-/// SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mix.
-std::uint64_t SplitMix64(std::uint64_t x);
 
 /// A keyed pseudo-random permutation of [0, n), evaluated at one index in O(1) memory: a
 /// 4-round Feistel network on the smallest even number of bits that covers n, keyed by (seed,
