@@ -198,6 +198,12 @@ std::vector<Variant> Variants() {
   geometry.muscle.convection = Convection::kNatural;
   v.push_back({"thermal, voltage, geometry, natural convection", geometry,
                Piece{12.0, 0.5, 1.0, 4.0, 0.1}, false});
+  Config strain_table = geometry;
+  strain_table.muscle.thermal_strain = kNotGiven;
+  strain_table.muscle.thermal_strain_table = {
+      {20.0, 0.0}, {45.0, 0.004}, {90.0, 0.02}, {400.0, 0.09}};
+  v.push_back({"thermal, voltage, geometry, free-strain table", strain_table,
+               Piece{12.0, 0.5, 1.0, 4.0, 0.1}, false});
   Config fan = natural;
   fan.muscle.heat_loss_fan = 0.05;
   fan.input.fan = {{0.0, 1.0}};

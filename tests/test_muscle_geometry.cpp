@@ -11,6 +11,7 @@
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/model/muscle_geometry.hpp"
+#include "tcpfinger/results/table.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 
@@ -230,6 +231,122 @@ TEST(MuscleGeometry, GeometryKeysAreParameters) {
   r = testing::RunCli("simulate geo.toml -o c.csv --set muscle.shear_modulus=2e9", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(testing::ReadFile(dir / "a.csv"), testing::ReadFile(dir / "c.csv"));
+}
+
+// a measured free-strain curve (thermal_strain = [[T, strain], ...]): the force law's thermal
+// term k L (strain(T) - strain(T_amb)), piecewise linear
+double MaxAngleGap(const SimulationResult& a, const SimulationResult& b) {
+  double gap = 0.0;
+  EXPECT_EQ(a.t.size(), b.t.size());
+  for (std::size_t i = 0; i < std::min(a.t.size(), b.t.size()); ++i)
+    gap = std::max(gap,
+                   (a.x[i].segment<3>(idx::kQ) - b.x[i].segment<3>(idx::kQ)).cwiseAbs().maxCoeff());
+  return gap;
+}
+
+// a straight table through eps_T (T - T_amb) is the constant eps_T: the same run to round-off,
+// the same derived secant
+TEST(MuscleGeometry, AStraightStrainTableIsTheConstantStrain) {
+  const Config lin = GeometryRun(Quantity::kPower);
+  Config tab = lin;
+  const double eps = lin.muscle.thermal_strain, ta = lin.muscle.ambient_temperature;
+  tab.muscle.thermal_strain = kNotGiven;
+  tab.muscle.thermal_strain_table = {
+      {ta - 20.0, -20.0 * eps}, {ta + 80.0, 80.0 * eps}, {ta + 300.0, 300.0 * eps}};
+  ValidateConfig(tab, "table");
+  const DerivedMuscle dl = CalcDerivedMuscle(lin.muscle), dt = CalcDerivedMuscle(tab.muscle);
+  EXPECT_LT(Rel(dt.thermal_coefficient, dl.thermal_coefficient), 1e-13);
+  ASSERT_EQ(dt.thermal_force.size(), 3u);
+  EXPECT_LT(Rel(dt.thermal_force[1][1], dl.thermal_coefficient * 80.0), 1e-13);
+  const FingerSystem sl(lin), st(tab);
+  const SimulationResult rl = Simulate(sl, lin), rt = Simulate(st, tab);
+  EXPECT_LT(MaxAngleGap(rl, rt), 1e-10);
+  double peak = 0.0;
+  for (const State& x : rt.x) peak = std::max(peak, x[idx::kMuscle] - ta);
+  EXPECT_GT(peak, 2.0);  // it heated into the table
+}
+
+// contraction only above a threshold: below 60 deg C the muscle pulls no more than cold (the
+// finger moves as with no power at all), above it it does; the energy balance still closes
+TEST(MuscleGeometry, AThresholdStrainTablePullsOnlyAboveItsThreshold) {
+  Config cold = GeometryRun(Quantity::kPower);
+  cold.muscle.thermal_strain = kNotGiven;
+  cold.muscle.thermal_strain_table = {{25.0, 0.0}, {60.0, 0.0}, {200.0, 0.04}};
+  cold.simulation.duration = 20.0;
+  cold.input.profile.t1 = 20.0;
+  const double lambda = CalcDerivedMuscle(cold.muscle).heat_loss;
+  auto run = [&](double watts) {
+    Config c = cold;
+    c.input.profile.value = watts;
+    ValidateConfig(c, "threshold");
+    const FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys, c);
+    return std::make_pair(r, MakeTable(sys, r));
+  };
+  const auto [r0, t0] = run(0.0);
+  const auto [r1, t1] = run(0.5 * 35.0 * lambda);   // steady at 42.5 deg C: below the threshold
+  const auto [r2, t2] = run(1.0 * 135.0 * lambda);  // steady at 160 deg C: above it
+  double peak1 = 0.0, peak2 = 0.0;
+  for (const State& x : r1.x) peak1 = std::max(peak1, x[idx::kMuscle]);
+  for (const State& x : r2.x) peak2 = std::max(peak2, x[idx::kMuscle]);
+  EXPECT_GT(peak1, 35.0);
+  EXPECT_LT(peak1, 60.0);
+  EXPECT_GT(peak2, 100.0);
+  EXPECT_LT(MaxAngleGap(r0, r1), 1e-9);
+  EXPECT_GT(MaxAngleGap(r0, r2), 0.01);  // rad: it pulled (0.033 rad)
+  // E_elec = E_loss + E_stored + W_active
+  auto at_end = [](const Table& t, const char* name) { return t.Find(name)->values.back(); };
+  const double e = at_end(t2, "E_elec");
+  EXPECT_NEAR(e, at_end(t2, "E_loss") + at_end(t2, "E_stored") + at_end(t2, "W_active"), 1e-9 * e);
+  EXPECT_GT(std::abs(at_end(t2, "W_active")), 1e-6);
+}
+
+// through the CLI: the table is read, written back in the run record (which reruns to the same
+// CSV) and shown by tcpfinger muscle; bad tables exit 2 naming the key
+TEST(MuscleGeometry, StrainTableThroughTheCli) {
+  const fs::path dir = testing::TempDir("muscle_strain_table");
+  Config c = GeometryRun(Quantity::kPower);
+  const std::string base = ToToml(c);
+  auto with = [&](const std::string& value) {
+    std::string t = base;
+    const std::string key = "thermal_strain = ";
+    const auto at = t.find(key);
+    t.replace(at, t.find('\n', at) - at, key + value);
+    return t;
+  };
+  testing::WriteFile(dir / "table.toml", with("[[25.0, 0.0], [60.0, 0.0], [200.0, 0.04]]"));
+  auto r = testing::RunCli("simulate table.toml -o a.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string record = testing::ReadFile(dir / "a.config.toml");
+  EXPECT_NE(record.find("thermal_strain = [[25, 0], [60, 0], [200, 0.04]]"), std::string::npos)
+      << record;
+  r = testing::RunCli("simulate a.config.toml -o b.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(testing::ReadFile(dir / "a.csv"), testing::ReadFile(dir / "b.csv"));
+  r = testing::RunCli("muscle table.toml", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("thermal force at 60 C"), std::string::npos) << r.out;
+  // --set gives the constant strain back
+  r = testing::RunCli("simulate table.toml -o c.csv --set muscle.thermal_strain=1.5e-3", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(testing::ReadFile(dir / "c.config.toml").find("[[25, 0]"), std::string::npos);
+  struct Bad {
+    std::string value, key, what;
+  };
+  const std::vector<Bad> bad = {
+      {"[[60.0, 0.0], [25.0, 0.01]]", "muscle.thermal_strain[1]", "must increase strictly"},
+      {"[[60.0, 0.0]]", "muscle.thermal_strain", "at least 2"},
+      {"[[25.0, 0.0], [200.0, 4.0]]", "muscle.thermal_strain[1]", "between -1 and 1"},
+      {"[[25.0, 0.0], [200.0]]", "muscle.thermal_strain[1]", "expected a pair [T (deg C)"},
+  };
+  for (const Bad& b : bad) {
+    testing::WriteFile(dir / "bad.toml", with(b.value));
+    r = testing::RunCli("simulate bad.toml -o bad.csv", dir);
+    EXPECT_EQ(r.exit_code, 2) << b.value;
+    EXPECT_NE(r.err.find(b.key), std::string::npos) << b.value << ": " << r.err;
+    EXPECT_NE(r.err.find(b.what), std::string::npos) << b.value << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir / "bad.csv"));
+  }
 }
 
 }  // namespace

@@ -4,12 +4,27 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include "tcpfinger/io/csv.hpp"
 
 namespace tcpfinger {
+
+double PiecewiseLinear(const std::vector<Eigen::Vector2d>& points, double x, double* slope) {
+  if (slope) *slope = 0.0;
+  if (x < points.front()[0]) return points.front()[1];
+  if (x >= points.back()[0]) return points.back()[1];
+  // the segment [x_i, x_{i+1}) holding x
+  const auto it = std::upper_bound(points.begin(), points.end(), x,
+                                   [](double v, const Eigen::Vector2d& p) { return v < p[0]; });
+  const Eigen::Vector2d& b = *it;
+  const Eigen::Vector2d& a = *(it - 1);
+  const double k = (b[1] - a[1]) / (b[0] - a[0]);
+  if (slope) *slope = k;
+  return a[1] + k * (x - a[0]);
+}
 
 DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
   DerivedMuscle d;
@@ -44,7 +59,18 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
       m.convection == Convection::kNatural ? m.emissivity * kStefanBoltzmann * d.area : 0.0;
   d.resistance = m.resistance_per_length * d.fiber_length;
   d.stiffness = m.shear_modulus * std::pow(fd, 4) / (8.0 * D * D * D * d.turns);
-  d.thermal_coefficient = d.stiffness * m.length * m.thermal_strain;
+  if (m.thermal_strain_table.empty()) {
+    d.thermal_coefficient = d.stiffness * m.length * m.thermal_strain;
+  } else {
+    // G(T) = k L (strain(T) - strain(T_amb)): no thermal force at ambient, as for c dT
+    const double kl = d.stiffness * m.length;
+    const double at_ambient = PiecewiseLinear(m.thermal_strain_table, m.ambient_temperature);
+    for (const Eigen::Vector2d& p : m.thermal_strain_table)
+      d.thermal_force.emplace_back(p[0], kl * (p[1] - at_ambient));
+    const Eigen::Vector2d& last = d.thermal_force.back();
+    d.thermal_coefficient =
+        last[0] != m.ambient_temperature ? last[1] / (last[0] - m.ambient_temperature) : 0.0;
+  }
   d.time_constant = d.heat_capacity / d.heat_loss;
   return d;
 }
@@ -91,16 +117,24 @@ std::string DescribeDerivedMuscle(const MuscleParams& m, const std::string& pref
   if (std::isfinite(d.resistance))
     line("resistance R0", d.resistance, "ohm", geo ? "resistance_per_length L_f" : "given");
   line("stiffness k", d.stiffness, "N/m", geo ? "G d^4 / (8 D^3 N)" : "given");
-  line("thermal coefficient c", d.thermal_coefficient, "N/K",
-       geo ? "k length thermal_strain" : "given");
+  if (d.thermal_force.empty()) {
+    line("thermal coefficient c", d.thermal_coefficient, "N/K",
+         geo ? "k length thermal_strain" : "given");
+  } else {
+    for (const Eigen::Vector2d& p : d.thermal_force)
+      line(fmt::format("thermal force at {} C", FormatNumber(p[0])).c_str(), p[1], "N",
+           "k length (strain(T) - strain(T_amb))");
+    line("mean thermal coefficient", d.thermal_coefficient, "N/K", "secant to the table's last T");
+  }
   const char* at_ref = natural ? "C_th / lambda (convection alone, at dT_ref)" : "C_th / lambda";
   line("time constant", d.time_constant, "s", at_ref);
   if (std::isfinite(d.heat_loss_fan))
     line("time constant, fan on", d.heat_capacity / d.heat_loss_fan, "s", "C_th / lambda_fan");
   line("steady rise per watt", 1.0 / d.heat_loss, "K/W",
        natural ? "1 / lambda (convection alone, at dT_ref)" : "1 / lambda");
-  line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W",
-       natural ? "c / lambda (at dT_ref)" : "c / lambda");
+  if (d.thermal_force.empty())
+    line("steady force per watt", d.thermal_coefficient / d.heat_loss, "N/W",
+         natural ? "c / lambda (at dT_ref)" : "c / lambda");
   return s;
 }
 

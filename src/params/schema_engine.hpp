@@ -68,8 +68,10 @@ inline std::vector<Eigen::Vector2d> ReadRanges(detail::TableReader& r, const std
 }
 
 // table points: [[t (s), value (unit)], ...], t strictly increasing
+// `x_what` names the pair's first element ("t (s)": a time)
 inline std::vector<Eigen::Vector2d> ReadPoints(detail::TableReader& r, const std::string& name,
-                                               const std::string& unit) {
+                                               const std::string& unit,
+                                               const std::string& x_what = "t (s)") {
   std::vector<Eigen::Vector2d> points;
   const toml::node* n = r.Node(name);
   if (!n) return points;
@@ -80,14 +82,18 @@ inline std::vector<Eigen::Vector2d> ReadPoints(detail::TableReader& r, const std
     const toml::array* pt = (*a)[i].as_array();
     if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
       r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
-             fmt::format("expected a pair [t (s), value ({})]", unit));
+             fmt::format("expected a pair [{}, value ({})]", x_what, unit));
     const double t = detail::NumberValue((*pt)[0]), u = detail::NumberValue((*pt)[1]);
     if (!std::isfinite(t) || !std::isfinite(u))
       r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i), "expected finite numbers");
-    if (!points.empty() && !(t > points.back()[0]))
+    if (!points.empty() && !(t > points.back()[0])) {
+      const bool time = x_what == "t (s)";
       r.Fail((*a)[i].source(), fmt::format("{}[{}]", key, i),
-             fmt::format("time must increase: {} s follows {} s", FormatNumber(t),
-                         FormatNumber(points.back()[0])));
+             time ? fmt::format("time must increase: {} s follows {} s", FormatNumber(t),
+                                FormatNumber(points.back()[0]))
+                  : fmt::format("{} must increase strictly: {} follows {}", x_what, FormatNumber(t),
+                                FormatNumber(points.back()[0])));
+    }
     points.emplace_back(t, u);
   }
   return points;
@@ -102,6 +108,14 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
   const Value def = k.default_of ? k.default_of(o) : k.get(o);
   switch (k.type) {
     case KeyType::kNumber:
+      if (k.points_form && r.Has(k.name) && r.table().get(k.name)->is_array()) {
+        k.points_form(o) = ReadPoints(r, k.name, unit, k.points_form_x);
+        if (k.points_form(o).size() < 2)
+          r.FailKey(k.name, fmt::format("expected a number or a table of at least 2 [{}, value] "
+                                        "pairs",
+                                        k.points_form_x));
+        break;
+      }
       k.set(o, r.Number(k.name, std::get<double>(def), unit));
       break;
     case KeyType::kVector2: {
@@ -272,6 +286,11 @@ std::string WriteGroup(const Group<Owner>& group, const Owner& owner, const Cont
     if (engine::Refused(k, owner, ctx) || (!file_paths && k.type == KeyType::kFile)) continue;
     Value v = k.get(owner);
     if (k.type == KeyType::kFile) v = k.resolved(const_cast<Owner&>(owner));
+    if (k.points_form && !k.points_form(const_cast<Owner&>(owner)).empty()) {
+      out += k.name + " = " +
+             FormatValue(KeyType::kPoints, k.points_form(const_cast<Owner&>(owner))) + "\n";
+      continue;
+    }
     if (k.omit_nonfinite && !std::isfinite(std::get<double>(v))) continue;
     if (k.omit_empty && engine::IsEmpty(k.type, v)) continue;
     if (k.omit_default && FormatValue(k.type, v) == FormatValue(k.type, k.get(Owner{}))) continue;

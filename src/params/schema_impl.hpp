@@ -108,8 +108,13 @@ struct Key {
   std::function<std::optional<NotApplicable>(const Owner&, const Context&)> refused;
   /// the key belongs but cannot change the run: the --set warning says why
   std::function<std::optional<std::string>(const Owner&, const Context&)> unused;
-  bool omit_nonfinite = false;  ///< the record leaves a non-finite value out (t1 = never)
-  bool omit_empty = false;      ///< the record leaves an empty array out
+  /// a number key that may instead be written as a table of [x, y] pairs (muscle.thermal_strain
+  /// = [[T, strain], ...]): an array value is read into this vector (x strictly increasing), and
+  /// the record writes the table when it is not empty
+  std::function<std::vector<Eigen::Vector2d>&(Owner&)> points_form;
+  std::string points_form_x = "t (s)";  ///< the pair's first element in messages ("T (deg C)")
+  bool omit_nonfinite = false;          ///< the record leaves a non-finite value out (t1 = never)
+  bool omit_empty = false;              ///< the record leaves an empty array out
   /// the record leaves the struct's default value out (a key added later, so that the records
   /// of configs written before it stay as they were)
   bool omit_default = false;
@@ -151,6 +156,11 @@ struct Key {
   }
   Key& PlausibleOf(std::function<std::optional<Plausibility>(const Owner&)> f) {
     plausible = std::move(f);
+    return *this;
+  }
+  Key& OrPoints(std::function<std::vector<Eigen::Vector2d>&(Owner&)> f, std::string x_what) {
+    points_form = std::move(f);
+    points_form_x = std::move(x_what);
     return *this;
   }
   Key& Required(std::string what = "") {

@@ -14,6 +14,7 @@
 /// bit-identically (the model runs on LumpedMuscle's values).
 
 #include <string>
+#include <vector>
 
 #include "tcpfinger/params/muscle.hpp"
 
@@ -41,9 +42,18 @@ struct DerivedMuscle {
   double heat_loss_fan = kNotGiven;    ///< lambda_fan, W/K (NaN: a lumped muscle without it)
   double resistance = kNotGiven;       ///< R0, ohm (NaN: a geometry without resistance_per_length)
   double stiffness = 0.0;              ///< k, N/m
-  double thermal_coefficient = 0.0;    ///< c, N/K
+  double thermal_coefficient = 0.0;    ///< c, N/K (a strain table: its secant, below)
   double time_constant = 0.0;          ///< C_th / lambda, s
+  /// with a thermal_strain table: the force law's thermal term G(T) = k length (strain(T) -
+  /// strain(T_amb)) at the table's temperatures, [[T (deg C), G (N)], ...] (else empty: G = c dT);
+  /// thermal_coefficient is then the secant G(T_last) / (T_last - T_amb)
+  std::vector<Eigen::Vector2d> thermal_force;
 };
+
+/// y(x) through piecewise-linear `points` (x strictly increasing), held constant beyond the
+/// ends; `slope` receives dy/dx there (the segment to the right at a point, 0 beyond the ends).
+double PiecewiseLinear(const std::vector<Eigen::Vector2d>& points, double x,
+                       double* slope = nullptr);
 
 /// The lumped values of a valid thermal muscle (`m.parameters` either way).
 DerivedMuscle CalcDerivedMuscle(const MuscleParams& m);

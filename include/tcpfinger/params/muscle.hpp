@@ -4,6 +4,7 @@
 /// (docs/parameters.md, "The muscle"; docs/muscle.md has every value's source).
 /// SI units, except temperatures in deg C.
 
+#include <Eigen/Core>
 #include <limits>
 #include <vector>
 
@@ -72,6 +73,9 @@ struct MuscleParams {
   double heat_transfer_coefficient = 23.0;   ///< h, W/(m^2 K), still air (Sun & Zhao 2022)
   double resistance_per_length = kNotGiven;  ///< r', ohm per m of fibre (voltage, current inputs)
   double thermal_strain = kNotGiven;         ///< eps_T, free contraction per kelvin, 1/K (required)
+  /// or the free strain as measured: [[T (deg C), strain (1)], ...], T strictly increasing,
+  /// piecewise linear, held beyond the ends (replaces thermal_strain when not empty)
+  std::vector<Eigen::Vector2d> thermal_strain_table;
   // safety
   double max_temperature = 150.0;        ///< deg C (est: nylon 6,6 degrades above 150-180 C)
   bool stop_at_max_temperature = false;  ///< stop the run (error) instead of warning

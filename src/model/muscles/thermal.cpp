@@ -1,10 +1,12 @@
 // The lumped electro-thermo-mechanical TCP muscle (Yip & Niemeyer, ICRA 2015, T-RO 2017),
 // docs/muscle.md:
-//   thermal:    C_th T' = P - Q(T) - [work_coupling] c (T - T_amb) s'
+//   thermal:    C_th T' = P - Q(T) - [work_coupling] G(T) s'
 //   heat loss:  Q = lambda (T - T_amb)                                  (convection = "linear")
 //               Q = lambda (|dT| / dT_ref)^n dT + eps sigma A (T_K^4 - T_amb,K^4)  ("natural")
 //               with the fan on: lambda_fan dT (forced convection) in place of the convective term
-//   force law:  F_law = pretension - k s - b s' + c (T - T_amb)      (tension only outside)
+//   force law:  F_law = pretension - k s - b s' + G(T)               (tension only outside)
+//               G(T) = c (T - T_amb), or k L (strain(T) - strain(T_amb)) for a geometry muscle
+//               given a measured free-strain table (piecewise linear)
 //   electrical: P = V^2 / R(T) or I^2 R(T), R(T) = R0 (1 + alpha_R (T - T0))
 // With a temperature input T(t) is prescribed: no heat balance, no state. A muscle given by its
 // geometry runs on its derived lumped values (model/muscle_geometry.hpp).
@@ -22,7 +24,8 @@ namespace {
 
 class Thermal final : public MuscleModel {
  public:
-  Thermal(const MuscleParams& p, Quantity q) : m_(LumpedMuscle(p)), qty_(q) {}
+  Thermal(const MuscleParams& p, Quantity q)
+      : m_(LumpedMuscle(p)), qty_(q), thermal_force_(CalcDerivedMuscle(p).thermal_force) {}
 
   int num_states() const override { return qty_ == Quantity::kTemperature ? 0 : 1; }
   void InitialState(double* z) const override {
@@ -46,10 +49,10 @@ class Thermal final : public MuscleModel {
       power = u;
     }
     const double dtemp = temp - m.ambient_temperature;
-    out.force_raw =
-        m.pretension - m.stiffness * in.s - m.damping * in.sd + m.thermal_coefficient * dtemp;
+    const double thermal = ThermalForce(temp, dtemp, nullptr);
+    out.force_raw = m.pretension - m.stiffness * in.s - m.damping * in.sd + thermal;
     const bool taut = out.force_raw > 0.0;
-    const double active = taut ? m.thermal_coefficient * dtemp * in.sd : 0.0;
+    const double active = taut ? thermal * in.sd : 0.0;
     if (qty_ != Quantity::kTemperature) {
       const double coupling = m.work_coupling ? active : 0.0;
       const double loss = HeatLoss(temp, dtemp, in.fan, nullptr);
@@ -91,16 +94,17 @@ class Thermal final : public MuscleModel {
       dpower_du = 1.0;
     }
     const double dtemp = temp - m.ambient_temperature;
-    const double force_raw =
-        m.pretension - m.stiffness * in.s - m.damping * in.sd + m.thermal_coefficient * dtemp;
+    double dthermal = 0.0;
+    const double thermal = ThermalForce(temp, dtemp, &dthermal);
+    const double force_raw = m.pretension - m.stiffness * in.s - m.damping * in.sd + thermal;
     p.d(P::kForceRaw, P::kS) = -m.stiffness;
     p.d(P::kForceRaw, P::kSd) = -m.damping;
-    p.d(P::kForceRaw, col_t) += m.thermal_coefficient;
-    // active = c (T - T_amb) s' while taut
+    p.d(P::kForceRaw, col_t) += dthermal;
+    // active = G(T) s' while taut (G = c (T - T_amb) for a constant eps_T)
     double dactive_dt = 0.0, dactive_dsd = 0.0;
     if (force_raw > 0.0) {
-      dactive_dt = m.thermal_coefficient * in.sd;
-      dactive_dsd = m.thermal_coefficient * dtemp;
+      dactive_dt = dthermal * in.sd;
+      dactive_dsd = thermal;
     }
     p.d(P::kActivePower, col_t) += dactive_dt;
     p.d(P::kActivePower, P::kSd) = dactive_dsd;
@@ -141,12 +145,22 @@ class Thermal final : public MuscleModel {
                       }});
     }
     cols.push_back({"W_active", "J",
-                    "work of the muscle's active force c (T - T_amb) on the tendon",
+                    "work of the muscle's active force G(T) (c (T - T_amb)) on the tendon",
                     [](const Signals&, const State& x) { return x[idx::kWActive]; }});
     return cols;
   }
 
  private:
+  // the force law's thermal term G(T) and dG/dT: c (T - T_amb), or a measured free-strain
+  // table's k L (strain(T) - strain(T_amb)), piecewise linear (model/muscle_geometry.hpp)
+  double ThermalForce(double temp, double dtemp, double* slope) const {
+    if (thermal_force_.empty()) {
+      if (slope) *slope = m_.thermal_coefficient;
+      return m_.thermal_coefficient * dtemp;
+    }
+    return PiecewiseLinear(thermal_force_, temp, slope);
+  }
+
   // the heat loss Q(T) to the surroundings, W, and dQ/dT in `slope`
   double HeatLoss(double temp, double dtemp, double fan, double* slope) const {
     const MuscleParams& m = m_;
@@ -180,6 +194,7 @@ class Thermal final : public MuscleModel {
 
   MuscleParams m_;  // lumped
   Quantity qty_;
+  std::vector<Eigen::Vector2d> thermal_force_;  // a strain table's G(T) points (else empty)
 };
 
 }  // namespace
