@@ -549,5 +549,62 @@ TEST(Contact, TheRecordOfObjectsReadsBack) {
   EXPECT_EQ(again.objects[1].point, Eigen::Vector2d(0.0, -0.02));
 }
 
+// an object's numbers are config values like any other: object[i].key (and object[i].key[j])
+// for --set, fit, sweep and sensitivity; an element the config does not have, or a key that is
+// not a number, is refused by name
+TEST(Contact, ObjectValuesAreReachableByPath) {
+  const std::string toml = testing::ReferenceToml("0.1") +
+                           "\n[[object]]\ntype = \"circle\"\ncenter = [0.05, 0.05]\nradius = "
+                           "0.01\n\n[[object]]\ntype = \"plane\"\npoint = [0, -0.02]\nnormal = "
+                           "[0, 1]\n";
+  Config c = ParseConfig(toml, "objects.toml");
+  EXPECT_EQ(GetConfigValue(c, "object[0].radius"), 0.01);
+  EXPECT_EQ(GetConfigValue(c, "object[0].center[1]"), 0.05);
+  EXPECT_EQ(GetConfigValue(c, "object[1].point[1]"), -0.02);
+  SetConfigValue(c, "object[0].center[0]", 0.07);
+  SetConfigValue(c, "object[1].point", 0.5);  // every element of the vector
+  EXPECT_EQ(c.objects[0].center, Eigen::Vector2d(0.07, 0.05));
+  EXPECT_EQ(c.objects[1].point, Eigen::Vector2d(0.5, 0.5));
+  EXPECT_EQ(c.objects[0].radius, 0.01);  // nothing else changed
+  for (const auto& [path, want] : std::vector<std::pair<std::string, std::string>>{
+           {"object[2].radius", "the config has 2 [[object]] tables"},
+           {"object[0].type", "unknown config path"},
+           {"object[0].centre", "unknown config path"},
+           {"object[0].center[2]", "index 2 out of range"},
+           {"object.radius", "unknown config path"},
+           {"object[x].radius", "0-based index"}}) {
+    try {
+      GetConfigValue(c, path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << path << ": " << e.what();
+    }
+  }
+  EXPECT_TRUE(ConfigPathsOverlap("object[0].center", "object[0].center[1]"));
+  EXPECT_FALSE(ConfigPathsOverlap("object[0].center[0]", "object[0].center[1]"));
+  EXPECT_FALSE(ConfigPathsOverlap("object[0].radius", "object[1].radius"));
+  // through the CLI: --set moves the rod, the record holds the moved rod and reruns the same
+  const std::filesystem::path dir = testing::TempDir("contact_set_object");
+  const std::string example =
+      std::string(TCPFINGER_SOURCE_DIR) + "/examples/grasp_cylinder_1W.toml";
+  // (the first 3 s: the finger reaches the rod after about 2.5 s)
+  const std::string shorter = " --set simulation.duration=3";
+  auto r = testing::RunCli("simulate '" + example + "' -o a.csv" + shorter, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::RunCli(
+      "simulate '" + example + "' -o b.csv --set object[0].center[0]=0.07" + shorter, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(testing::ReadFile(dir / "a.csv"), testing::ReadFile(dir / "b.csv"));
+  EXPECT_NE(testing::ReadFile(dir / "b.config.toml").find("center = [0.07, 0.028]"),
+            std::string::npos);
+  r = testing::RunCli("simulate b.config.toml -o c.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(testing::ReadFile(dir / "b.csv"), testing::ReadFile(dir / "c.csv"));
+  r = testing::RunCli("simulate '" + example + "' -o d.csv --set object[1].radius=0.01", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("object[1].radius"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "d.csv"));
+}
+
 }  // namespace
 }  // namespace tcpfinger

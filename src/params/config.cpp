@@ -257,40 +257,63 @@ namespace {
 
 struct Resolved {
   const BoundKey* key;
-  int index;  // -1: every element
+  int index;    // -1: every element
+  int element;  // the element of an array of tables ("object[1].radius"); -1: none
 };
+
+// "name" or "name[index]" with a 0-based index (up to 6 digits); `path` names it in messages
+std::pair<std::string, int> SplitIndex(const std::string& text, const std::string& path) {
+  const auto br = text.find('[');
+  if (br == std::string::npos) return {text, -1};
+  const auto close = text.find(']', br);
+  const std::string idx =
+      text.substr(br + 1, close == std::string::npos ? std::string::npos : close - br - 1);
+  if (close != text.size() - 1 || idx.empty() || idx.size() > 6 ||
+      idx.find_first_not_of("0123456789") != std::string::npos)
+    throw InputError(
+        fmt::format("parameter '{}': expected name or name[index] with a 0-based index", path));
+  return {text.substr(0, br), std::stoi(idx)};
+}
+
+bool Settable(KeyType t) {
+  return t == KeyType::kNumber || t == KeyType::kVector2 || t == KeyType::kVector3;
+}
+
+int SizeOf(KeyType t) { return t == KeyType::kVector2 ? 2 : t == KeyType::kVector3 ? 3 : 0; }
 
 Resolved Resolve(const std::string& path) {
   std::string name = path;
-  int index = -1;
-  const auto br = path.find('[');
-  if (br != std::string::npos) {
-    name = path.substr(0, br);
-    const auto close = path.find(']', br);
-    const std::string idx =
-        path.substr(br + 1, close == std::string::npos ? std::string::npos : close - br - 1);
-    if (close != path.size() - 1 || idx.empty() || idx.size() > 6 ||
-        idx.find_first_not_of("0123456789") != std::string::npos)
-      throw InputError(
-          fmt::format("parameter '{}': expected name or name[index] with a 0-based index", path));
-    index = std::stoi(idx);
+  int element = -1;
+  // an element of an array of tables: table[i].key (object[0].center[1])
+  const auto dot = path.find("].");
+  if (dot != std::string::npos) {
+    const auto [table, i] = SplitIndex(path.substr(0, dot + 1), path);
+    element = i;
+    name = table + "[i]." + path.substr(dot + 2);
   }
+  const auto [base, index] =
+      SplitIndex(element >= 0 ? name.substr(name.find("[i].") + 4) : name, path);
+  if (element >= 0)
+    name = name.substr(0, name.find("[i].") + 4) + base;
+  else
+    name = base;
   const BoundKey* key = KeyAt(name);
-  if (!key || !key->settable()) {
+  if (!key || !Settable(key->type) || (key->element != (element >= 0))) {
     throw InputError(
         fmt::format("parameter '{}': unknown config path (numeric paths: finger.stiffness[0..2], "
-                    "finger.damping, muscle.heat_loss, ...; see docs/config.md)",
+                    "finger.damping, muscle.heat_loss, object[0].radius, ...; see docs/config.md)",
                     path));
   }
   if (index >= 0) {
-    if (key->size() == 0)
-      throw InputError(fmt::format("parameter '{}': '{}' is a number, not an array", path, name));
-    if (index >= key->size())
+    if (SizeOf(key->type) == 0)
+      throw InputError(fmt::format("parameter '{}': '{}' is a number, not an array", path,
+                                   path.substr(0, path.rfind('['))));
+    if (index >= SizeOf(key->type))
       throw InputError(
           fmt::format("parameter '{}': index {} out of range: '{}' has {} elements (0-based)", path,
-                      index, name, key->size()));
+                      index, path.substr(0, path.rfind('[')), SizeOf(key->type)));
   }
-  return {key, index};
+  return {key, index, element};
 }
 
 double* Element(schema::Value& v, int i) {
@@ -299,21 +322,34 @@ double* Element(schema::Value& v, int i) {
   return std::get<Eigen::Vector3d>(v).data() + i;
 }
 
+// the value of r's key in `config` (an element's: checked against the config's elements)
+schema::Value ValueOf(const Config& config, const Resolved& r, const std::string& path) {
+  if (r.element < 0) return r.key->get(config);
+  const std::size_t n = r.key->count(config);
+  if (static_cast<std::size_t>(r.element) >= n)
+    throw InputError(fmt::format("parameter '{}': the config has {} [[{}]] table{} (0-based)", path,
+                                 n, r.key->table, n == 1 ? "" : "s"));
+  return r.key->get_at(config, static_cast<std::size_t>(r.element));
+}
+
 }  // namespace
 
 double GetConfigValue(const Config& config, const std::string& path) {
   const Resolved r = Resolve(path);
-  schema::Value v = r.key->get(config);
+  schema::Value v = ValueOf(config, r, path);
   return *Element(v, std::max(r.index, 0));
 }
 
 void SetConfigValue(Config& config, const std::string& path, double value) {
   const Resolved r = Resolve(path);
-  schema::Value v = r.key->get(config);
-  const int n = std::max(r.key->size(), 1);
+  schema::Value v = ValueOf(config, r, path);
+  const int n = std::max(SizeOf(r.key->type), 1);
   for (int i = 0; i < n; ++i)
     if (r.index < 0 || r.index == i) *Element(v, i) = value;
-  r.key->set(config, v);
+  if (r.element < 0)
+    r.key->set(config, v);
+  else
+    r.key->set_at(config, static_cast<std::size_t>(r.element), v);
 }
 
 std::optional<std::string> UnusedConfigValue(const Config& c, const std::string& path) {
@@ -326,9 +362,16 @@ std::optional<std::string> UnusedConfigValue(const Config& c, const std::string&
 
 bool ConfigPathsOverlap(const std::string& a, const std::string& b) {
   if (a == b) return true;
-  auto base = [](const std::string& p) { return p.substr(0, p.find('[')); };
-  const bool ai = a.find('[') != std::string::npos, bi = b.find('[') != std::string::npos;
-  return base(a) == base(b) && (!ai || !bi);
+  // the key without a component index at its end ("object[0].center[1]" -> "object[0].center")
+  auto whole = [](const std::string& p) {
+    const auto br = p.rfind('[');
+    const auto dot = p.rfind('.');
+    return br != std::string::npos && p.back() == ']' && (dot == std::string::npos || br > dot)
+               ? p.substr(0, br)
+               : p;
+  };
+  const std::string wa = whole(a), wb = whole(b);
+  return wa == wb && (wa == a || wb == b);
 }
 
 std::vector<std::string> ConfigValuePaths() {

@@ -468,6 +468,13 @@ BoundGroup BindArray(const ArrayGroup<Element>& ag) {
     bk.type = k.type;
     bk.element = true;
     bk.present = [](const Config&) { return true; };
+    bk.get_at = [elements, get = k.get](const Config& c, std::size_t i) {
+      return get(elements(const_cast<Config&>(c)).at(i));
+    };
+    bk.set_at = [elements, set = k.set](Config& c, std::size_t i, const Value& v) {
+      set(elements(c).at(i), v);
+    };
+    bk.count = [elements](const Config& c) { return elements(const_cast<Config&>(c)).size(); };
     b.keys.push_back(std::move(bk));
   }
   return b;

@@ -255,8 +255,12 @@ struct BoundKey {
   std::function<bool(const Config&)> present;
   std::string absent_why;
   /// a key of an array of tables (path "object[i].radius"): get, set, refused and unused are
-  /// not set, and it is not settable by path
+  /// not set; get_at and set_at reach element i ("object[0].radius" by path), count says how
+  /// many elements the config has
   bool element = false;
+  std::function<Value(const Config&, std::size_t)> get_at;
+  std::function<void(Config&, std::size_t, const Value&)> set_at;
+  std::function<std::size_t(const Config&)> count;
   bool settable() const {
     return !element &&
            (type == KeyType::kNumber || type == KeyType::kVector2 || type == KeyType::kVector3);
