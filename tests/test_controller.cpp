@@ -203,6 +203,17 @@ value = 0.1
   auto r = RunCli("simulate ff.config.toml -o ff2.csv", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ReadFile(dir / "ff.csv"), ReadFile(dir / "ff2.csv"));
+  // the feedforward's CSV is an input: an output of the same name is refused
+  WriteFile(dir / "ffp.csv", "t,u\n0,0.1\n8,0.1\n");
+  std::string with_csv = ctrl;
+  with_csv.replace(with_csv.find("[controller.feedforward]"), std::string::npos,
+                   "[controller.feedforward]\ntype = \"csv\"\nfile = \"ffp.csv\"\n"
+                   "value_column = \"u\"\n");
+  WriteFile(dir / "ffcsv.toml", Config(with_csv, 1.0, 0.01));
+  r = RunCli("simulate ffcsv.toml -o ffp.csv", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("feedforward CSV"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadFile(dir / "ffp.csv"), "t,u\n0,0.1\n8,0.1\n");
   // a feedforward table with a quantity (it has the controller's) is refused, naming the key
   WriteFile(dir / "bad.toml", Config(std::string(ctrl) + "quantity = \"power\"\n", 1.0, 0.01));
   r = RunCli("simulate bad.toml -o bad.csv", dir);
@@ -750,6 +761,31 @@ duration = 6.0
   EXPECT_EQ(JsonNumberAt(one, "cost_tuned"), JsonNumberAt(two, "cost_tuned"));
   EXPECT_NE(one.find("\"name\": \"down\", \"duration_s\": 6"), std::string::npos) << one;
   EXPECT_EQ(JsonNumberAt(one, "evaluations"), 30);
+  // the history holds every evaluation once: the start (cost 1) is not run twice
+  const std::string h = history(one);
+  EXPECT_EQ(std::count(h.begin(), h.end(), ','), 29) << h;
+  EXPECT_EQ(h.find("[1, 1,"), std::string::npos) << h;
+}
+
+// a cost term that cannot act is said, not silently dropped: an overshoot limit on a reference
+// that never holds a final value
+TEST(Tune, AnOvershootLimitOnASineIsReportedAsNotApplying) {
+  const auto dir = TempDir("ctrl_tune_notes");
+  WriteFile(dir / "sine.toml", TuneConfig(R"(max_evaluations = 5
+overshoot_limit = 1.0
+[[tune.reference]]
+name = "sine"
+type = "sine"
+offset = -0.22
+amplitude = 0.02
+frequency = 0.5
+)"));
+  const auto r = RunCli("tune sine.toml -o tuned.toml --report tune.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: tune.overshoot_limit does not apply to 'sine'"), std::string::npos)
+      << r.err;
+  EXPECT_NE(ReadFile(dir / "tune.json").find("\"notes\": [\"tune.overshoot_limit does not apply"),
+            std::string::npos);
 }
 
 TEST(Tune, BadTuneTablesNameTheKey) {

@@ -338,6 +338,9 @@ TEST(MuscleGeometry, StrainTableThroughTheCli) {
       {"[[60.0, 0.0]]", "muscle.thermal_strain", "at least 2"},
       {"[[25.0, 0.0], [200.0, 4.0]]", "muscle.thermal_strain[1]", "between -1 and 1"},
       {"[[25.0, 0.0], [200.0]]", "muscle.thermal_strain[1]", "expected a pair [T (deg C)"},
+      {"[[0.0, 0.0], [20.0, 0.01]]", "muscle.thermal_strain", "reach above ambient_temperature"},
+      {"\"x\"", "muscle.thermal_strain", "or a table [[T (deg C), value"},
+      {"[]", "muscle.thermal_strain", "non-empty array of [T (deg C), value] pairs"},
   };
   for (const Bad& b : bad) {
     testing::WriteFile(dir / "bad.toml", with(b.value));

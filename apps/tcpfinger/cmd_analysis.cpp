@@ -355,17 +355,6 @@ void AddMetrics(CLI::App& app, Action& action) {
 
 namespace {
 
-// the closed loop of `c`, its control metrics (within the output bounds)
-analysis::ControlMetrics ClosedLoopMetrics(const Config& c, const std::string& label) {
-  const FingerSystem system(c);
-  const SimulationResult r = Simulate(system, c);
-  if (r.stopped_early)
-    throw SimulationError(
-        fmt::format("{}: the closed loop stopped early: {}", label, r.stop_reason));
-  return analysis::ComputeControlMetrics(CsvTable::Parse(ToCsv(MakeTable(system, r)), label),
-                                         {{c.controller.output_min, c.controller.output_max}});
-}
-
 std::string MetricsLine(const analysis::ControlMetrics& m) {
   auto v = [](double x) { return std::isfinite(x) ? fmt::format("{:.4g}", x) : std::string("-"); };
   return fmt::format("IAE {}, ISE {}, overshoot {} %, settling {} s, peak T {} deg C", v(m.iae),
@@ -402,8 +391,8 @@ int TuneByRule(const ConfigArgs& args, const Config& config, const std::string& 
   tuned.controller.kd = s.kd;
   tuned.controller.derivative_filter = s.derivative_filter;
   ValidateConfig(tuned, args.path + " (tuned)");
-  const analysis::ControlMetrics before = ClosedLoopMetrics(config, args.path);
-  const analysis::ControlMetrics after = ClosedLoopMetrics(tuned, out);
+  const analysis::ControlMetrics before = analysis::ClosedLoopMetrics(config, args.path);
+  const analysis::ControlMetrics after = analysis::ClosedLoopMetrics(tuned, out);
   std::string text = s.summary;
   text += fmt::format("  closed loop with the config's gains: {}\n", MetricsLine(before));
   text += fmt::format("  closed loop with the tuned gains:    {}\n", MetricsLine(after));
@@ -437,9 +426,8 @@ int TuneByRule(const ConfigArgs& args, const Config& config, const std::string& 
 }
 
 // the optimiser of the [tune] table
-int TuneByOptimiser(const ConfigArgs& args, const Config& config, const std::string& out,
+int TuneByOptimiser(const ConfigArgs& args, const analysis::TuneSpec& spec, const std::string& out,
                     const std::string& report) {
-  const analysis::TuneSpec spec = analysis::LoadTuneSpec(args.path, config);
   const auto t0 = std::chrono::steady_clock::now();
   analysis::TuneResult r;
   {
@@ -489,6 +477,7 @@ int TuneByOptimiser(const ConfigArgs& args, const Config& config, const std::str
           b.peak_temperature, FormatNumber(spec.temperature_limit));
     }
   }
+  for (const std::string& note : r.notes) std::fprintf(stderr, "warning: %s\n", note.c_str());
   WriteStdout(text + fmt::format("  ({:.1f} s)\n", seconds));
   const std::string toml = fmt::format(
       "# written by tcpfinger {}: controller gains from `tcpfinger tune` (the [tune] table of "
@@ -507,6 +496,9 @@ int TuneByOptimiser(const ConfigArgs& args, const Config& config, const std::str
         limits_met ? "true" : "false");
     j += fmt::format("  \"cost_start\": {},\n  \"cost_tuned\": {},\n", JsonNumber(r.start.cost),
                      JsonNumber(r.best.cost));
+    j += "  \"notes\": [";
+    for (std::size_t i = 0; i < r.notes.size(); ++i) j += (i ? ", " : "") + JsonString(r.notes[i]);
+    j += "],\n";
     j += "  \"parameters\": [";
     for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
       const analysis::TuneParameter& p = spec.parameters[i];
@@ -571,7 +563,6 @@ void AddTune(CLI::App& app, Action& action) {
       args->WarnUnused(config);
       std::vector<FileUse> inputs;
       AddConfigInputs(inputs, args->path, config);
-      CheckOutputs("tune", inputs, {{a->out, "-o"}, {a->report, "--report"}});
       const bool has_tune = analysis::HasTuneTable(args->path);
       const std::string method = a->method.empty() ? (has_tune ? "optimize" : "simc") : a->method;
       if (method == "optimize") {
@@ -581,8 +572,15 @@ void AddTune(CLI::App& app, Action& action) {
                 fmt::format("tune: {} applies to --method simc or zn, not to the "
                             "optimiser",
                             o));
-        return TuneByOptimiser(*args, config, a->out, a->report);
+        const analysis::TuneSpec spec = analysis::LoadTuneSpec(args->path, config);
+        for (const analysis::TuneReference& ref : spec.references)
+          if (ref.reference.profile.kind == ProfileKind::kCsv)
+            inputs.push_back({ref.reference.profile.file_resolved, "a [[tune.reference]] CSV",
+                              "(of " + args->path + ")"});
+        CheckOutputs("tune", inputs, {{a->out, "-o"}, {a->report, "--report"}});
+        return TuneByOptimiser(*args, spec, a->out, a->report);
       }
+      CheckOutputs("tune", inputs, {{a->out, "-o"}, {a->report, "--report"}});
       if (method == "zn" && cmd->count("--tau-c") > 0)
         throw InputError("tune: --tau-c applies to --method simc, not zn");
       std::optional<double> tau_c, step;

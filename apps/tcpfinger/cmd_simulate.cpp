@@ -147,7 +147,7 @@ void AddSimulate(CLI::App& app, Action& action) {
       if (*stats && config.controller.enabled())
         std::fputs(analysis::ControlMetricsText(
                        analysis::ComputeControlMetrics(
-                           CsvTable::Parse(r.csv, out->empty() ? args->path : *out),
+                           analysis::ControlSeriesOf(r.table, out->empty() ? args->path : *out),
                            {{config.controller.output_min, config.controller.output_max}}))
                        .c_str(),
                    stderr);

@@ -128,9 +128,16 @@ CLI::Validator FiniteNumber() {
 void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_path,
                      const Config& config, const std::string& role) {
   inputs.push_back({config_path, role});
-  if (config.input.profile.kind == ProfileKind::kCsv && !config.input.profile.file_resolved.empty())
-    inputs.push_back(
-        {config.input.profile.file_resolved, "the input CSV", "(of " + config_path + ")"});
+  auto csv = [&](const Profile& p, const char* what) {
+    if (p.kind == ProfileKind::kCsv && !p.file_resolved.empty())
+      inputs.push_back({p.file_resolved, what, "(of " + config_path + ")"});
+  };
+  csv(config.input.profile, "the input CSV");
+  if (config.controller.enabled()) {
+    csv(config.controller.reference.profile, "the controller's reference CSV");
+    if (config.controller.has_feedforward)
+      csv(config.controller.feedforward.profile, "the controller's feedforward CSV");
+  }
 }
 
 std::filesystem::path RunRecordPath(const std::filesystem::path& out) {

@@ -1,8 +1,8 @@
 #pragma once
 /// @file random.hpp
-/// Counter-based pseudo-random numbers shared by the sweep's samples (analysis/sweep.hpp) and
-/// the controller's sensor noise (model/controller.hpp): a value depends only on its inputs
-/// (seed, index), never on the order or thread it is computed in.
+/// Counter-based pseudo-random numbers: SplitMix64 is the mix behind the sweep's samples
+/// (analysis/sweep.hpp) and the controller's sensor noise (model/controller.hpp), so a value
+/// depends only on its inputs (seed, index), never on the order or thread it is computed in.
 
 #include <cstdint>
 
@@ -17,7 +17,8 @@ constexpr std::uint64_t SplitMix64(std::uint64_t x) {
   return z ^ (z >> 31);
 }
 
-/// A uniform deviate in (0, 1) from the top 53 bits of `bits` (never 0 or 1).
+/// A uniform deviate in (0, 1) from the top 53 bits of `bits` (never 0 or 1; the sensor noise's
+/// Box-Muller transform needs log(u) finite).
 constexpr double UnitInterval(std::uint64_t bits) {
   return (static_cast<double>(bits >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }

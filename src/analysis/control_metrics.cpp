@@ -49,6 +49,24 @@ ControlMetrics ComputeControlMetrics(const CsvTable& r,
   return ComputeControlMetrics(s, bounds);
 }
 
+ControlSeries ControlSeriesOf(const Table& table, const std::string& source) {
+  auto column = [&](const char* name) {
+    const Column* c = table.Find(name);
+    return c ? c->values : std::vector<double>();
+  };
+  ControlSeries s;
+  s.source = source;
+  s.t = column("t");
+  s.ref = column("ref");
+  s.y = column("y");
+  s.u = column("u");
+  s.e = column("e");
+  s.power = column("P");
+  s.temperature = column("T");
+  s.electrical_energy = column("E_elec");
+  return s;
+}
+
 ControlMetrics ComputeControlMetrics(const ControlSeries& s,
                                      std::optional<std::array<double, 2>> bounds) {
   const std::vector<double>&t = s.t, &ref = s.ref, &y = s.y, &u = s.u, &e = s.e;

@@ -112,9 +112,10 @@ std::string ModelSummary(const ControllerParams& k, const StepModel& m, double d
   return fmt::format(
       "open-loop step of {} from {} to {} {} at t = 1 s ({} s):\n"
       "  FOPDT model: K = {:.6g} {}/{}, tau = {:.6g} s, theta = {:.6g} s (two-point: t28 = "
-      "{:.6g} s, t63 = {:.6g} s)\n",
+      "{:.6g} s, t63 = {:.6g} s); y0 = {:.6g} {} at u = {}\n",
       QuantityName(k.quantity), FormatNumber(k.output_min), FormatNumber(k.output_min + m.u_step),
-      uu, FormatNumber(duration), m.gain, yu, uu, m.time_constant, m.dead_time, m.t28, m.t63);
+      uu, FormatNumber(duration), m.gain, yu, uu, m.time_constant, m.dead_time, m.t28, m.t63, m.y0,
+      yu, FormatNumber(k.output_min));
 }
 
 }  // namespace
@@ -151,9 +152,10 @@ RuleTuning TuneZieglerNichols(const Config& config, std::optional<double> u_step
   s.model = StepTest(config, u_step, duration);
   const StepModel& m = s.model;
   if (!(m.dead_time > 0))
-    throw InputError(
-        "the step response has no dead time (theta = 0): the Ziegler-Nichols rules divide by it; "
-        "use --method simc");
+    throw InputError(fmt::format(
+        "{}: the step response has no dead time (theta = 0): the Ziegler-Nichols rules divide by "
+        "it; use --method simc",
+        config.source.string()));
   const double td = 0.5 * m.dead_time, ti = 2.0 * m.dead_time;
   s.kp = 1.2 * m.time_constant / (m.gain * m.dead_time);
   s.ki = s.kp / ti;
@@ -168,6 +170,17 @@ RuleTuning TuneZieglerNichols(const Config& config, std::optional<double> u_step
                   "derivative_filter = T_D / 10 = {:.6g} s\n",
                   ti, td, s.kp, uu, yu, s.ki, uu, yu, s.kd, uu, yu, s.derivative_filter);
   return s;
+}
+
+ControlMetrics ClosedLoopMetrics(const Config& config, const std::string& label) {
+  const FingerSystem system(config);
+  const SimulationResult r = Simulate(system, config);
+  if (r.stopped_early)
+    throw SimulationError(
+        fmt::format("{}: the closed loop stopped early: {}", label, r.stop_reason));
+  return ComputeControlMetrics(
+      ControlSeriesOf(MakeTable(system, r), label),
+      std::array<double, 2>{config.controller.output_min, config.controller.output_max});
 }
 
 // --- [tune] ---------------------------------------------------------------------------------
@@ -331,12 +344,6 @@ Config WithValues(const TuneSpec& spec, const std::vector<double>& values) {
   return c;
 }
 
-const std::vector<double>& ColumnOf(const Table& t, const char* name) {
-  static const std::vector<double> none;
-  const Column* c = t.Find(name);
-  return c ? c->values : none;
-}
-
 // one closed-loop run of reference r: its metrics, or the reason it failed
 ControlMetrics RunReference(const Config& tuned, const TuneReference& ref, std::string& failure) {
   Config c = tuned;
@@ -347,25 +354,7 @@ ControlMetrics RunReference(const Config& tuned, const TuneReference& ref, std::
       failure = fmt::format("{}: {}", v->key, v->message);
       return {};
     }
-    const FingerSystem system(c);
-    const SimulationResult r = Simulate(system, c);
-    if (r.stopped_early) {
-      failure = "stopped early: " + r.stop_reason;
-      return {};
-    }
-    const Table t = MakeTable(system, r);
-    ControlSeries s;
-    s.source = ref.name;
-    s.t = ColumnOf(t, "t");
-    s.ref = ColumnOf(t, "ref");
-    s.y = ColumnOf(t, "y");
-    s.u = ColumnOf(t, "u");
-    s.e = ColumnOf(t, "e");
-    s.power = ColumnOf(t, "P");
-    s.temperature = ColumnOf(t, "T");
-    s.electrical_energy = ColumnOf(t, "E_elec");
-    return ComputeControlMetrics(
-        s, std::array<double, 2>{c.controller.output_min, c.controller.output_max});
+    return ClosedLoopMetrics(c, ref.name);
   } catch (const SimulationError& e) {
     failure = e.what();
   } catch (const InputError& e) {
@@ -398,12 +387,19 @@ TuneEvaluation EvaluateTune(const TuneSpec& spec, const std::vector<double>& val
   const int n = static_cast<int>(spec.references.size());
   ev.metrics.assign(spec.references.size(), ControlMetrics{});
   std::vector<std::string> failures(spec.references.size());
+  std::vector<std::exception_ptr> errors(spec.references.size());
   const int threads = spec.threads > 0 ? spec.threads : std::max(1, omp_get_num_procs());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads, n)))
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    ev.metrics[k] = RunReference(tuned, spec.references[k], failures[k]);
+    try {  // nothing may leave the parallel region (std::terminate): rethrown below
+      ev.metrics[k] = RunReference(tuned, spec.references[k], failures[k]);
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
   }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   for (std::size_t i = 0; i < failures.size(); ++i)
     if (!failures[i].empty() && ev.failure.empty())
       ev.failure = fmt::format("{}: {}", spec.references[i].name, failures[i]);
@@ -445,11 +441,13 @@ struct OptimiserState {
   TuneResult* result;
   std::exception_ptr error;
   nlopt_opt opt;
+  std::vector<double> z0;  // the start, scaled: NLopt's first call, already evaluated
 };
 
 double Objective(unsigned n, const double* z, double* grad, void* data) {
   auto* st = static_cast<OptimiserState*>(data);
   (void)grad;  // derivative-free algorithms only
+  if (std::equal(st->z0.begin(), st->z0.end(), z)) return st->start->cost;
   try {
     std::vector<double> x(n);
     for (unsigned i = 0; i < n; ++i) {
@@ -504,6 +502,21 @@ TuneResult TuneOptimize(const TuneSpec& spec, const TuneProgress& progress) {
   if (!result.start.failure.empty())
     throw SimulationError(fmt::format("{}: the closed loop with the start gains fails: {}",
                                       spec.base.source.string(), result.start.failure));
+  for (std::size_t i = 0; i < spec.references.size(); ++i) {
+    const ControlMetrics& m = result.start.metrics[i];
+    const std::string& name = spec.references[i].name;
+    if (std::isfinite(spec.overshoot_limit) && !std::isfinite(m.overshoot))
+      result.notes.push_back(fmt::format(
+          "tune.overshoot_limit does not apply to '{}': it ends without a held final value, so "
+          "it has no overshoot",
+          name));
+    if (spec.energy_weight > 0 && !(m.energy > 0))
+      result.notes.push_back(fmt::format(
+          "tune.energy_weight does not apply to '{}': its run has no electrical energy", name));
+    if (!(result.start.raw[i] > 0))
+      result.notes.push_back(fmt::format(
+          "the cost of '{}' is 0 at the start: its term counts 1 whatever the gains", name));
+  }
   result.evaluations = 1;
   result.history.push_back(result.start.cost);
   result.best = result.start;
@@ -518,17 +531,26 @@ TuneResult TuneOptimize(const TuneSpec& spec, const TuneProgress& progress) {
     // the first steps: a fifth of the range, into the box
     step[i] = z[i] + 0.2 <= 1.0 ? 0.2 : -0.2;
   }
-  OptimiserState st{&spec, &result.start, &progress, &result, nullptr, opt};
-  nlopt_set_lower_bounds(opt, lo.data());
-  nlopt_set_upper_bounds(opt, hi.data());
-  nlopt_set_initial_step(opt, step.data());
-  nlopt_set_xtol_abs(opt, xtol.data());
-  nlopt_set_maxeval(opt, spec.max_evaluations - 1);  // the start was the first
-  nlopt_set_min_objective(opt, Objective, &st);
+  OptimiserState st{&spec, &result.start, &progress, &result, nullptr, opt, z};
+  // NLopt's own count includes its first call at the start, which costs no run here
+  const nlopt_result set[] = {
+      nlopt_set_lower_bounds(opt, lo.data()),       nlopt_set_upper_bounds(opt, hi.data()),
+      nlopt_set_initial_step(opt, step.data()),     nlopt_set_xtol_abs(opt, xtol.data()),
+      nlopt_set_maxeval(opt, spec.max_evaluations), nlopt_set_min_objective(opt, Objective, &st)};
+  for (const nlopt_result r : set)
+    if (r < 0) {
+      nlopt_destroy(opt);
+      throw std::runtime_error(
+          fmt::format("NLopt refused the optimiser's settings (code {})", static_cast<int>(r)));
+    }
   double f = 0.0;
   const nlopt_result code = nlopt_optimize(opt, z.data(), &f);
   nlopt_destroy(opt);
   if (st.error) std::rethrow_exception(st.error);
+  if (code < 0 && code != NLOPT_ROUNDOFF_LIMITED)
+    throw SimulationError(fmt::format("{}: tune: the optimiser failed: {} after {} evaluations",
+                                      spec.base.source.string(), ResultText(code),
+                                      result.evaluations));
   result.stop_reason = ResultText(code);
   result.tuned = WithValues(spec, result.best.values);
   return result;

@@ -14,6 +14,10 @@ namespace tcpfinger {
 
 double PiecewiseLinear(const std::vector<Eigen::Vector2d>& points, double x, double* slope) {
   if (slope) *slope = 0.0;
+  if (std::isnan(x)) {  // a blown-up trial state: NaN out, no out-of-range read
+    if (slope) *slope = x;
+    return x;
+  }
   if (x < points.front()[0]) return points.front()[1];
   if (x >= points.back()[0]) return points.back()[1];
   // the segment [x_i, x_{i+1}) holding x
@@ -68,8 +72,9 @@ DerivedMuscle CalcDerivedMuscle(const MuscleParams& m) {
     for (const Eigen::Vector2d& p : m.thermal_strain_table)
       d.thermal_force.emplace_back(p[0], kl * (p[1] - at_ambient));
     const Eigen::Vector2d& last = d.thermal_force.back();
-    d.thermal_coefficient =
-        last[0] != m.ambient_temperature ? last[1] / (last[0] - m.ambient_temperature) : 0.0;
+    d.thermal_coefficient = last[0] > m.ambient_temperature
+                                ? last[1] / (last[0] - m.ambient_temperature) + 0.0  // not -0
+                                : 0.0;
   }
   d.time_constant = d.heat_capacity / d.heat_loss;
   return d;

@@ -1016,9 +1016,17 @@ Key<MuscleParams> ThermalStrainKey(Refuse geometry_only, Applies geo) {
           .RefusedWhen(geometry_only)
           .Applies(geo)
           .OrPoints([](M& m) -> std::vector<Eigen::Vector2d>& { return m.thermal_strain_table; },
-                    "T (deg C)")
+                    "T (deg C)", "1, a fraction of the length")
           .Check([](const M& m, const Context&,
                     const std::string& path) -> std::optional<Violation> {
+            if (!m.thermal_strain_table.empty() &&
+                !(m.thermal_strain_table.back()[0] > m.ambient_temperature))
+              return Violation{
+                  path,
+                  fmt::format("expected the table to reach above "
+                              "ambient_temperature = {} deg C (its last T is {}): "
+                              "the muscle would never pull",
+                              Num(m.ambient_temperature), Num(m.thermal_strain_table.back()[0]))};
             for (std::size_t i = 0; i < m.thermal_strain_table.size(); ++i) {
               const Eigen::Vector2d& p = m.thermal_strain_table[i];
               if (!(p[0] > -273.15 && p[0] < 1000.0))
@@ -1664,6 +1672,7 @@ Group<ControllerParams> ControllerGroup() {
           .Means("derivative gain"),
       Member("feedforward_gain", KeyType::kNumber, &C::feedforward_gain)
           .UnitOf(gain_unit(""), "output unit / measured unit")
+          .OmitDefault()
           .Means("static feedforward: ff(t) = feedforward_gain r(t) (plus the "
                  "[controller.feedforward] profile) is added to the law's output"),
       Member("sample_time", KeyType::kNumber, &C::sample_time)

@@ -77,7 +77,11 @@ inline std::vector<Eigen::Vector2d> ReadPoints(detail::TableReader& r, const std
   if (!n) return points;
   const toml::array* a = n->as_array();
   const std::string key = r.Path(name);
-  if (!a || a->empty()) r.Fail(n->source(), key, "expected a non-empty array of [t, value] pairs");
+  if (!a || a->empty())
+    r.Fail(n->source(), key,
+           x_what == "t (s)"
+               ? std::string("expected a non-empty array of [t, value] pairs")
+               : fmt::format("expected a non-empty array of [{}, value] pairs", x_what));
   for (std::size_t i = 0; i < a->size(); ++i) {
     const toml::array* pt = (*a)[i].as_array();
     if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
@@ -108,8 +112,14 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
   const Value def = k.default_of ? k.default_of(o) : k.get(o);
   switch (k.type) {
     case KeyType::kNumber:
-      if (k.points_form && r.Has(k.name) && r.table().get(k.name)->is_array()) {
-        k.points_form(o) = ReadPoints(r, k.name, unit, k.points_form_x);
+      if (k.points_form && r.Has(k.name) && !r.table().get(k.name)->is_number()) {
+        if (!r.table().get(k.name)->is_array())
+          r.FailKey(
+              k.name,
+              fmt::format("expected a number in {} or a table [[{}, value ({})], ...], got {}",
+                          unit, k.points_form_x, k.points_form_unit,
+                          detail::DescribeNode(*r.table().get(k.name))));
+        k.points_form(o) = ReadPoints(r, k.name, k.points_form_unit, k.points_form_x);
         if (k.points_form(o).size() < 2)
           r.FailKey(k.name, fmt::format("expected a number or a table of at least 2 [{}, value] "
                                         "pairs",

@@ -113,6 +113,7 @@ struct Key {
   /// the record writes the table when it is not empty
   std::function<std::vector<Eigen::Vector2d>&(Owner&)> points_form;
   std::string points_form_x = "t (s)";  ///< the pair's first element in messages ("T (deg C)")
+  std::string points_form_unit;         ///< the pair's second element's unit ("1")
   bool omit_nonfinite = false;          ///< the record leaves a non-finite value out (t1 = never)
   bool omit_empty = false;              ///< the record leaves an empty array out
   /// the record leaves the struct's default value out (a key added later, so that the records
@@ -158,9 +159,11 @@ struct Key {
     plausible = std::move(f);
     return *this;
   }
-  Key& OrPoints(std::function<std::vector<Eigen::Vector2d>&(Owner&)> f, std::string x_what) {
+  Key& OrPoints(std::function<std::vector<Eigen::Vector2d>&(Owner&)> f, std::string x_what,
+                std::string y_unit) {
     points_form = std::move(f);
     points_form_x = std::move(x_what);
+    points_form_unit = std::move(y_unit);
     return *this;
   }
   Key& Required(std::string what = "") {

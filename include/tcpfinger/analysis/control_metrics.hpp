@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -46,6 +47,9 @@ struct ControlSeries {
   std::vector<double> t, ref, y, u, e;
   std::vector<double> power, temperature, electrical_energy;
 };
+
+/// The control columns of a run's output table (results/table.hpp), named `source`.
+ControlSeries ControlSeriesOf(const Table& table, const std::string& source);
 
 /// The metrics of a controlled run's columns (the CSV overload's rules; at least 2 rows).
 ControlMetrics ComputeControlMetrics(const ControlSeries& series,

@@ -66,6 +66,11 @@ RuleTuning TuneSimc(const Config& config, std::optional<double> tau_c = std::nul
 RuleTuning TuneZieglerNichols(const Config& config, std::optional<double> u_step = std::nullopt,
                               double duration = 60.0);
 
+/// The control metrics of the closed loop of `config` (which has a [controller]), within its
+/// output bounds, from the run's columns. Throws SimulationError naming `label` when the run
+/// stops early.
+ControlMetrics ClosedLoopMetrics(const Config& config, const std::string& label);
+
 // --- the optimiser: `tcpfinger tune` with a [tune] table (docs/control.md, "Tuning") --------
 
 enum class TuneCost { kIae, kIse, kItae };
@@ -124,6 +129,9 @@ struct TuneResult {
   std::string stop_reason;
   std::vector<double> history;  ///< the cost of every evaluation, in order
   Config tuned;                 ///< base with the best values (and its own reference)
+  /// where a cost term cannot act (an overshoot limit on a reference without a final step, an
+  /// energy weight without electrical energy): one line each, for a warning
+  std::vector<std::string> notes;
 };
 
 /// Called after every evaluation: its number (from 1), its cost, the best so far.
