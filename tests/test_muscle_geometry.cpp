@@ -326,6 +326,14 @@ TEST(MuscleGeometry, StrainTableThroughTheCli) {
   r = testing::RunCli("muscle table.toml", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("thermal force at 60 C"), std::string::npos) << r.out;
+  // a sensitivity over the strain needs a number to perturb: refused by name, in seconds
+  testing::WriteFile(dir / "sens.toml",
+                     with("[[25.0, 0.0], [60.0, 0.0], [200.0, 0.04]]") +
+                         "\n[sensitivity]\nparameters = [\"muscle.thermal_strain\"]\noutputs = "
+                         "[\"peak_q1\"]\n");
+  r = testing::RunCli("sensitivity sens.toml -o sens.csv", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("muscle.thermal_strain has no nominal number"), std::string::npos) << r.err;
   // --set gives the constant strain back
   r = testing::RunCli("simulate table.toml -o c.csv --set muscle.thermal_strain=1.5e-3", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;

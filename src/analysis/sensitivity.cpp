@@ -56,6 +56,12 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
                fmt::format("\"{}\" overlaps sensitivity.parameters[{}] (\"{}\")", p, j,
                            spec.parameters[j]));
     const double p0 = GetConfigValue(base, Elements(p).front());
+    if (!std::isfinite(p0))
+      r.Fail(where[i], key,
+             fmt::format("{} has no nominal number in the config (not given, or given as a "
+                         "table such as muscle.thermal_strain's): a relative perturbation needs "
+                         "one (give a number, or sweep it)",
+                         Elements(p).front()));
     if (p0 == 0)
       r.Fail(where[i], key,
              fmt::format("the nominal value of {} is 0: a relative perturbation of +/- percent "
