@@ -200,6 +200,14 @@ nlopt_algorithm AlgorithmOf(const std::string& name) {
   return NLOPT_LN_NELDERMEAD;
 }
 
+// `base` following reference r for its duration
+Config ForReference(const Config& base, const TuneReference& r) {
+  Config c = base;
+  c.controller.reference = r.reference;
+  c.simulation.duration = r.duration;
+  return c;
+}
+
 double& GainOf(ControllerParams& c, const std::string& name) {
   if (name == "kp") return c.kp;
   if (name == "ki") return c.ki;
@@ -313,10 +321,7 @@ TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base) {
         rr.FailKey("duration", fmt::format("expected a run length in (0, 1e6] s, got {}",
                                            FormatNumber(ref.duration)));
       ref.reference = detail::ReadReferenceTable(rr, path);
-      Config c = base;
-      c.controller.reference = ref.reference;
-      c.simulation.duration = ref.duration;
-      if (auto v = FindViolation(c))
+      if (auto v = FindViolation(ForReference(base, ref)))
         throw InputError(
             fmt::format("{}: tune.reference[{}]: {}: {}", rr.At(), i, v->key, v->message));
       s.references.push_back(std::move(ref));
@@ -346,9 +351,7 @@ Config WithValues(const TuneSpec& spec, const std::vector<double>& values) {
 
 // one closed-loop run of reference r: its metrics, or the reason it failed
 ControlMetrics RunReference(const Config& tuned, const TuneReference& ref, std::string& failure) {
-  Config c = tuned;
-  c.controller.reference = ref.reference;
-  c.simulation.duration = ref.duration;
+  const Config c = ForReference(tuned, ref);
   try {
     if (auto v = FindViolation(c)) {
       failure = fmt::format("{}: {}", v->key, v->message);

@@ -1004,65 +1004,6 @@ double MaxPoleRealPart(const std::vector<double>& a) {
   return es.eigenvalues().real().maxCoeff();
 }
 
-// muscle.thermal_strain: a number eps_T (1/K), or the measured free strain as a table
-// [[T (deg C), strain], ...] (M::thermal_strain_table): model/muscle_geometry.hpp
-template <class Refuse, class Applies>
-Key<MuscleParams> ThermalStrainKey(Refuse geometry_only, Applies geo) {
-  using M = MuscleParams;
-  Key<M> k =
-      Member("thermal_strain", KeyType::kNumber, &M::thermal_strain)
-          .Unit("1/K")
-          .Required()
-          .RefusedWhen(geometry_only)
-          .Applies(geo)
-          .OrPoints([](M& m) -> std::vector<Eigen::Vector2d>& { return m.thermal_strain_table; },
-                    "T (deg C)", "1, a fraction of the length")
-          .Check([](const M& m, const Context&,
-                    const std::string& path) -> std::optional<Violation> {
-            if (!m.thermal_strain_table.empty() &&
-                !(m.thermal_strain_table.back()[0] > m.ambient_temperature))
-              return Violation{
-                  path,
-                  fmt::format("expected the table to reach above "
-                              "ambient_temperature = {} deg C (its last T is {}): "
-                              "the muscle would never pull",
-                              Num(m.ambient_temperature), Num(m.thermal_strain_table.back()[0]))};
-            for (std::size_t i = 0; i < m.thermal_strain_table.size(); ++i) {
-              const Eigen::Vector2d& p = m.thermal_strain_table[i];
-              if (!(p[0] > -273.15 && p[0] < 1000.0))
-                return Violation{fmt::format("{}[{}]", path, i),
-                                 fmt::format("expected a temperature in deg C above "
-                                             "-273.15 and below 1000, got {}",
-                                             Num(p[0]))};
-              if (!(std::abs(p[1]) < 1.0))
-                return Violation{fmt::format("{}[{}]", path, i),
-                                 fmt::format("expected a free strain (a fraction of the length) "
-                                             "between -1 and 1, got {} (in %?)",
-                                             Num(p[1]))};
-            }
-            return std::nullopt;
-          })
-          .Means(
-              "eps_T, the free contraction per kelvin (a free-strain test: unloaded "
-              "shortening / (length x rise)); c = k length eps_T. Or the measured free "
-              "strain as a table `[[T (deg C), strain], ...]` (T strictly increasing, "
-              "piecewise linear, held beyond the ends): the force law's thermal term is "
-              "then k length (strain(T) - strain(T_amb))")
-          .Plausible(0.0, 0.01, UnitMistake{1e-2, 0.0, "%/K"});
-  // a table has no eps_T to judge; a number given by --set replaces the table
-  auto plausible = k.plausible;
-  k.plausible = [plausible](const M& m) -> std::optional<Plausibility> {
-    if (!m.thermal_strain_table.empty()) return std::nullopt;
-    return plausible(m);
-  };
-  auto set = k.set;
-  k.set = [set](M& m, const Value& v) {
-    set(m, v);
-    if (std::isfinite(std::get<double>(v))) m.thermal_strain_table.clear();
-  };
-  return k;
-}
-
 Group<MuscleParams> MuscleGroup() {
   using M = MuscleParams;
   Group<M> g;
@@ -1435,7 +1376,45 @@ Group<MuscleParams> MuscleGroup() {
               "r', the fibre's resistance per metre at `reference_temperature`; **required** for "
               "voltage and current inputs")
           .Plausible(0.1, 1e5),
-      ThermalStrainKey(geometry_only, geo),
+      // eps_T, or the measured free strain as a table [[T (deg C), strain], ...]
+      Member("thermal_strain", KeyType::kNumber, &M::thermal_strain)
+          .Unit("1/K")
+          .Required()
+          .RefusedWhen(geometry_only)
+          .Applies(geo)
+          .OrPoints([](M& m) -> std::vector<Eigen::Vector2d>& { return m.thermal_strain_table; },
+                    "T (deg C)", "1, a fraction of the length")
+          .Check([](const M& m, const Context&,
+                    const std::string& path) -> std::optional<Violation> {
+            if (!m.thermal_strain_table.empty() &&
+                !(m.thermal_strain_table.back()[0] > m.ambient_temperature))
+              return Violation{
+                  path,
+                  fmt::format("expected the table to reach above "
+                              "ambient_temperature = {} deg C (its last T is {}): "
+                              "the muscle would never pull",
+                              Num(m.ambient_temperature), Num(m.thermal_strain_table.back()[0]))};
+            for (std::size_t i = 0; i < m.thermal_strain_table.size(); ++i) {
+              const Eigen::Vector2d& p = m.thermal_strain_table[i];
+              if (!(p[0] > -273.15 && p[0] < 1000.0))
+                return Violation{fmt::format("{}[{}]", path, i),
+                                 fmt::format("expected a temperature in deg C above "
+                                             "-273.15 and below 1000, got {}",
+                                             Num(p[0]))};
+              if (!(std::abs(p[1]) < 1.0))
+                return Violation{fmt::format("{}[{}]", path, i),
+                                 fmt::format("expected a free strain (a fraction of the length) "
+                                             "between -1 and 1, got {} (in %?)",
+                                             Num(p[1]))};
+            }
+            return std::nullopt;
+          })
+          .Means("eps_T, the free contraction per kelvin (a free-strain test: unloaded "
+                 "shortening / (length x rise)); c = k length eps_T. Or the measured free "
+                 "strain as a table `[[T (deg C), strain], ...]` (T strictly increasing, "
+                 "piecewise linear, held beyond the ends): the force law's thermal term is "
+                 "then k length (strain(T) - strain(T_amb))")
+          .Plausible(0.0, 0.01, UnitMistake{1e-2, 0.0, "%/K"}),
       Member("max_temperature", KeyType::kNumber, &M::max_temperature)
           .Unit("deg C")
           .Source("est")

@@ -256,6 +256,8 @@ std::vector<std::string> ImplausibleGroup(const Group<Owner>& group, const Owner
   std::vector<std::string> out;
   for (const Key<Owner>& k : group.keys) {
     if (!k.plausible || engine::Refused(k, owner, ctx)) continue;
+    // given as its table form: there is no number to judge
+    if (k.points_form && !k.points_form(const_cast<Owner&>(owner)).empty()) continue;
     const std::optional<Plausibility> p = k.plausible(owner);
     if (!p) continue;
     const Value v = k.get(owner);
@@ -389,7 +391,11 @@ BoundGroup Bind(const Group<Owner>& group) {
     bk.path = group.table + "." + k.name;
     bk.type = k.type;
     bk.get = [k, owner](const Config& c) { return k.get(owner(const_cast<Config&>(c))); };
-    bk.set = [k, owner](Config& c, const Value& v) { k.set(owner(c), v); };
+    // a number set by path replaces the key's table form (thermal_strain = a number again)
+    bk.set = [k, owner](Config& c, const Value& v) {
+      k.set(owner(c), v);
+      if (k.points_form && std::isfinite(std::get<double>(v))) k.points_form(owner(c)).clear();
+    };
     bk.refused = [k, owner, context](const Config& c) {
       return engine::Refused(k, owner(const_cast<Config&>(c)), context(c));
     };

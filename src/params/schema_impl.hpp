@@ -109,8 +109,9 @@ struct Key {
   /// the key belongs but cannot change the run: the --set warning says why
   std::function<std::optional<std::string>(const Owner&, const Context&)> unused;
   /// a number key that may instead be written as a table of [x, y] pairs (muscle.thermal_strain
-  /// = [[T, strain], ...]): an array value is read into this vector (x strictly increasing), and
-  /// the record writes the table when it is not empty
+  /// = [[T, strain], ...]): an array value is read into this vector (x strictly increasing), the
+  /// record writes the table when it is not empty, its number is then not judged for
+  /// plausibility, and a number set by path clears the table
   std::function<std::vector<Eigen::Vector2d>&(Owner&)> points_form;
   std::string points_form_x = "t (s)";  ///< the pair's first element in messages ("T (deg C)")
   std::string points_form_unit;         ///< the pair's second element's unit ("1")
