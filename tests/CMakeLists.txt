@@ -68,6 +68,8 @@ tcpfinger_add_test(test_schema test_schema.cpp)
 tcpfinger_add_test(test_muscle test_muscle.cpp)
 # a muscle described by its geometry: derived values, scaling laws, bit-identical runs
 tcpfinger_add_test(test_muscle_geometry test_muscle_geometry.cpp)
+# several actuators ([[actuator]]): both config forms, symmetry, energy, Jacobian, bad tables
+tcpfinger_add_test(test_actuators test_actuators.cpp)
 # analysis: compare, sensitivity, sweep, fit
 tcpfinger_add_test(test_stats test_stats.cpp)
 tcpfinger_add_test(test_sensitivity test_sensitivity.cpp)

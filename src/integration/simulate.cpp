@@ -46,29 +46,29 @@ class Recorder {
   /// `mode`: the run's mode, recorded with every sample (SimulationResult::modes), or null.
   Recorder(const FingerSystem& sys, SimulationResult& out, const Mode* mode)
       : sys_(sys), out_(out), mode_(mode) {
-    if (const auto limit = sys.muscle().temperature_limit()) {
-      watch_temperature_ = true;
-      t_max_ = limit->max;
-      stop_ = limit->stop;
-    }
+    for (int a = 0; a < sys.num_actuators(); ++a)
+      if (const auto limit = sys.actuator(a).muscle->temperature_limit())
+        watches_.push_back({a, limit->max, limit->stop});
   }
 
   /// Records (t, x); false when the run must stop (temperature limit with stop set).
   bool Emit(double t, const State& x) {
     CheckFinite(t, x, sys_.size());
-    if (watch_temperature_) {
-      const double temp = sys_.Temperature(t, x);
-      if (temp > t_max_ && !crossed_) {
-        crossed_ = true;
+    for (Watch& w : watches_) {
+      const double temp = sys_.Temperature(t, x, w.actuator);
+      if (temp > w.t_max && !w.crossed) {
+        w.crossed = true;
         // linear interpolation between the last two samples for the crossing time
         double tc = t;
-        if (!out_.t.empty() && last_temp_ <= t_max_)
-          tc = out_.t.back() + (t - out_.t.back()) * (t_max_ - last_temp_) / (temp - last_temp_);
+        if (!out_.t.empty() && w.last_temp <= w.t_max)
+          tc = out_.t.back() + (t - out_.t.back()) * (w.t_max - w.last_temp) / (temp - w.last_temp);
+        const std::string& name = sys_.actuator(w.actuator).name;
         const std::string msg = fmt::format(
-            "muscle temperature crossed muscle.max_temperature = {} deg C at t = {:.4f} s", t_max_,
-            tc);
+            "{} temperature crossed {}muscle.max_temperature = {} deg C at t = {:.4f} s",
+            name.empty() ? "muscle" : "actuator " + name + "'s muscle",
+            name.empty() ? "" : fmt::format("actuator[{}].", w.actuator), w.t_max, tc);
         out_.warnings.push_back(msg);
-        if (stop_) {
+        if (w.stop) {
           out_.t.push_back(t);
           out_.x.push_back(x);
           if (mode_) out_.modes.push_back(*mode_);
@@ -77,7 +77,7 @@ class Recorder {
           return false;
         }
       }
-      last_temp_ = temp;
+      w.last_temp = temp;
     }
     out_.t.push_back(t);
     out_.x.push_back(x);
@@ -105,8 +105,14 @@ class Recorder {
   const FingerSystem& sys_;
   SimulationResult& out_;
   const Mode* mode_;
-  bool watch_temperature_ = false, crossed_ = false, stop_ = false;
-  double t_max_ = 0.0, last_temp_ = -1e300;
+  // a muscle's temperature limit (model/muscle.hpp): crossed once per run, warned or stopped at
+  struct Watch {
+    int actuator = 0;
+    double t_max = 0.0;
+    bool stop = false, crossed = false;
+    double last_temp = -1e300;
+  };
+  std::vector<Watch> watches_;
 };
 
 // Breakpoints within a rounding error of an output time are moved onto it (a table point at

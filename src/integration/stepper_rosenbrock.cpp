@@ -23,9 +23,15 @@ class FingerOde {
   explicit FingerOde(const FingerSystem& sys) : sys_(sys), n_(sys.size()) {
     int i = 0;
     for (int k = 0; k < idx::kWTendon; ++k) perm_[i++] = k;  // q, q'
-    for (int k = idx::kMuscle; k < n_; ++k) perm_[i++] = k;  // the muscle's states
+    for (int a = 0; a < sys.num_actuators(); ++a) {          // the muscles' states
+      const Actuator& act = sys.actuator(a);
+      for (int k = act.base + 3; k < act.base + act.states(); ++k) perm_[i++] = k;
+    }
     n_coupled_ = i;
-    for (int k = idx::kWTendon; k < idx::kMuscle; ++k) perm_[i++] = k;  // the energy integrals
+    perm_[i++] = idx::kWTendon;  // the energy integrals
+    perm_[i++] = idx::kEDamp;
+    for (int a = 0; a < sys.num_actuators(); ++a)
+      for (int k = 0; k < 3; ++k) perm_[i++] = sys.actuator(a).base + k;
   }
   int size() const { return n_; }
   int n_coupled() const { return n_coupled_; }
@@ -136,9 +142,11 @@ class Rosenbrock final : public Stepper {
 }  // namespace
 
 std::unique_ptr<Stepper> MakeRosenbrock(const FingerSystem& sys, const SimulationOptions& options) {
-  // one instance per size a finger can have: the 11 states of a force input, 12 with the thermal
-  // muscle, up to 15 with a fourth-order transfer function
+  // one instance per size a finger with one actuator can have: the 11 states of a force input,
+  // 12 with the thermal muscle, up to 15 with a fourth-order transfer function; runtime sizes
+  // for several actuators
   static_assert(idx::kMuscle == 11 && kMaxMuscleStates == 5);
+  if (sys.num_actuators() > 1) return std::make_unique<Rosenbrock<0>>(sys, options);
   switch (sys.size()) {
     case 11:
       return std::make_unique<Rosenbrock<11>>(sys, options);

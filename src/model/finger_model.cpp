@@ -20,7 +20,7 @@ FingerModel::FingerModel(const FingerParams& finger, const TendonParams& tendon)
   a23_ = m[2] * lc[2] * l[1];
   // gravity weights
   w_ = {m[0] * lc[0] + (m[1] + m[2]) * l[0], m[1] * lc[1] + m[2] * l[1], m[2] * lc[2]};
-  r_ = tendon_.offset * tendon_.torque_fractions;
+  r_ = tendon_.arms();
 }
 
 }  // namespace tcpfinger

@@ -6,14 +6,14 @@
 
 namespace tcpfinger {
 
-double Piece::operator()(double t) const {
+double PieceShape::operator()(double t) const {
   if (amp == 0.0) return c0 + c1 * t;
   if (rate == 0.0) return c0 + c1 * t + amp * std::sin(omega * t + phase);
   const double tau = t - tr;
   return c0 + c1 * t + amp * std::sin(phase + tau * (omega + 0.5 * rate * tau));
 }
 
-double Piece::Derivative(double t) const {
+double PieceShape::Derivative(double t) const {
   if (amp == 0.0) return c1;
   if (rate == 0.0) return c1 + amp * omega * std::cos(omega * t + phase);
   const double tau = t - tr;

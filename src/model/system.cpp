@@ -1,8 +1,12 @@
 #include "tcpfinger/model/system.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 
+#include "tcpfinger/errors.hpp"
 #include "tcpfinger/model/contact.hpp"
 #include "tcpfinger/model/controller.hpp"
 #include "tcpfinger/model/dynamics.hpp"
@@ -13,22 +17,51 @@ namespace tcpfinger {
 
 FingerSystem::FingerSystem(const Config& config)
     : finger_(config.finger, config.tendon),
-      input_(config.input.profile),
-      quantity_(config.input.quantity),
-      muscle_(MakeMuscleModel(config.muscle, config.input.quantity)),
-      delay_(muscle_->input_delay()),
-      fan_(config.input.fan),
       isometric_(config.simulation.isometric),
       controller_(config.controller),
       objects_(config.objects),
-      contact_(config.contact) {}
+      contact_(config.contact) {
+  int base = idx::kEElec;
+  for (int a = 0; a < config.num_actuators(); ++a) {
+    const ActuatorParams p = ActuatorOf(config, a);
+    Actuator act;
+    act.name = config.actuator_form() ? p.name : "";
+    act.r = a == 0 ? finger_.moment_arms() : p.tendon.arms();
+    act.muscle = MakeMuscleModel(p.muscle, p.input.quantity);
+    act.input = InputSignal(p.input.profile);
+    act.quantity = p.input.quantity;
+    act.delay = act.muscle->input_delay();
+    act.fan = p.input.fan;
+    act.base = base;
+    base += act.states();
+    if (base > kStateCapacity)
+      throw InputError(fmt::format(
+          "{}actuator: the actuators' muscles need {} states or more, at most {} fit (fewer "
+          "actuators, or lower-order transfer functions)",
+          config.source.empty() ? "" : EscapeControl(config.source.string()) + ": ", base,
+          kStateCapacity - idx::kEElec));
+    acts_.push_back(std::move(act));
+  }
+}
 
 State FingerSystem::MakeState(const Eigen::Vector3d& q, const Eigen::Vector3d& qd) const {
   State x = State::Zero();
   x.segment<3>(idx::kQ) = q;
   if (!isometric_) x.segment<3>(idx::kQd) = qd;
-  muscle_->InitialState(x.data() + idx::kMuscle);
+  for (const Actuator& a : acts_) a.muscle->InitialState(x.data() + a.base + 3);
   return x;
+}
+
+Piece FingerSystem::SegmentPiece(double t) const {
+  Piece p;
+  static_cast<PieceShape&>(p) = acts_[0].input.PieceAt(t - acts_[0].delay);
+  p.fan = FanAt(acts_[0].fan, t);
+  for (std::size_t a = 1; a < acts_.size(); ++a) {
+    PieceShape& o = p.others[a - 1];
+    o = acts_[a].input.PieceAt(t - acts_[a].delay);
+    o.fan = FanAt(acts_[a].fan, t);
+  }
+  return p;
 }
 
 std::vector<double> FingerSystem::Breakpoints(double t_begin, double t_end) const {
@@ -41,12 +74,16 @@ std::vector<double> FingerSystem::Breakpoints(double t_begin, double t_end) cons
       if (t >= t_end) break;
       if (t > t_begin) bp.push_back(t);
     }
-  } else {
-    bp = input_.Breakpoints(t_begin - delay_, t_end - delay_);
-    for (double& t : bp) t += delay_;
   }
-  if (delay_ > t_begin && delay_ < t_end) bp.push_back(delay_);
-  for (double t : FanBreakpoints(fan_, t_begin, t_end)) bp.push_back(t);
+  for (std::size_t a = 0; a < acts_.size(); ++a) {
+    const Actuator& act = acts_[a];
+    const double delay = act.delay;
+    if (!(a == 0 && controlled()))  // the controller drives the first actuator
+      for (double t : act.input.Breakpoints(t_begin - delay, t_end - delay))
+        bp.push_back(t + delay);
+    if (delay > t_begin && delay < t_end) bp.push_back(delay);
+    for (double t : FanBreakpoints(act.fan, t_begin, t_end)) bp.push_back(t);
+  }
   std::sort(bp.begin(), bp.end());
   bp.erase(std::unique(bp.begin(), bp.end()), bp.end());
   return bp;
@@ -86,26 +123,45 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, cons
   const Eigen::Vector3d qd = x.segment<3>(idx::kQd);
   dx.setZero();
 
-  // input
-  const double u = piece(t - delay_);
-
-  // tendon kinematics
-  const Eigen::Vector3d& r = finger_.moment_arms();
-  const double s = r.dot(q);
-  const double sd = r.dot(qd);
-
-  // muscle: force law, power and heat, its own states
-  MuscleOut m;
-  muscle_->Evaluate({t, u, s, sd, piece.fan}, x.data() + idx::kMuscle, m, dx.data() + idx::kMuscle);
-  dx[idx::kEElec] = m.power;
-  dx[idx::kELoss] = m.heat_loss;
-  dx[idx::kWActive] = m.active_power;
-
-  // tendon: tension only
-  const double force = m.force_raw > 0.0 ? m.force_raw : 0.0;
+  // every actuator: input -> muscle (force law, power and heat, its own states) -> its tendon,
+  // tension only; the tendons' torques and work add up
+  Eigen::Vector3d tau;
+  double tendon_power = 0.0;
+  for (std::size_t a = 0; a < acts_.size(); ++a) {
+    const Actuator& act = acts_[a];
+    const PieceShape& pc = piece.of(static_cast<int>(a));
+    const double u = pc(t - act.delay);
+    const double s = act.r.dot(q);
+    const double sd = act.r.dot(qd);
+    MuscleOut m;
+    act.muscle->Evaluate({t, u, s, sd, pc.fan}, x.data() + act.base + 3, m,
+                         dx.data() + act.base + 3);
+    dx[act.base] = m.power;
+    dx[act.base + 1] = m.heat_loss;
+    dx[act.base + 2] = m.active_power;
+    const double force = m.force_raw > 0.0 ? m.force_raw : 0.0;
+    if (a == 0) {
+      tau = force * act.r;
+      tendon_power = force * sd;
+    } else {
+      tau += force * act.r;
+      tendon_power += force * sd;
+    }
+    if (signals) {
+      ActuatorSignals& as = signals->actuators[a];
+      as.input = u;
+      as.power = m.power;
+      as.temperature = m.temperature;
+      as.resistance = m.resistance;
+      as.force = force;
+      as.force_raw = m.force_raw;
+      as.slack = !(m.force_raw > 0.0);
+      as.excursion = s;
+      as.excursion_rate = sd;
+    }
+  }
 
   // joint dynamics
-  const Eigen::Vector3d tau = force * r;
   Eigen::Vector3d qdd = Eigen::Vector3d::Zero();
   Eigen::Vector3d stop_tau = Eigen::Vector3d::Zero();
   double stop_dissipation = 0.0;
@@ -133,21 +189,22 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, cons
     for (int j = 0; j < 3; ++j)
       if (mode.stop[static_cast<std::size_t>(j)] != 0) dx[idx::kQ + j] = 0.0;
   }
-  dx[idx::kWTendon] = force * sd;
+  dx[idx::kWTendon] = tendon_power;
   dx[idx::kEDamp] = qd.dot(fp.damping.cwiseProduct(qd));
   if (stop_dissipation != 0.0) dx[idx::kEDamp] += stop_dissipation;
   if (cf.in_contact) dx[idx::kEDamp] += cf.dissipation;
 
   if (signals) {
-    signals->input = u;
-    signals->power = m.power;
-    signals->temperature = m.temperature;
-    signals->resistance = m.resistance;
-    signals->force = force;
-    signals->force_raw = m.force_raw;
-    signals->slack = !(m.force_raw > 0.0);
-    signals->excursion = s;
-    signals->excursion_rate = sd;
+    const ActuatorSignals& first = signals->actuators[0];
+    signals->input = first.input;
+    signals->power = first.power;
+    signals->temperature = first.temperature;
+    signals->resistance = first.resistance;
+    signals->force = first.force;
+    signals->force_raw = first.force_raw;
+    signals->slack = first.slack;
+    signals->excursion = first.excursion;
+    signals->excursion_rate = first.excursion_rate;
     signals->tau = tau;
     signals->qdd = qdd;
     signals->stop_tau = stop_tau;
@@ -173,38 +230,25 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, const 
   const Eigen::Vector3d qd = x.segment<3>(idx::kQd);
   J.setZero();
   dfdt.setZero();
-  const double u = piece(t - delay_);
-  const double du = piece.Derivative(t - delay_);
-  const Eigen::Vector3d& r = finger_.moment_arms();
-  const double s = r.dot(q);
-  const double sd = r.dot(qd);
-  const int nz = muscle_->num_states();
-  const double* z = x.data() + idx::kMuscle;
 
-  MuscleOut m;
+  // every actuator's force law first (the joint dynamics' torque is their sum)
+  std::array<double, kMaxActuators> force{}, sd{};
+  Eigen::Vector3d tau_t;
   State dz_scratch = State::Zero();
-  muscle_->Evaluate({t, u, s, sd, piece.fan}, z, m, dz_scratch.data());
-  MusclePartials mp;
-  muscle_->Partials({t, u, s, sd, piece.fan}, z, mp);
-
-  // muscle output `row` (a MusclePartials row) into state row `i`, scaled: the chain rule
-  // through s = r . q, s' = r . q' and the input's rate
-  auto chain = [&](int row, int i, double scale) {
-    if (scale == 0.0) return;
-    J.block<1, 3>(i, idx::kQ) += (scale * mp.d(row, P::kS)) * r.transpose();
-    J.block<1, 3>(i, idx::kQd) += (scale * mp.d(row, P::kSd)) * r.transpose();
-    for (int k = 0; k < nz; ++k) J(i, idx::kMuscle + k) += scale * mp.d(row, P::kState + k);
-    dfdt[i] += scale * mp.d(row, P::kU) * du;
-  };
-  chain(P::kPower, idx::kEElec, 1.0);
-  chain(P::kHeatLoss, idx::kELoss, 1.0);
-  chain(P::kActivePower, idx::kWActive, 1.0);
-  for (int k = 0; k < nz; ++k) chain(P::kStateRate + k, idx::kMuscle + k, 1.0);
-
-  // tendon: tension only, no force derivative while slack
-  const bool taut = m.force_raw > 0.0;
-  const double force = taut ? m.force_raw : 0.0;
-  const double clamp = taut ? 1.0 : 0.0;
+  for (std::size_t a = 0; a < acts_.size(); ++a) {
+    const Actuator& act = acts_[a];
+    const PieceShape& pc = piece.of(static_cast<int>(a));
+    const double u = pc(t - act.delay);
+    sd[a] = act.r.dot(qd);
+    MuscleOut m;
+    act.muscle->Evaluate({t, u, act.r.dot(q), sd[a], pc.fan}, x.data() + act.base + 3, m,
+                         dz_scratch.data());
+    force[a] = m.force_raw > 0.0 ? m.force_raw : 0.0;  // tension only
+    if (a == 0)
+      tau_t = force[a] * act.r;
+    else
+      tau_t += force[a] * act.r;
+  }
 
   const FingerParams& fp = finger_.params();
   // contact (model/contact.hpp): its torque as in Derivative, its partials by central
@@ -215,11 +259,10 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, const 
     cf = CalcContactForces(finger_, objects_, contact_, q, qd);
     cp = CalcContactPartials(finger_, objects_, contact_, q, qd);
   }
-  const Eigen::Vector3d tau_t = force * r;
   const Eigen::Vector3d tau_ext = cf.in_contact ? Eigen::Vector3d(tau_t + cf.tau) : tau_t;
+  ForwardDynamicsJacobian fd;
   if (!isometric_) {
     J.block<3, 3>(idx::kQ, idx::kQd).setIdentity();
-    ForwardDynamicsJacobian fd;
     if (fp.has_limits() && fp.stop == StopKind::kCompliant) {
       const StopTorque st = CalcCompliantStopTorque(fp, q, qd);
       fd = CalcForwardDynamicsJacobian(finger_, finger_.kind(), q, qd, tau_ext + st.tau);
@@ -242,21 +285,52 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, const 
     }
     J.block<3, 3>(idx::kQd, idx::kQ) = fd.d_q;
     J.block<3, 3>(idx::kQd, idx::kQd) = fd.d_qd;
-    const Eigen::Vector3d dqdd_df = fd.d_tau * r;  // q'' through the tendon force
-    for (int i = 0; i < 3; ++i) chain(P::kForceRaw, idx::kQd + i, clamp * dqdd_df[i]);
   }
-  // W_tendon' = F s'
-  chain(P::kForceRaw, idx::kWTendon, clamp * sd);
-  J.block<1, 3>(idx::kWTendon, idx::kQd) += force * r.transpose();
+
+  // each actuator's muscle partials, by the chain rule through s = r . q, s' = r . q' and the
+  // input's rate
+  for (std::size_t a = 0; a < acts_.size(); ++a) {
+    const Actuator& act = acts_[a];
+    const PieceShape& pc = piece.of(static_cast<int>(a));
+    const double u = pc(t - act.delay);
+    const double du = pc.Derivative(t - act.delay);
+    const Eigen::Vector3d& r = act.r;
+    const int nz = act.muscle->num_states();
+    const int zb = act.base + 3;
+    MusclePartials mp;
+    act.muscle->Partials({t, u, r.dot(q), sd[a], pc.fan}, x.data() + zb, mp);
+    // muscle output `row` (a MusclePartials row) into state row `i`, scaled
+    auto chain = [&](int row, int i, double scale) {
+      if (scale == 0.0) return;
+      J.block<1, 3>(i, idx::kQ) += (scale * mp.d(row, P::kS)) * r.transpose();
+      J.block<1, 3>(i, idx::kQd) += (scale * mp.d(row, P::kSd)) * r.transpose();
+      for (int k = 0; k < nz; ++k) J(i, zb + k) += scale * mp.d(row, P::kState + k);
+      dfdt[i] += scale * mp.d(row, P::kU) * du;
+    };
+    chain(P::kPower, act.base, 1.0);
+    chain(P::kHeatLoss, act.base + 1, 1.0);
+    chain(P::kActivePower, act.base + 2, 1.0);
+    for (int k = 0; k < nz; ++k) chain(P::kStateRate + k, zb + k, 1.0);
+    // the tendon: no force derivative while slack
+    const double clamp = force[a] > 0.0 ? 1.0 : 0.0;
+    if (!isometric_) {
+      const Eigen::Vector3d dqdd_df = fd.d_tau * r;  // q'' through this tendon's force
+      for (int i = 0; i < 3; ++i) chain(P::kForceRaw, idx::kQd + i, clamp * dqdd_df[i]);
+    }
+    // W_tendon' = sum F s'
+    chain(P::kForceRaw, idx::kWTendon, clamp * sd[a]);
+    J.block<1, 3>(idx::kWTendon, idx::kQd) += force[a] * r.transpose();
+  }
   // E_damp' = q'^T c_d q' (+ the compliant stops' dissipation, above)
   J.block<1, 3>(idx::kEDamp, idx::kQd) += 2.0 * fp.damping.cwiseProduct(qd).transpose();
 }
 
-double FingerSystem::Temperature(double t, const State& x) const {
-  const Eigen::Vector3d& r = finger_.moment_arms();
-  const double u = SegmentPiece(t)(t - delay_);
-  return muscle_->Temperature({t, u, r.dot(x.segment<3>(idx::kQ)), r.dot(x.segment<3>(idx::kQd))},
-                              x.data() + idx::kMuscle);
+double FingerSystem::Temperature(double t, const State& x, int a) const {
+  const Actuator& act = acts_[static_cast<std::size_t>(a)];
+  const double u = SegmentPiece(t).of(a)(t - act.delay);
+  return act.muscle->Temperature(
+      {t, u, act.r.dot(x.segment<3>(idx::kQ)), act.r.dot(x.segment<3>(idx::kQd))},
+      x.data() + act.base + 3);
 }
 
 Signals FingerSystem::Evaluate(double t, const State& x) const { return Evaluate(t, x, kAllFree); }
@@ -265,7 +339,10 @@ Signals FingerSystem::Evaluate(double t, const State& x, const Mode& mode) const
   Signals sig;
   State dx;
   Piece piece = SegmentPiece(t);
-  if (controlled()) piece = {.c0 = mode.control.u, .fan = piece.fan};
+  if (controlled()) {
+    const double fan = piece.fan;
+    static_cast<PieceShape&>(piece) = PieceShape{.c0 = mode.control.u, .fan = fan};
+  }
   Derivative(t, x, piece, mode, dx, &sig);
   return sig;
 }

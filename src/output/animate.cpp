@@ -1,4 +1,5 @@
 #include "tcpfinger/output/animate.hpp"
+#include "tcpfinger/output/plot.hpp"
 
 #include <cairo.h>
 #include <fmt/format.h>
@@ -498,24 +499,27 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
   if (o.width < 160 || o.height < 120 || o.width > 8192 || o.height > 8192)
     throw InputError(fmt::format("animation size {}x{}: expected 160x120 to 8192x8192 pixels",
                                  o.width, o.height));
-  const char* need[] = {"t", "F", "pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"};
-  for (const char* c : need)
+  // with several actuators ([[actuator]]) the first one's force and muscle
+  const std::string f_col = FirstActuatorColumn(res, "F"), t_col = FirstActuatorColumn(res, "T"),
+                    p_col = FirstActuatorColumn(res, "P");
+  const std::string need[] = {"t", f_col, "pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"};
+  for (const std::string& c : need)
     if (!res.Has(c))
       throw InputError(
           fmt::format("{}: no column {}: not a tcpfinger result (animate needs t, F and the "
                       "joint positions)",
                       res.source(), c));
   if (res.rows() == 0) throw InputError(fmt::format("{}: no rows", res.source()));
-  const std::vector<double> t = res.Times("t"), F = res.Numbers("F");
+  const std::vector<double> t = res.Times("t"), F = res.Numbers(f_col);
   std::array<std::vector<double>, 6> xy;
   for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[2 + i]);
 
   AnimationPlan p;
   p.objects = o.objects;
-  p.has_temperature = res.Has("T");
-  p.has_power = res.Has("P");
-  const std::vector<double> T = p.has_temperature ? res.Numbers("T") : std::vector<double>{};
-  const std::vector<double> P = p.has_power ? res.Numbers("P") : std::vector<double>{};
+  p.has_temperature = res.Has(t_col);
+  p.has_power = res.Has(p_col);
+  const std::vector<double> T = p.has_temperature ? res.Numbers(t_col) : std::vector<double>{};
+  const std::vector<double> P = p.has_power ? res.Numbers(p_col) : std::vector<double>{};
   if (p.has_temperature) {
     const auto [lo, hi] = std::minmax_element(T.begin(), T.end());
     p.temperature_lo = *lo;

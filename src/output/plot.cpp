@@ -35,7 +35,8 @@ struct FigureSpec {
   std::vector<SeriesSpec> series;
 };
 
-std::vector<FigureSpec> Specs() {
+// the figures; with several actuators each one's force, temperature, power and energies
+std::vector<FigureSpec> Specs(const std::vector<std::string>& actuators) {
   std::vector<FigureSpec> s;
   const char* joint[] = {"MCP", "PIP", "DIP"};
   FigureSpec a{"angles", "Joint angles", "time t (s)", "joint angle (deg)", "", {}};
@@ -54,15 +55,23 @@ std::vector<FigureSpec> Specs() {
     tq.series.push_back({fmt::format("tau{}", i),
                          fmt::format("{}_{} ({})", "{/Symbol t}", i, joint[i - 1]), "mN m", 1e3});
   }
-  tq.series.push_back({"F", "tendon force F (right axis)", "N", 1.0, true});
+  if (actuators.empty()) tq.series.push_back({"F", "tendon force F (right axis)", "N", 1.0, true});
+  for (const std::string& n : actuators)
+    tq.series.push_back({"F_" + n, "F " + n + " (right axis)", "N", 1.0, true, false, false});
   FigureSpec m{"muscle",
                "Muscle temperature and electrical power",
                "time t (s)",
                "muscle temperature T (°C)",
                "electrical power P (W)",
                {}};
-  m.series.push_back({"T", "temperature T", "deg C", 1.0, false, false, false});
-  m.series.push_back({"P", "power P (right axis)", "W", 1.0, true, false, false});
+  if (actuators.empty()) {
+    m.series.push_back({"T", "temperature T", "deg C", 1.0, false, false, false});
+    m.series.push_back({"P", "power P (right axis)", "W", 1.0, true, false, false});
+  }
+  for (const std::string& n : actuators)
+    m.series.push_back({"T_" + n, "T " + n, "deg C", 1.0, false, false, false});
+  for (const std::string& n : actuators)
+    m.series.push_back({"P_" + n, "P " + n + " (right axis)", "W", 1.0, true, false, false});
   FigureSpec c{"control",
                "Controller: reference, measured signal and output",
                "time t (s)",
@@ -86,10 +95,20 @@ std::vector<FigureSpec> Specs() {
   e.series.push_back({"E_mech", "mechanical", "mJ", 1e3});
   e.series.push_back({"W_tendon", "tendon work", "mJ", 1e3});
   e.series.push_back({"E_damp", "damping loss", "mJ", 1e3});
-  e.series.push_back({"E_elec", "electrical (right axis)", "J", 1.0, true, false, false});
-  e.series.push_back({"E_loss", "heat lost (right axis)", "J", 1.0, true, false, false});
-  e.series.push_back({"E_stored", "heat stored (right axis)", "J", 1.0, true, false, false});
-  e.series.push_back({"W_active", "active work (right axis)", "J", 1.0, true, false, false});
+  std::vector<std::string> suffixes;
+  for (const std::string& n : actuators) suffixes.push_back("_" + n);
+  if (suffixes.empty()) suffixes.push_back("");
+  for (const std::string& x : suffixes) {
+    const std::string who = x.empty() ? "" : " " + x.substr(1);
+    e.series.push_back(
+        {"E_elec" + x, "electrical" + who + " (right axis)", "J", 1.0, true, false, false});
+    e.series.push_back(
+        {"E_loss" + x, "heat lost" + who + " (right axis)", "J", 1.0, true, false, false});
+    e.series.push_back(
+        {"E_stored" + x, "heat stored" + who + " (right axis)", "J", 1.0, true, false, false});
+    e.series.push_back(
+        {"W_active" + x, "active work" + who + " (right axis)", "J", 1.0, true, false, false});
+  }
   s = {a, v, tq, m, c, ct, e};
   return s;
 }
@@ -526,6 +545,19 @@ bool Wanted(const PlotOptions& o, const std::string& name) {
 
 }  // namespace
 
+std::vector<std::string> ActuatorNames(const CsvTable& t) {
+  std::vector<std::string> names;
+  for (const std::string& c : t.columns())
+    if (c.rfind("slack_", 0) == 0 && c.size() > 6) names.push_back(c.substr(6));
+  return names;
+}
+
+std::string FirstActuatorColumn(const CsvTable& t, const std::string& base) {
+  if (t.Has(base)) return base;
+  const std::vector<std::string> names = ActuatorNames(t);
+  return names.empty() ? base : base + "_" + names.front();
+}
+
 const std::vector<std::string>& PlotFigureNames() {
   static const std::vector<std::string> names{"angles",  "velocities", "torques", "muscle",
                                               "control", "contact",    "path",    "energy"};
@@ -611,7 +643,7 @@ std::vector<PlotFigure> WritePlots(const CsvTable& result, const Provenance& pro
   StagedFolder staged(dir);
   const std::filesystem::path& work = staged.scratch();
   std::vector<PlotFigure> figures;
-  const std::vector<FigureSpec> specs = Specs();
+  const std::vector<FigureSpec> specs = Specs(ActuatorNames(result));
   for (const std::string& name : known) {
     if (!Wanted(options, name)) continue;
     for (const char* ext : {".dat", ".gp", ".png", ".svg", ".ranges"}) staged.Track(name + ext);

@@ -13,6 +13,7 @@
 #include "tcpfinger/io/json.hpp"
 #include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/output/animate.hpp"
+#include "tcpfinger/output/plot.hpp"
 
 namespace tcpfinger {
 
@@ -228,18 +229,26 @@ std::string SummaryHtml(const ReportSummary& s) {
   }
   h += "</table>\n<table id=\"run-summary\"><tr><th "
        "class=\"name\">quantity</th><th>value</th><th>at (s)</th></tr>\n";
-  h += fmt::format(
-      "<tr><td class=\"name\">peak tendon force F (N)</td><td>{}</td><td>{}</td></tr>\n",
-      Num(s.force_max), Num(s.t_force_max));
-  if (s.has_temperature)
+  std::vector<ReportSummary::ActuatorPeaks> peaks = s.actuators;
+  if (peaks.empty())
+    peaks.push_back({"", s.force_max, s.t_force_max, s.has_temperature, s.temperature_max,
+                     s.t_temperature_max, s.has_power, s.power_max});
+  for (const ReportSummary::ActuatorPeaks& a : peaks) {
+    std::string x;
+    if (!a.name.empty()) x.append("_").append(H(a.name));
     h += fmt::format(
-        "<tr><td class=\"name\">maximum muscle temperature T "
-        "(&deg;C)</td><td>{}</td><td>{}</td></tr>\n",
-        Num(s.temperature_max), Num(s.t_temperature_max));
-  if (s.has_power)
-    h += fmt::format(
-        "<tr><td class=\"name\">peak electrical power P (W)</td><td>{}</td><td></td></tr>\n",
-        Num(s.power_max));
+        "<tr><td class=\"name\">peak tendon force F{} (N)</td><td>{}</td><td>{}</td></tr>\n", x,
+        Num(a.force_max), Num(a.t_force_max));
+    if (a.has_temperature)
+      h += fmt::format(
+          "<tr><td class=\"name\">maximum muscle temperature T{} "
+          "(&deg;C)</td><td>{}</td><td>{}</td></tr>\n",
+          x, Num(a.temperature_max), Num(a.t_temperature_max));
+    if (a.has_power)
+      h += fmt::format(
+          "<tr><td class=\"name\">peak electrical power P{} (W)</td><td>{}</td><td></td></tr>\n", x,
+          Num(a.power_max));
+  }
   h += "</table>\n<h3>Energy audit</h3>\n<table id=\"energy-audit\"><tr><th class=\"name\">term "
        "(first to last row)</th>"
        "<th>value (mJ)</th></tr>\n";
@@ -303,7 +312,10 @@ std::vector<std::size_t> SliderRows(std::size_t rows, std::size_t max_samples) {
 }
 
 ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
-  for (const char* c : {"t", "q1", "q2", "q3", "F", "E_mech", "W_tendon", "E_damp"})
+  const std::string f_col = FirstActuatorColumn(r, "F");
+  for (const std::string& c :
+       {std::string("t"), std::string("q1"), std::string("q2"), std::string("q3"), f_col,
+        std::string("E_mech"), std::string("W_tendon"), std::string("E_damp")})
     if (!r.Has(c))
       throw InputError(fmt::format("{}: no column {}: not a tcpfinger result", r.source(), c));
   if (r.rows() == 0) throw InputError(fmt::format("{}: no rows", r.source()));
@@ -323,22 +335,38 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
     j.t_min = t[b] - t.front();
     j.final_deg = kDeg * q[last];
   }
-  const std::vector<double> F = r.Numbers("F");
-  const std::size_t fm = ArgMax(F);
-  s.force_max = F[fm];
-  s.t_force_max = t[fm] - t.front();
-  if (r.Has("T")) {
-    const std::vector<double> T = r.Numbers("T");
-    const std::size_t k = ArgMax(T);
-    s.has_temperature = true;
-    s.temperature_max = T[k];
-    s.t_temperature_max = t[k] - t.front();
-  }
-  if (r.Has("P")) {
-    const std::vector<double> P = r.Numbers("P");
-    s.has_power = true;
-    s.power_max = P[ArgMax(P)];
-  }
+  // each actuator's peaks (one with the unsuffixed columns)
+  auto peaks = [&](const std::string& suffix) {
+    ReportSummary::ActuatorPeaks a;
+    if (!suffix.empty()) a.name = suffix.substr(1);
+    const std::vector<double> F = r.Numbers("F" + suffix);
+    const std::size_t fm = ArgMax(F);
+    a.force_max = F[fm];
+    a.t_force_max = t[fm] - t.front();
+    if (r.Has("T" + suffix)) {
+      const std::vector<double> T = r.Numbers("T" + suffix);
+      const std::size_t k = ArgMax(T);
+      a.has_temperature = true;
+      a.temperature_max = T[k];
+      a.t_temperature_max = t[k] - t.front();
+    }
+    if (r.Has("P" + suffix)) {
+      const std::vector<double> P = r.Numbers("P" + suffix);
+      a.has_power = true;
+      a.power_max = P[ArgMax(P)];
+    }
+    return a;
+  };
+  const std::vector<std::string> names = ActuatorNames(r);
+  for (const std::string& n : names) s.actuators.push_back(peaks("_" + n));
+  const ReportSummary::ActuatorPeaks first = names.empty() ? peaks("") : s.actuators.front();
+  s.force_max = first.force_max;
+  s.t_force_max = first.t_force_max;
+  s.has_temperature = first.has_temperature;
+  s.temperature_max = first.temperature_max;
+  s.t_temperature_max = first.t_temperature_max;
+  s.has_power = first.has_power;
+  s.power_max = first.power_max;
   auto delta = [&](const char* c) {
     const std::vector<double> v = r.Numbers(c);
     return v[last] - v.front();
@@ -425,7 +453,8 @@ void WriteReport(const CsvTable& result, const Provenance& prov, const std::file
 
   // embedded finger data for the slider
   const std::vector<std::size_t> rows = SliderRows(result.rows(), options.max_samples);
-  const std::vector<double> t = result.Numbers("t"), F = result.Numbers("F");
+  const std::vector<double> t = result.Numbers("t"),
+                            F = result.Numbers(FirstActuatorColumn(result, "F"));
   const double f_max = std::max(*std::max_element(F.begin(), F.end()), 0.0);
   std::string pos = "[";
   {

@@ -130,8 +130,19 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
     const std::string what = v.is_table() ? "unknown table" : "unknown key";
     top.Fail(v, key, what + (near.empty() ? "" : fmt::format("; did you mean [{}]?", near)));
   }
+  const bool actuators = root.contains("actuator");
   for (const std::string& name : schema::ReadOrder()) {
     const BoundGroup& g = GroupNamed(name);
+    if (actuators && (name == "tendon" || name == "input" || name == "muscle")) {
+      // each [[actuator]] has its own routing, [actuator.input] and [actuator.muscle]
+      if (const toml::node* n = root.get(name))
+        top.Fail(*n, name,
+                 fmt::format("does not apply with [[actuator]] tables (give each actuator's {} "
+                             "in its table{})",
+                             name == "tendon" ? "moment_arms or offset" : name,
+                             name == "tendon" ? "" : fmt::format(", [actuator.{}]", name)));
+      continue;
+    }
     if (name == "input" && c.controller.enabled()) {
       // the controller computes the input: [input] holds only its quantity (docs/control.md)
       if (const toml::node* n = root.get("input"))
@@ -163,7 +174,8 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   const bool geometry =
       c.muscle.model == MuscleKind::kThermal && c.muscle.parameters == MuscleParameters::kGeometry;
   const char* resistance_key = geometry ? "muscle.resistance_per_length" : "muscle.resistance";
-  if ((c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
+  if (!actuators &&
+      (c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
       !positions.count(resistance_key)) {
     const auto where =
         root.get("muscle") ? root.get("muscle")->source() : root.get("input")->source();
@@ -332,16 +344,35 @@ schema::Value ValueOf(const Config& config, const Resolved& r, const std::string
   return r.key->get_at(config, static_cast<std::size_t>(r.element));
 }
 
+// with [[actuator]] tables the first actuator's keys are actuator[0].*, not tendon.*, input.*,
+// muscle.*
+void CheckActuatorForm(const Config& config, const Resolved& r, const std::string& path) {
+  if (!config.actuator_form() || r.element >= 0) return;
+  const std::string& t = r.key->table;
+  if (t == "tendon" || t == "input" || t == "muscle")
+    throw InputError(fmt::format(
+        "parameter '{}': the config gives its actuators as [[actuator]] tables: name the "
+        "actuator, e.g. actuator[0].{}{}",
+        path, t == "tendon" ? "" : t + ".", path.substr(path.find('.') + 1)));
+}
+
 }  // namespace
+
+ActuatorParams ActuatorOf(const Config& config, int i) {
+  if (i == 0) return {config.actuator_name, config.tendon, config.muscle, config.input};
+  return config.more_actuators.at(static_cast<std::size_t>(i - 1));
+}
 
 double GetConfigValue(const Config& config, const std::string& path) {
   const Resolved r = Resolve(path);
+  CheckActuatorForm(config, r, path);
   schema::Value v = ValueOf(config, r, path);
   return *Element(v, std::max(r.index, 0));
 }
 
 void SetConfigValue(Config& config, const std::string& path, double value) {
   const Resolved r = Resolve(path);
+  CheckActuatorForm(config, r, path);
   schema::Value v = ValueOf(config, r, path);
   const int n = std::max(SizeOf(r.key->type), 1);
   for (int i = 0; i < n; ++i)

@@ -26,8 +26,9 @@ using Value = std::variant<double, Eigen::Vector2d, Eigen::Vector3d, bool, std::
 
 /// What a table's conditions may look at besides the table's own struct.
 struct Context {
-  const Config* config = nullptr;    ///< the whole config (null for a table read on its own)
-  const InputSpec* input = nullptr;  ///< the input that drives this table's muscle
+  const Config* config = nullptr;        ///< the whole config (null for a table read on its own)
+  const InputSpec* input = nullptr;      ///< the input that drives this table's muscle
+  const MuscleParams* muscle = nullptr;  ///< the muscle this table's input drives
 };
 
 /// Why a key does not apply where it is: `refuse` completes reading's "does not apply ..."

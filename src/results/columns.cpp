@@ -10,7 +10,42 @@
 
 namespace tcpfinger {
 
+namespace {
+
+// actuator a's signals and states where the first actuator's are (Signals' actuator fields,
+// x[kEElec..]): the muscle models' columns read those
+Signals ActuatorView(const Signals& s, int a) {
+  Signals v = s;
+  const ActuatorSignals& as = s.actuators[static_cast<std::size_t>(a)];
+  v.input = as.input;
+  v.power = as.power;
+  v.temperature = as.temperature;
+  v.resistance = as.resistance;
+  v.force = as.force;
+  v.force_raw = as.force_raw;
+  v.slack = as.slack;
+  v.excursion = as.excursion;
+  v.excursion_rate = as.excursion_rate;
+  return v;
+}
+
+State ActuatorView(const State& x, int base, int states) {
+  State v = x;
+  for (int k = 0; k < states; ++k) v[idx::kEElec + k] = x[base + k];
+  return v;
+}
+
+}  // namespace
+
 std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
+  const int n_act = system.num_actuators();
+  // with several actuators each one's columns carry its name: F_flexor, T_flexor, ...
+  auto suffixed = [&](const std::string& name, int a) {
+    return n_act == 1 ? name : name + "_" + system.actuator(a).name;
+  };
+  auto whose = [&](int a) {
+    return n_act == 1 ? std::string() : " (actuator " + system.actuator(a).name + ")";
+  };
   std::vector<ColumnSpec> c;
   c.push_back({"t", "s", "time", [](const Sample& s) { return s.t; }});
   for (int j = 0; j < 3; ++j)
@@ -20,14 +55,26 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
   for (int j = 0; j < 3; ++j)
     c.push_back({fmt::format("dq{}", j + 1), "rad/s", "joint velocity",
                  [j](const Sample& s) { return (*s.x)[idx::kQd + j]; }});
-  c.push_back({"F", "N", "tendon force (>= 0)", [](const Sample& s) { return s.signals->force; }});
+  for (int a = 0; a < n_act; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    c.push_back({suffixed("F", a), "N", "tendon force (>= 0)" + whose(a),
+                 [k](const Sample& s) { return s.signals->actuators[k].force; }});
+  }
   for (int j = 0; j < 3; ++j)
-    c.push_back({fmt::format("tau{}", j + 1), "N m", "tendon torque F e [alpha, beta, gamma]",
+    c.push_back({fmt::format("tau{}", j + 1), "N m",
+                 n_act == 1 ? "tendon torque F e [alpha, beta, gamma]"
+                            : "the tendons' torque, sum of F r over the actuators",
                  [j](const Sample& s) { return s.signals->tau[j]; }});
-  c.push_back({"s", "m", "tendon excursion e (alpha q1 + beta q2 + gamma q3)",
-               [](const Sample& s) { return s.signals->excursion; }});
-  c.push_back({"slack", "1 = tendon slack", "1 when the tendon transmits nothing (force law <= 0)",
-               [](const Sample& s) { return s.signals->slack ? 1.0 : 0.0; }});
+  for (int a = 0; a < n_act; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    c.push_back({suffixed("s", a), "m",
+                 n_act == 1 ? "tendon excursion e (alpha q1 + beta q2 + gamma q3)"
+                            : "tendon excursion r . q" + whose(a),
+                 [k](const Sample& s) { return s.signals->actuators[k].excursion; }});
+    c.push_back({suffixed("slack", a), "1 = tendon slack",
+                 "1 when the tendon transmits nothing (force law <= 0)" + whose(a),
+                 [k](const Sample& s) { return s.signals->actuators[k].slack ? 1.0 : 0.0; }});
+  }
   const char* points[3] = {"pip", "dip", "tip"};
   for (int j = 1; j <= 3; ++j) {
     c.push_back({fmt::format("{}_x", points[j - 1]), "m",
@@ -99,9 +146,23 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
       }
     }
   }
-  for (SignalColumn& m : system.muscle().Columns()) {
-    auto f = std::move(m.value);
-    c.push_back({m.name, m.unit, m.meaning, [f](const Sample& s) { return f(*s.signals, *s.x); }});
+  if (n_act == 1) {
+    for (SignalColumn& m : system.muscle().Columns()) {
+      auto f = std::move(m.value);
+      c.push_back(
+          {m.name, m.unit, m.meaning, [f](const Sample& s) { return f(*s.signals, *s.x); }});
+    }
+  } else {
+    for (int a = 0; a < n_act; ++a) {
+      const Actuator& act = system.actuator(a);
+      for (SignalColumn& m : act.muscle->Columns()) {
+        auto f = std::move(m.value);
+        c.push_back({suffixed(m.name, a), m.unit, m.meaning + whose(a),
+                     [f, a, base = act.base, n = act.states()](const Sample& s) {
+                       return f(ActuatorView(*s.signals, a), ActuatorView(*s.x, base, n));
+                     }});
+      }
+    }
   }
   return c;
 }

@@ -5,15 +5,18 @@
 /// breakpoint and evaluate the piece of the current segment only, so a step or a table kink
 /// never falls inside an integration step.
 
+#include <array>
 #include <vector>
 
+#include "tcpfinger/params/config.hpp"
 #include "tcpfinger/params/input.hpp"
 
 namespace tcpfinger {
 
-/// One smooth piece: u(t) = c0 + c1 t + amp sin(omega t + phase), or with a sweep rate
-/// (a chirp) u(t) = c0 + c1 t + amp sin(phase + omega tau + rate tau^2 / 2), tau = t - tr.
-struct Piece {
+/// One actuator's input on a segment, one smooth piece: u(t) = c0 + c1 t + amp sin(omega t +
+/// phase), or with a sweep rate (a chirp) u(t) = c0 + c1 t + amp sin(phase + omega tau + rate
+/// tau^2 / 2), tau = t - tr.
+struct PieceShape {
   double c0 = 0.0, c1 = 0.0, amp = 0.0, omega = 0.0, phase = 0.0;
   double rate = 0.0;  ///< rad/s^2: d omega / dt (0: a plain sine)
   double tr = 0.0;    ///< s: the reference time of a chirp's phase
@@ -21,6 +24,16 @@ struct Piece {
   double operator()(double t) const;
   /// du/dt.
   double Derivative(double t) const;
+};
+
+/// The inputs of every actuator on one segment: the first actuator's is the Piece itself, the
+/// others' are in `others` (FingerSystem::SegmentPiece).
+struct Piece : PieceShape {
+  std::array<PieceShape, kMaxActuators - 1> others{};  ///< actuators 1, 2, ...
+  /// Actuator a's piece.
+  const PieceShape& of(int a) const {
+    return a == 0 ? *this : others[static_cast<std::size_t>(a - 1)];
+  }
 };
 
 class InputSignal {

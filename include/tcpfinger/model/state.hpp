@@ -9,6 +9,9 @@
 ///   x[8]  E_elec = int P dt (J)           x[9]  E_loss = int heat loss dt (J)
 ///   x[10] W_active = int active force x s' dt while taut (J)
 ///   x[11..] the muscle model's own states (thermal: T in deg C; transfer function: its n states).
+/// x[8..] is the first actuator's block; each further actuator ([[actuator]] tables) appends a
+/// block of its own with the same layout, [E_elec, E_loss, W_active, its muscle's states]
+/// (FingerSystem::actuator(a).base), and W_tendon sums the work of every tendon.
 
 #include <Eigen/Core>
 #include <array>
@@ -16,11 +19,12 @@
 #include <functional>
 #include <string>
 
+#include "tcpfinger/params/config.hpp"
 #include "tcpfinger/params/contact.hpp"
 
 namespace tcpfinger {
 
-inline constexpr int kStateCapacity = 16;
+inline constexpr int kStateCapacity = 24;
 using State = Eigen::Matrix<double, kStateCapacity, 1>;
 /// A Jacobian df/dx of the state's rates (FingerSystem::Jacobian).
 using StateMatrix = Eigen::Matrix<double, kStateCapacity, kStateCapacity>;
@@ -31,7 +35,7 @@ inline constexpr int kQ = 0, kQd = 3, kWTendon = 6, kEDamp = 7, kEElec = 8, kELo
 }  // namespace idx
 
 /// The most states a muscle model may have.
-inline constexpr int kMaxMuscleStates = kStateCapacity - idx::kMuscle;
+inline constexpr int kMaxMuscleStates = 5;
 
 /// A sampled controller's memory and its latest sample (model/controller.hpp,
 /// docs/control.md): set at each sample time t_k, held until the next.
@@ -58,7 +62,21 @@ struct Mode {
   bool any_locked() const { return stop[0] != 0 || stop[1] != 0 || stop[2] != 0; }
 };
 
-/// Everything the pipeline computes at one instant (for outputs and tests).
+/// One actuator's signals at one instant.
+struct ActuatorSignals {
+  double input = 0.0;           ///< its input quantity's value (N, W, V, A or deg C)
+  double power = 0.0;           ///< electrical power P, W
+  double temperature = 0.0;     ///< muscle temperature, deg C
+  double resistance = 0.0;      ///< R(T), ohm
+  double force = 0.0;           ///< tendon force F >= 0, N
+  double force_raw = 0.0;       ///< the force law before the tension-only clamp, N
+  bool slack = false;           ///< the tendon transmits nothing
+  double excursion = 0.0;       ///< s = r . q, m
+  double excursion_rate = 0.0;  ///< s', m/s
+};
+
+/// Everything the pipeline computes at one instant (for outputs and tests). The actuator
+/// fields (input to excursion_rate) are the first actuator's; `actuators` has every one's.
 struct Signals {
   double input = 0.0;           ///< the input quantity's value (N, W, V, A or deg C)
   double power = 0.0;           ///< electrical power P, W (0 for force input)
@@ -84,6 +102,7 @@ struct Signals {
   bool in_contact = false;
   std::array<double, kMaxObjects> object_fn{};
   std::array<double, kMaxObjects> object_ft{};
+  std::array<ActuatorSignals, kMaxActuators> actuators{};  ///< [0] repeats the fields above
 };
 
 /// An output quantity a part of the model adds to a run's columns (docs/output.md): its CSV

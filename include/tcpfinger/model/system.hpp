@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "tcpfinger/model/event.hpp"
@@ -20,21 +21,39 @@
 
 namespace tcpfinger {
 
+/// One actuator of the system: its tendon's moment arms, its muscle and the muscle's input, and
+/// where its states are (model/state.hpp).
+struct Actuator {
+  std::string name;  ///< its [[actuator]] name ("" in the single-actuator form)
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();  ///< moment arms, m: tau = F r, s = r . q
+  std::shared_ptr<const MuscleModel> muscle;
+  InputSignal input{Profile{}};
+  Quantity quantity = Quantity::kForce;
+  double delay = 0.0;                ///< the muscle's input delay, s
+  std::vector<Eigen::Vector2d> fan;  ///< its input's fan switching points
+  int base = idx::kEElec;  ///< x[base..base+2]: E_elec, E_loss, W_active; then its muscle's
+  int states() const { return 3 + muscle->num_states(); }
+};
+
 class FingerSystem {
  public:
   /// The model part of `config`, which must be valid (LoadConfig or ValidateConfig).
   explicit FingerSystem(const Config& config);
 
   const FingerModel& finger() const { return finger_; }
-  const MuscleModel& muscle() const { return *muscle_; }
-  Quantity quantity() const { return quantity_; }
+  /// The first actuator's muscle and input quantity.
+  const MuscleModel& muscle() const { return *acts_[0].muscle; }
+  Quantity quantity() const { return acts_[0].quantity; }
+  /// The actuators, at least one ([[actuator]] tables, or [tendon], [muscle] and [input]).
+  int num_actuators() const { return static_cast<int>(acts_.size()); }
+  const Actuator& actuator(int a) const { return acts_[static_cast<std::size_t>(a)]; }
   /// The [controller] (ControllerParams::enabled(): a feedback law computes the input).
   const ControllerParams& controller() const { return controller_; }
   bool controlled() const { return controller_.enabled(); }
   /// The finger is held at its initial angles (simulation.isometric).
   bool isometric() const { return isometric_; }
   /// Number of states in use: x[0 .. size()-1].
-  int size() const { return idx::kMuscle + muscle_->num_states(); }
+  int size() const { return acts_.back().base + acts_.back().states(); }
   /// The state at q, q' (zero when isometric) with the muscle's initial states; no equilibrium
   /// search (model/equilibrium.hpp).
   State MakeState(const Eigen::Vector3d& q, const Eigen::Vector3d& qd) const;
@@ -44,11 +63,7 @@ class FingerSystem {
   std::vector<double> Breakpoints(double t_begin, double t_end) const;
   /// The input piece for the segment that starts at t (integrators hold it for the segment).
   /// The fan (input.fan) is not delayed: it acts on the heat loss, not through the muscle's input.
-  Piece SegmentPiece(double t) const {
-    Piece p = input_.PieceAt(t - delay_);
-    p.fan = FanAt(fan_, t);
-    return p;
-  }
+  Piece SegmentPiece(double t) const;
 
   /// x' = f(t, x) with the input given by `piece`, every joint free; fills `signals` if not null.
   void Derivative(double t, const State& x, const Piece& piece, State& dx,
@@ -78,7 +93,9 @@ class FingerSystem {
   std::vector<std::unique_ptr<Event>> MakeEvents(RunContext& run) const;
   /// The muscle temperature at (t, x) (Signals::temperature; 0 without one), without a whole
   /// right-hand side: for the temperature limit's check at every sample.
-  double Temperature(double t, const State& x) const;
+  double Temperature(double t, const State& x) const { return Temperature(t, x, 0); }
+  /// Actuator a's muscle temperature at (t, x).
+  double Temperature(double t, const State& x, int a) const;
   /// The signals at (t, x) with the segment piece that contains t.
   Signals Evaluate(double t, const State& x) const;
   /// The same in a run's mode (a sample of SimulationResult::modes); with a controller, the
@@ -94,11 +111,7 @@ class FingerSystem {
 
  private:
   FingerModel finger_;
-  InputSignal input_;
-  Quantity quantity_;
-  std::shared_ptr<const MuscleModel> muscle_;
-  double delay_ = 0.0;
-  std::vector<Eigen::Vector2d> fan_;  ///< input.fan's switching points
+  std::vector<Actuator> acts_;
   bool isometric_ = false;
   ControllerParams controller_;
   std::vector<ObjectParams> objects_;

@@ -73,6 +73,14 @@ struct PlotFigure {
 /// All figure names, in order.
 const std::vector<std::string>& PlotFigureNames();
 
+/// The actuators of a result with several ([[actuator]] tables): the names of its
+/// slack_<name> columns, in column order; empty for a result with one actuator.
+std::vector<std::string> ActuatorNames(const CsvTable& result);
+
+/// The first actuator's column `base` ("F", "T", "P"): `base` itself with one actuator, else
+/// base_<first actuator's name>.
+std::string FirstActuatorColumn(const CsvTable& result, const std::string& base);
+
 /// Writes the figures that apply to `result` (by its columns) into `dir` and runs gnuplot on
 /// each. The set is made in a scratch folder beside `dir` and moved into `dir` (created then)
 /// only when every figure is done (StagedFolder): a failure or a signal leaves `dir` as it was.

@@ -14,6 +14,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/output/plot.hpp"
@@ -37,6 +38,16 @@ struct ReportSummary {
   double temperature_max = 0, t_temperature_max = 0;  ///< deg C, s
   bool has_power = false;
   double power_max = 0;  ///< W
+  /// With several actuators, each one's peaks (then the fields above are the first one's).
+  struct ActuatorPeaks {
+    std::string name;
+    double force_max = 0, t_force_max = 0;  ///< N, s
+    bool has_temperature = false;
+    double temperature_max = 0, t_temperature_max = 0;  ///< deg C, s
+    bool has_power = false;
+    double power_max = 0;  ///< W
+  };
+  std::vector<ActuatorPeaks> actuators;
   // mechanical energy audit over the run (changes from the first to the last row), J:
   // W_tendon = dE_mech + E_damp
   double w_tendon = 0, de_mech = 0, e_damp = 0, mech_residual = 0, mech_relative = 0;

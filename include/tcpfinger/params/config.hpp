@@ -41,11 +41,29 @@ struct SimulationOptions {
   bool isometric = false;  ///< hold the finger at initial.q (blocked-force experiment)
 };
 
-struct Config {
-  FingerParams finger;
+/// The most actuators a finger may have ([[actuator]] tables).
+inline constexpr int kMaxActuators = 4;
+
+/// One actuator: a tendon, the muscle that pulls it and the muscle's input (docs/actuators.md).
+struct ActuatorParams {
+  std::string name;  ///< [A-Za-z][A-Za-z0-9_]*: the suffix of its output columns (F_<name>)
   TendonParams tendon;
   MuscleParams muscle;
   InputSpec input;
+};
+
+struct Config {
+  FingerParams finger;
+  /// The first actuator: its tendon, muscle and input (the [tendon], [muscle] and [input]
+  /// tables, or the first [[actuator]] table)
+  TendonParams tendon;
+  MuscleParams muscle;
+  InputSpec input;
+  /// The first actuator's name when the config gives its actuators as [[actuator]] tables;
+  /// empty for the single-actuator form [tendon] / [muscle] / [input]
+  std::string actuator_name;
+  /// The actuators after the first (the second [[actuator]] table first); empty for one
+  std::vector<ActuatorParams> more_actuators;
   InitialState initial;
   SimulationOptions simulation;
   /// a feedback law instead of the open-loop input profile (then `input` holds only its
@@ -57,7 +75,14 @@ struct Config {
   /// the keys the file (and --set) gave, e.g. "finger.lengths"; empty for a config built in
   /// code. PlausibilityWarnings looks only at these: a default follows from them.
   std::set<std::string> keys_given;
+
+  /// The config gives its actuators as [[actuator]] tables.
+  bool actuator_form() const { return !actuator_name.empty(); }
+  int num_actuators() const { return 1 + static_cast<int>(more_actuators.size()); }
 };
+
+/// Actuator i of the config (0: the first, from Config::tendon, muscle, input), as a copy.
+ActuatorParams ActuatorOf(const Config& config, int i);
 
 /// Reads and checks a config file; throws InputError naming file, line, key and expectation.
 Config LoadConfig(const std::filesystem::path& path);

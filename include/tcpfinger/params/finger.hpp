@@ -6,6 +6,8 @@
 /// which is from the seed paper.
 
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 #include <vector>
 
 namespace tcpfinger {
@@ -44,10 +46,20 @@ struct FingerParams {
   bool has_limits() const { return !joint_limits.empty(); }
 };
 
-/// Tendon routing: tau = F e [alpha, beta, gamma] (seed eq. 4).
+/// Tendon routing: tau = F r with the moment arms r = e [alpha, beta, gamma] (seed eq. 4), or
+/// r given directly (signed: positive flexes) for an actuator of several (docs/actuators.md).
 struct TendonParams {
   double offset = 0.0045;                           ///< e, m (seed)
   Eigen::Vector3d torque_fractions{1.0, 1.0, 1.0};  ///< alpha, beta, gamma (est)
+  /// r, m, signed (positive flexes); NaN (the default): e [alpha, beta, gamma]
+  Eigen::Vector3d moment_arms{std::numeric_limits<double>::quiet_NaN(),
+                              std::numeric_limits<double>::quiet_NaN(),
+                              std::numeric_limits<double>::quiet_NaN()};
+  bool has_moment_arms() const { return !std::isnan(moment_arms[0]); }
+  /// The moment arms r: tau = F r, s = r . q.
+  Eigen::Vector3d arms() const {
+    return has_moment_arms() ? moment_arms : Eigen::Vector3d(offset * torque_fractions);
+  }
 };
 
 }  // namespace tcpfinger
