@@ -1018,6 +1018,82 @@ TEST(VizAnimate, SvgWithoutTemperatureHasNoColourBar) {
   EXPECT_EQ(muscles, 6u);
 }
 
+// several actuators ([[actuator]]): one coil per muscle, each in the colour of its own
+// temperature on the shared colour bar, one force bar per actuator with its value; every figure
+// of `plot` and the report's peaks name each actuator
+TEST(VizAnimate, EveryActuatorsMuscleAndForceAreDrawn) {
+  const fs::path dir = TempDir("viz_anim_actuators");
+  std::string cfg = ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/antagonist_pair.toml");
+  cfg.replace(cfg.find("duration = 20.0"), 15, "duration = 12.0");
+  WriteFile(dir / "pair.toml", cfg);
+  ASSERT_EQ(RunCli("simulate pair.toml -o pair.csv", dir).exit_code, 0);
+  const auto r = RunCli("animate pair.csv -o a.svg --fps 2 --speed 2", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(XmlWellFormed(dir / "a.svg"));
+  const std::string svg = ReadFile(dir / "a.svg");
+  const CsvTable csv = CsvTable::Read(dir / "pair.csv");
+  const auto t = csv.Numbers("t");
+  const std::array<std::vector<double>, 2> T = {csv.Numbers("T_flexor"), csv.Numbers("T_extensor")};
+  const std::array<std::vector<double>, 2> F = {csv.Numbers("F_flexor"), csv.Numbers("F_extensor")};
+  double lo = 1e300, hi = -1e300;
+  for (const auto& v : T) {
+    lo = std::min(lo, *std::min_element(v.begin(), v.end()));
+    hi = std::max(hi, *std::max_element(v.begin(), v.end()));
+  }
+  static const std::regex frame(
+      R"re(<g class="frame" id="frame([0-9]+)" data-t="([^"]+)"[^>]*>(.*?)</g>)re");
+  static const std::regex muscle(R"re(class="muscle" fill="none" stroke="(#[0-9a-f]{6})")re");
+  static const std::regex force(R"re(font-size="14">([0-9.]+) N</text>)re");
+  int frames = 0, differ = 0;
+  for (const std::string& line : Lines(svg)) {
+    std::smatch m;
+    if (!std::regex_search(line, m, frame)) continue;
+    ++frames;
+    const double at = std::stod(m[2]);
+    const std::string body = m[3];
+    SCOPED_TRACE(fmt::format("frame at t = {}", at));
+    std::vector<std::string> strokes, forces;
+    for (auto it = std::sregex_iterator(body.begin(), body.end(), muscle);
+         it != std::sregex_iterator(); ++it)
+      strokes.push_back((*it)[1]);
+    for (auto it = std::sregex_iterator(body.begin(), body.end(), force);
+         it != std::sregex_iterator(); ++it)
+      forces.push_back((*it)[1]);
+    ASSERT_EQ(strokes.size(), 2u);
+    ASSERT_EQ(forces.size(), 2u);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const auto want = DocumentedColour((AtTime(t, T[a], at) - lo) / (hi - lo));
+      const auto seen = FromHex(strokes[a]);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(seen[static_cast<std::size_t>(k)], want[static_cast<std::size_t>(k)], 1);
+      EXPECT_NEAR(std::stod(forces[a]), AtTime(t, F[a], at), 0.00051);
+    }
+    differ += strokes[0] != strokes[1];
+  }
+  EXPECT_EQ(frames, 13);  // 12 s at 2 fps and 2x speed: 12 intervals
+  EXPECT_GE(differ, 4);   // the flexor hot while the extensor is cold, and back
+  EXPECT_NE(svg.find(">flexor</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">extensor</text>"), std::string::npos);
+  // plot: both forces and both temperatures in their figures
+  ASSERT_EQ(RunCli("plot pair.csv -o figs --format svg", dir).exit_code, 0);
+  const std::string gp =
+      ReadFile(dir / "figs" / "muscle.gp") + ReadFile(dir / "figs" / "torques.gp");
+  for (const char* title : {"T flexor", "T extensor", "F flexor", "F extensor"})
+    EXPECT_NE(gp.find(title), std::string::npos) << title;
+  // report: each actuator's peak force
+  ASSERT_EQ(RunCli("report pair.csv -o r.html", dir).exit_code, 0);
+  const std::string html = ReadFile(dir / "r.html");
+  for (std::size_t a = 0; a < 2; ++a) {
+    const std::string name = a == 0 ? "flexor" : "extensor";
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(
+        html, m, std::regex("peak tendon force F_" + name + " \\(N\\)</td><td>([0-9.e-]+)<")))
+        << name;
+    const double peak = *std::max_element(F[a].begin(), F[a].end());
+    EXPECT_NEAR(std::stod(m[1]), peak, 1e-3 * peak);  // the report's 4 significant digits
+  }
+}
+
 // the drawn pixels: the muscle in the colour of its temperature, the colour bar's ends
 TEST(VizAnimate, RenderedFramesShowTheMuscleInItsTemperatureColour) {
   const fs::path dir = TempDir("viz_anim_temperature_png");

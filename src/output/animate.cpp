@@ -74,10 +74,10 @@ void PalmCorners(const AnimationPlan& p, Point& a, Point& b) {
   b = {0.0, 0.009};
 }
 
-// the muscle's coil from its anchor to its end, m
-std::vector<Point> MuscleCoil(const AnimationPlan& p) {
+// a muscle's coil from its anchor to its end, m
+std::vector<Point> MuscleCoil(const AnimationPlan& p, const AnimationPlan::Muscle& m) {
   std::vector<Point> v;
-  const Point a = p.muscle_anchor, b = p.muscle_end;
+  const Point a = m.anchor, b = m.end;
   const int n = 2 * kCoils;
   for (int i = 0; i <= n; ++i) {
     const double u = static_cast<double>(i) / n;
@@ -87,10 +87,12 @@ std::vector<Point> MuscleCoil(const AnimationPlan& p) {
   return v;
 }
 
-// the anchor's wall, m
+// the anchors' wall, m: behind every muscle's anchor
 void WallCorners(const AnimationPlan& p, Point& a, Point& b) {
-  a = {p.muscle_anchor.x - kWallWidth, p.muscle_anchor.y - kWallHalfHeight};
-  b = {p.muscle_anchor.x, p.muscle_anchor.y + kWallHalfHeight};
+  const Point& first = p.muscles.front().anchor;
+  const Point& last = p.muscles.back().anchor;
+  a = {first.x - kWallWidth, last.y - kWallHalfHeight};
+  b = {first.x, first.y + kWallHalfHeight};
 }
 
 // an object's outline in pixels: a circle's, or the plane's solid side clipped to the frame
@@ -125,16 +127,32 @@ std::vector<Point> ObjectOutline(const AnimationPlan& p, const AnimationObject& 
 
 double CoilWidth(const AnimationPlan& p) { return std::max(3.0, 0.7 * p.link_width); }
 
-std::uint32_t MuscleColour(const AnimationPlan& p, const AnimationFrame& f) {
-  return p.has_temperature ? TemperatureColour(TemperatureFraction(p, f.temperature))
-                           : kMuscleColour;
+std::uint32_t MuscleColour(const AnimationPlan& p, std::size_t i, const AnimationFrame& f) {
+  return p.muscles[i].has_temperature
+             ? TemperatureColour(TemperatureFraction(p, f.muscles[i].temperature))
+             : kMuscleColour;
 }
 
-// "T = 45.2 °C   P = 1.000 W" (what the result has), empty for neither
+// "T = 45.2 °C   P = 1.000 W" (what the result has), empty for neither; with several muscles
+// "flexor 45.2 °C, 1.00 W   extensor 25.0 °C, 0.00 W"
 std::string ReadoutText(const AnimationPlan& p, const AnimationFrame& f) {
   std::string s;
-  if (p.has_temperature) s += fmt::format("T = {:.1f} \u00b0C", f.temperature);
-  if (p.has_power) s += fmt::format("{}P = {:.3f} W", s.empty() ? "" : "   ", f.power);
+  if (p.muscles.size() == 1) {
+    const AnimationPlan::Muscle& m = p.muscles.front();
+    const AnimationFrame::Muscle& v = f.muscles.front();
+    if (m.has_temperature) s += fmt::format("T = {:.1f} \u00b0C", v.temperature);
+    if (m.has_power) s += fmt::format("{}P = {:.3f} W", s.empty() ? "" : "   ", v.power);
+    return s;
+  }
+  for (std::size_t i = 0; i < p.muscles.size(); ++i) {
+    const AnimationPlan::Muscle& m = p.muscles[i];
+    const AnimationFrame::Muscle& v = f.muscles[i];
+    if (!m.has_temperature && !m.has_power) continue;
+    if (!s.empty()) s += "   ";
+    s += m.name;
+    if (m.has_temperature) s += fmt::format(" {:.1f} \u00b0C", v.temperature);
+    if (m.has_power) s += fmt::format("{} {:.2f} W", m.has_temperature ? "," : "", v.power);
+  }
   return s;
 }
 
@@ -156,9 +174,17 @@ std::string ShortProvenance(const Provenance& pr) {
 struct Bar {
   double x0, y0, w, h;
 };
-Bar ForceBar(const AnimationPlan& p) {
-  const double x0 = 70.0, w = std::max(40.0, p.width - x0 - 110.0);
-  return {x0, p.height - kBottomBand + 12.0, w, 16.0};
+// muscle i's force bar: one row each, the first at the top of the bottom band
+constexpr double kBarRow = 22.0;
+Bar ForceBar(const AnimationPlan& p, std::size_t i) {
+  // room for "force", or for an actuator's name of up to 8 characters
+  const double x0 = p.muscles.size() > 1 ? 92.0 : 70.0, w = std::max(40.0, p.width - x0 - 110.0);
+  return {x0, p.height - p.bottom_band + 12.0 + kBarRow * static_cast<double>(i), w, 16.0};
+}
+
+// a force bar's label: "force", or the actuator's name (at most 8 characters)
+std::string BarLabel(const AnimationPlan::Muscle& m) {
+  return m.name.empty() ? std::string("force") : m.name.substr(0, 8);
 }
 
 void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& pr) {
@@ -193,24 +219,27 @@ void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& 
                   std::abs(qb.y - qa.y));
   cairo_fill(cr);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
-  SetColour(cr, kTendonColour);
-  cairo_set_line_width(cr, 1.5);
-  const Point te = p.ToPixel(p.muscle_end), tm = p.ToPixel({0.0, p.muscle_end.y});
-  cairo_move_to(cr, te.x, te.y);
-  cairo_line_to(cr, tm.x, tm.y);
-  cairo_stroke(cr);
-  SetColour(cr, MuscleColour(p, f));
-  cairo_set_line_width(cr, CoilWidth(p));
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  const std::vector<Point> coil = MuscleCoil(p);
-  for (std::size_t i = 0; i < coil.size(); ++i) {
-    const Point c = p.ToPixel(coil[i]);
-    if (i == 0)
-      cairo_move_to(cr, c.x, c.y);
-    else
-      cairo_line_to(cr, c.x, c.y);
+  for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+    const AnimationPlan::Muscle& mu = p.muscles[m];
+    SetColour(cr, kTendonColour);
+    cairo_set_line_width(cr, 1.5);
+    const Point te = p.ToPixel(mu.end), tm = p.ToPixel({0.0, mu.end.y});
+    cairo_move_to(cr, te.x, te.y);
+    cairo_line_to(cr, tm.x, tm.y);
+    cairo_stroke(cr);
+    SetColour(cr, MuscleColour(p, m, f));
+    cairo_set_line_width(cr, CoilWidth(p));
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    const std::vector<Point> coil = MuscleCoil(p, mu);
+    for (std::size_t i = 0; i < coil.size(); ++i) {
+      const Point c = p.ToPixel(coil[i]);
+      if (i == 0)
+        cairo_move_to(cr, c.x, c.y);
+      else
+        cairo_line_to(cr, c.x, c.y);
+    }
+    cairo_stroke(cr);
   }
-  cairo_stroke(cr);
   // fingertip trace so far
   if (k > 0 && !p.tip_path.empty()) {
     SetColour(cr, 0xa6cee3);
@@ -243,22 +272,26 @@ void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& 
   cairo_move_to(cr, 14, 27);
   cairo_show_text(cr, TimeText(p, f).c_str());
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  // force bar
-  const Bar bar = ForceBar(p);
-  cairo_set_font_size(cr, 14);
-  cairo_move_to(cr, 14, bar.y0 + 13);
-  cairo_show_text(cr, "force");
-  const double frac = std::clamp(f.force / p.force_max, 0.0, 1.0);
-  SetColour(cr, kForceColour);
-  cairo_rectangle(cr, bar.x0, bar.y0, bar.w * frac, bar.h);
-  cairo_fill(cr);
-  cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-  cairo_set_line_width(cr, 1.0);
-  cairo_rectangle(cr, bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_move_to(cr, bar.x0 + bar.w + 8, bar.y0 + 13);
-  cairo_show_text(cr, fmt::format("{:.3f} N", f.force).c_str());
+  // force bars, one per muscle
+  for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+    const Bar bar = ForceBar(p, m);
+    const double force = f.muscles[m].force;
+    cairo_set_font_size(cr, 14);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_move_to(cr, 14, bar.y0 + 13);
+    cairo_show_text(cr, BarLabel(p.muscles[m]).c_str());
+    const double frac = std::clamp(force / p.muscles[m].force_max, 0.0, 1.0);
+    SetColour(cr, kForceColour);
+    cairo_rectangle(cr, bar.x0, bar.y0, bar.w * frac, bar.h);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    cairo_set_line_width(cr, 1.0);
+    cairo_rectangle(cr, bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_move_to(cr, bar.x0 + bar.w + 8, bar.y0 + 13);
+    cairo_show_text(cr, fmt::format("{:.3f} N", force).c_str());
+  }
   // the muscle's temperature and power, and the colour bar with the frame's temperature marked
   if (const std::string r = ReadoutText(p, f); !r.empty()) {
     cairo_set_font_size(cr, 12);
@@ -287,11 +320,14 @@ void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& 
     cairo_show_text(cr, fmt::format("{:.1f}", p.temperature_hi).c_str());
     cairo_move_to(cr, tb.x0 + tb.w + 4, tb.y0 + tb.h);
     cairo_show_text(cr, fmt::format("{:.1f}", p.temperature_lo).c_str());
-    const double ym = tb.y0 + (1.0 - TemperatureFraction(p, f.temperature)) * tb.h;
     cairo_set_line_width(cr, 2.0);
-    cairo_move_to(cr, tb.x0 - 5, ym);
-    cairo_line_to(cr, tb.x0 + tb.w + 2, ym);
-    cairo_stroke(cr);
+    for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+      if (!p.muscles[m].has_temperature) continue;
+      const double ym = tb.y0 + (1.0 - TemperatureFraction(p, f.muscles[m].temperature)) * tb.h;
+      cairo_move_to(cr, tb.x0 - 5, ym);
+      cairo_line_to(cr, tb.x0 + tb.w + 2, ym);
+      cairo_stroke(cr);
+    }
   }
   // footer
   cairo_set_font_size(cr, 11);
@@ -488,7 +524,7 @@ double TemperatureFraction(const AnimationPlan& p, double temperature) {
 
 PixelRect TemperatureBar(const AnimationPlan& p) {
   const double y0 = kTopBand + kMargin;
-  return {p.width - kBarBand + 10.0, y0, 12.0, p.height - kBottomBand - kMargin - y0};
+  return {p.width - kBarBand + 10.0, y0, 12.0, p.height - p.bottom_band - kMargin - y0};
 }
 
 AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
@@ -499,31 +535,60 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
   if (o.width < 160 || o.height < 120 || o.width > 8192 || o.height > 8192)
     throw InputError(fmt::format("animation size {}x{}: expected 160x120 to 8192x8192 pixels",
                                  o.width, o.height));
-  // with several actuators ([[actuator]]) the first one's force and muscle
-  const std::string f_col = FirstActuatorColumn(res, "F"), t_col = FirstActuatorColumn(res, "T"),
-                    p_col = FirstActuatorColumn(res, "P");
-  const std::string need[] = {"t", f_col, "pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"};
+  // one muscle per actuator: F, T, P, or with several ([[actuator]]) F_<name>, T_<name>, ...
+  std::vector<std::string> suffixes;
+  for (const std::string& n : ActuatorNames(res)) suffixes.push_back("_" + n);
+  if (suffixes.empty()) suffixes.push_back("");
+  const std::string need[] = {"t", "pip_x", "pip_y", "dip_x", "dip_y", "tip_x", "tip_y"};
   for (const std::string& c : need)
     if (!res.Has(c))
       throw InputError(
           fmt::format("{}: no column {}: not a tcpfinger result (animate needs t, F and the "
                       "joint positions)",
                       res.source(), c));
+  for (const std::string& x : suffixes)
+    if (!res.Has("F" + x))
+      throw InputError(
+          fmt::format("{}: no column F{}: not a tcpfinger result (animate needs t, F and the "
+                      "joint positions)",
+                      res.source(), x));
   if (res.rows() == 0) throw InputError(fmt::format("{}: no rows", res.source()));
-  const std::vector<double> t = res.Times("t"), F = res.Numbers(f_col);
+  const std::vector<double> t = res.Times("t");
   std::array<std::vector<double>, 6> xy;
-  for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[2 + i]);
+  for (int i = 0; i < 6; ++i) xy[static_cast<std::size_t>(i)] = res.Numbers(need[1 + i]);
 
   AnimationPlan p;
   p.objects = o.objects;
-  p.has_temperature = res.Has(t_col);
-  p.has_power = res.Has(p_col);
-  const std::vector<double> T = p.has_temperature ? res.Numbers(t_col) : std::vector<double>{};
-  const std::vector<double> P = p.has_power ? res.Numbers(p_col) : std::vector<double>{};
+  // each muscle's columns, anchor and force scale
+  std::vector<std::vector<double>> F, T, P;
+  double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
+  for (std::size_t i = 0; i < suffixes.size(); ++i) {
+    const std::string& x = suffixes[i];
+    AnimationPlan::Muscle m;
+    if (!x.empty()) m.name = x.substr(1);
+    const double dy = -0.008 * static_cast<double>(i);  // each muscle below the one before
+    m.anchor.y += dy;
+    m.end.y += dy;
+    m.has_temperature = res.Has("T" + x);
+    m.has_power = res.Has("P" + x);
+    F.push_back(res.Numbers("F" + x));
+    T.push_back(m.has_temperature ? res.Numbers("T" + x) : std::vector<double>{});
+    P.push_back(m.has_power ? res.Numbers("P" + x) : std::vector<double>{});
+    double fmax = 0.0;
+    for (double v : F.back()) fmax = std::max(fmax, v);
+    m.force_max = fmax > 0.0 ? fmax : 1.0;
+    if (m.has_temperature) {
+      const auto [lo, hi] = std::minmax_element(T.back().begin(), T.back().end());
+      t_lo = std::min(t_lo, *lo);
+      t_hi = std::max(t_hi, *hi);
+      p.has_temperature = true;
+    }
+    p.muscles.push_back(m);
+  }
+  p.bottom_band = kBottomBand + kBarRow * static_cast<double>(p.muscles.size() - 1);
   if (p.has_temperature) {
-    const auto [lo, hi] = std::minmax_element(T.begin(), T.end());
-    p.temperature_lo = *lo;
-    p.temperature_hi = *hi;
+    p.temperature_lo = t_lo;
+    p.temperature_hi = t_hi;
     if (p.temperature_hi - p.temperature_lo < 1.0) {
       const double mid = 0.5 * (p.temperature_lo + p.temperature_hi);
       p.temperature_lo = mid - 0.5;
@@ -556,9 +621,12 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
     for (int j = 0; j < 3; ++j)
       f.joints[static_cast<std::size_t>(j + 1)] = {lerp(xy[static_cast<std::size_t>(2 * j)]),
                                                    lerp(xy[static_cast<std::size_t>(2 * j + 1)])};
-    f.force = lerp(F);
-    if (p.has_temperature) f.temperature = lerp(T);
-    if (p.has_power) f.power = lerp(P);
+    f.muscles.resize(p.muscles.size());
+    for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+      f.muscles[m].force = lerp(F[m]);
+      if (p.muscles[m].has_temperature) f.muscles[m].temperature = lerp(T[m]);
+      if (p.muscles[m].has_power) f.muscles[m].power = lerp(P[m]);
+    }
   }
   // the pixel map: every row's joints (and the palm) fit in the drawing area with equal scales
   Point a, b;
@@ -567,8 +635,8 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
   Point wa, wb;  // and the muscle with its anchor
   WallCorners(p, wa, wb);
   x_lo = std::min(x_lo, wa.x);
-  y_lo = std::min({y_lo, wa.y, p.muscle_anchor.y - p.muscle_amplitude});
-  y_hi = std::max({y_hi, wb.y, p.muscle_anchor.y + p.muscle_amplitude});
+  y_lo = std::min({y_lo, wa.y, p.muscles.back().anchor.y - p.muscle_amplitude});
+  y_hi = std::max({y_hi, wb.y, p.muscles.front().anchor.y + p.muscle_amplitude});
   for (const AnimationObject& ob : o.objects)  // circles in full; planes extend to the frame
     if (ob.circle) {
       x_lo = std::min(x_lo, ob.center.x - ob.radius);
@@ -588,7 +656,7 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
   const double pad = kMargin + p.joint_radius;
   const double bar_band = p.has_temperature ? kBarBand : 0.0;
   const double area_w = o.width - bar_band - 2 * pad,
-               area_h = o.height - kTopBand - kBottomBand - 2 * pad;
+               area_h = o.height - kTopBand - p.bottom_band - 2 * pad;
   if (!(area_w > 10 && area_h > 10))
     throw InputError("animation size too small to draw the finger");
   p.scale = std::min(area_w / (x_hi - x_lo), area_h / (y_hi - y_lo));
@@ -603,9 +671,6 @@ AnimationPlan PlanAnimation(const CsvTable& res, const AnimateOptions& o) {
     p.tip_path.push_back(p.ToPixel({xy[4][i], xy[5][i]}));
     p.tip_times.push_back(t[i]);
   }
-  double fmax = 0.0;
-  for (double v : F) fmax = std::max(fmax, v);
-  p.force_max = fmax > 0.0 ? fmax : 1.0;
   return p;
 }
 
@@ -661,15 +726,19 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
       "<rect x=\"{:.2f}\" y=\"{:.2f}\" width=\"{:.2f}\" height=\"{:.2f}\" fill=\"{}\"/>\n",
       std::min(qa.x, qb.x), std::min(qa.y, qb.y), std::abs(qb.x - qa.x), std::abs(qb.y - qa.y),
       Hex(kWallColour));
-  const Point te = p.ToPixel(p.muscle_end), tm = p.ToPixel({0.0, p.muscle_end.y});
-  s += fmt::format(
-      "<line class=\"tendon\" x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" "
-      "stroke=\"{}\" stroke-width=\"1.5\"/>\n",
-      te.x, te.y, tm.x, tm.y, Hex(kTendonColour));
-  std::string coil;
-  for (const Point& c : MuscleCoil(p)) {
-    const Point q = p.ToPixel(c);
-    coil += fmt::format("{}{:.2f},{:.2f}", coil.empty() ? "" : " ", q.x, q.y);
+  std::vector<std::string> coils;
+  for (const AnimationPlan::Muscle& mu : p.muscles) {
+    const Point te = p.ToPixel(mu.end), tm = p.ToPixel({0.0, mu.end.y});
+    s += fmt::format(
+        "<line class=\"tendon\" x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" "
+        "stroke=\"{}\" stroke-width=\"1.5\"/>\n",
+        te.x, te.y, tm.x, tm.y, Hex(kTendonColour));
+    std::string coil;
+    for (const Point& c : MuscleCoil(p, mu)) {
+      const Point q = p.ToPixel(c);
+      coil += fmt::format("{}{:.2f},{:.2f}", coil.empty() ? "" : " ", q.x, q.y);
+    }
+    coils.push_back(std::move(coil));
   }
   // the colour bar: the map's stops as a vertical gradient, hot at the top
   const PixelRect tb = TemperatureBar(p);
@@ -699,12 +768,15 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
   for (std::size_t k = 0; k < p.tip_path.size(); ++k)
     s += fmt::format("{}{:.2f},{:.2f}", k ? " " : "", p.tip_path[k].x, p.tip_path[k].y);
   s += "\"/>\n";
-  const Bar bar = ForceBar(p);
-  s += fmt::format("<text x=\"14\" y=\"{:.1f}\" font-size=\"14\">force</text>\n", bar.y0 + 13);
-  s += fmt::format(
-      "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" "
-      "stroke=\"#4d4d4d\"/>\n",
-      bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
+  for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+    const Bar bar = ForceBar(p, m);
+    s += fmt::format("<text x=\"14\" y=\"{:.1f}\" font-size=\"14\">{}</text>\n", bar.y0 + 13,
+                     XmlEscape(BarLabel(p.muscles[m])));
+    s += fmt::format(
+        "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" "
+        "stroke=\"#4d4d4d\"/>\n",
+        bar.x0 + 0.5, bar.y0 + 0.5, bar.w - 1, bar.h - 1);
+  }
   s += fmt::format("<text x=\"14\" y=\"{}\" font-size=\"11\" fill=\"#666666\">{}</text>\n",
                    p.height - 10, XmlEscape(ShortProvenance(pr)));
   for (std::size_t k = 0; k < n; ++k) {
@@ -732,16 +804,18 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
         "<animate attributeName=\"display\" values=\"{}\" keyTimes=\"{}\" dur=\"{}s\" "
         "calcMode=\"discrete\" repeatCount=\"indefinite\"/>",
         values, times, FormatNumber(total));
-    s += fmt::format(
-        "<polyline class=\"muscle\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" "
-        "stroke-linejoin=\"round\" points=\"{}\"/>",
-        Hex(MuscleColour(p, f)), FormatNumber(CoilWidth(p)), coil);
-    if (p.has_temperature) {
-      const double ym = tb.y0 + (1.0 - TemperatureFraction(p, f.temperature)) * tb.h;
+    for (std::size_t m = 0; m < p.muscles.size(); ++m) {
       s += fmt::format(
-          "<line class=\"marker\" x1=\"{:.1f}\" y1=\"{:.2f}\" x2=\"{:.1f}\" y2=\"{:.2f}\" "
-          "stroke=\"#000000\" stroke-width=\"2\"/>",
-          tb.x0 - 5, ym, tb.x0 + tb.w + 2, ym);
+          "<polyline class=\"muscle\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" "
+          "stroke-linejoin=\"round\" points=\"{}\"/>",
+          Hex(MuscleColour(p, m, f)), FormatNumber(CoilWidth(p)), coils[m]);
+      if (p.muscles[m].has_temperature) {
+        const double ym = tb.y0 + (1.0 - TemperatureFraction(p, f.muscles[m].temperature)) * tb.h;
+        s += fmt::format(
+            "<line class=\"marker\" x1=\"{:.1f}\" y1=\"{:.2f}\" x2=\"{:.1f}\" y2=\"{:.2f}\" "
+            "stroke=\"#000000\" stroke-width=\"2\"/>",
+            tb.x0 - 5, ym, tb.x0 + tb.w + 2, ym);
+      }
     }
     if (const std::string r = ReadoutText(p, f); !r.empty())
       s += fmt::format("<text class=\"readout\" x=\"14\" y=\"{}\" font-size=\"12\">{}</text>",
@@ -758,12 +832,16 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
                        f.pixels[j].y, FormatNumber(p.joint_radius), Hex(kJointColours[j]));
     s += fmt::format("<text x=\"14\" y=\"27\" font-size=\"18\" font-weight=\"bold\">{}</text>",
                      XmlEscape(TimeText(p, f)));
-    const double frac = std::clamp(f.force / p.force_max, 0.0, 1.0);
-    s += fmt::format(
-        "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.2f}\" height=\"{:.1f}\" fill=\"{}\"/>", bar.x0,
-        bar.y0, bar.w * frac, bar.h, Hex(kForceColour));
-    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"14\">{:.3f} N</text>",
-                     bar.x0 + bar.w + 8, bar.y0 + 13, f.force);
+    for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+      const Bar bar = ForceBar(p, m);
+      const double force = f.muscles[m].force;
+      const double frac = std::clamp(force / p.muscles[m].force_max, 0.0, 1.0);
+      s += fmt::format(
+          "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.2f}\" height=\"{:.1f}\" fill=\"{}\"/>",
+          bar.x0, bar.y0, bar.w * frac, bar.h, Hex(kForceColour));
+      s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"14\">{:.3f} N</text>",
+                       bar.x0 + bar.w + 8, bar.y0 + 13, force);
+    }
     s += "</g>\n";
   }
   s += "</svg>\n";

@@ -51,9 +51,13 @@ struct AnimationFrame {
   double t = 0.0;               ///< simulated time, s
   std::array<Point, 4> joints;  ///< MCP, PIP, DIP, fingertip, m (MCP at the origin)
   std::array<Point, 4> pixels;  ///< the same in image pixels (x to the right, y down)
-  double force = 0.0;           ///< tendon force F, N
-  double temperature = std::numeric_limits<double>::quiet_NaN();  ///< muscle T, deg C (if any)
-  double power = std::numeric_limits<double>::quiet_NaN();        ///< electrical P, W (if any)
+  /// One muscle at this frame (AnimationPlan::muscles, one per actuator).
+  struct Muscle {
+    double force = 0.0;                                             ///< tendon force F, N
+    double temperature = std::numeric_limits<double>::quiet_NaN();  ///< deg C (if any)
+    double power = std::numeric_limits<double>::quiet_NaN();        ///< electrical P, W (if any)
+  };
+  std::vector<Muscle> muscles;
 };
 
 /// A rectangle in image pixels (x right, y down).
@@ -67,17 +71,25 @@ struct AnimationPlan {
   double fps = 0.0, speed = 1.0;
   double scale = 0.0;                           ///< px per m (equal on x and y)
   Point origin;                                 ///< pixel position of the MCP joint
-  double force_max = 1.0;                       ///< N, the full force bar
   double link_width = 0.0, joint_radius = 0.0;  ///< px
-  /// the muscle, drawn from its fixed anchor to where its tendon enters the palm (m; schematic,
-  /// not to scale)
-  Point muscle_anchor{-0.070, -0.004}, muscle_end{-0.016, -0.004};
-  double muscle_amplitude = 0.0035;      ///< m, half the coil's height
+  /// One muscle: one per actuator of the run (its columns F, T, P, or F_<name>, T_<name>,
+  /// P_<name> with several), each drawn from its fixed anchor to where its tendon enters the
+  /// palm (m; schematic, not to scale), the second below the first, and so on, each with its
+  /// own force bar.
+  struct Muscle {
+    std::string name;  ///< the actuator's name ("" for a result with one actuator)
+    Point anchor{-0.070, -0.004}, end{-0.016, -0.004};
+    bool has_temperature = false;  ///< the result has its temperature column (deg C)
+    bool has_power = false;        ///< the result has its power column (W)
+    double force_max = 1.0;        ///< N, its full force bar
+  };
+  std::vector<Muscle> muscles;
+  double muscle_amplitude = 0.0035;      ///< m, half a coil's height
   std::vector<AnimationObject> objects;  ///< as given (AnimateOptions::objects)
-  bool has_temperature = false;          ///< the result has a column T (deg C)
-  bool has_power = false;                ///< the result has a column P (W)
-  /// deg C, the colour bar's range: the smallest and largest T of the result (widened about
-  /// their middle to 1 deg C when closer)
+  bool has_temperature = false;          ///< some muscle has a temperature: the colour bar
+  double bottom_band = 64.0;             ///< px below the drawing: the force bars and footer
+  /// deg C, the colour bar's range: the smallest and largest temperature of the result's
+  /// muscles (widened about their middle to 1 deg C when closer)
   double temperature_lo = 0.0, temperature_hi = 1.0;
   std::vector<AnimationFrame> frames;
   /// the fingertip's path from the CSV rows (at most 5000, evenly spaced), px, with the times
@@ -109,8 +121,8 @@ double TemperatureFraction(const AnimationPlan& plan, double temperature);
 /// the result has a temperature column.
 PixelRect TemperatureBar(const AnimationPlan& plan);
 
-/// Frame times, poses and the pixel map. Needs the columns t, F, pip_x .. tip_y (T and P are
-/// used when present). Throws
+/// Frame times, poses and the pixel map. Needs the columns t, F (or F_<name> of every actuator),
+/// pip_x .. tip_y (T and P are used when present). Throws
 /// InputError for a bad result or options.
 AnimationPlan PlanAnimation(const CsvTable& result, const AnimateOptions& options);
 
