@@ -11,11 +11,13 @@
 #include <random>
 #include <string>
 
+#include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/config.hpp"
 #include "tcpfinger/results/table.hpp"
+#include "temp_dir.hpp"
 #include "test_support.hpp"
 
 namespace tcpfinger {
@@ -193,7 +195,7 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   double worst = 0.0;
-  int taut = 0;
+  int taut = 0, checked = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const double t = 0.2 + 0.1 * trial;
     const Piece piece = sys.SegmentPiece(t);
@@ -214,6 +216,7 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
       taut += sig.actuators[static_cast<std::size_t>(a)].force_raw > 0.0;
     }
     if (near_kink) continue;
+    ++checked;
     StateMatrix J;
     State dfdt;
     sys.Jacobian(t, x, piece, J, dfdt);
@@ -233,6 +236,7 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
       }
     }
   }
+  EXPECT_GE(checked, 10);
   EXPECT_GT(taut, 20);  // most tendons were taut: their coupling was tested
   EXPECT_LT(worst, 1e-7);
 }
@@ -346,6 +350,80 @@ TEST(Actuators, BadTablesNameTheKey) {
       EXPECT_THAT(e.what(), HasSubstr(tc.second));
     }
   }
+}
+
+TEST(Actuators, SensitivityScalesEveryElementOfAnActuatorsArray) {
+  const Config c =
+      Parse(std::string(kFinger) + Actuator("flexor", "offset = 0.0045", kHeat, kThermal) +
+            Actuator("extensor", "moment_arms = [-0.004, -0.003, -0.002]", kHeat, kThermal));
+  analysis::SensitivitySpec spec;
+  spec.parameters = {"actuator[1].moment_arms", "actuator[0].muscle.heat_loss"};
+  spec.percent = 10.0;
+  const Config up = analysis::SensitivityConfig(c, spec, 2);  // parameter 0, +10 %
+  for (int j = 0; j < 3; ++j)
+    EXPECT_DOUBLE_EQ(up.more_actuators[0].tendon.moment_arms[j],
+                     1.1 * c.more_actuators[0].tendon.moment_arms[j]);
+  const Config down = analysis::SensitivityConfig(c, spec, 3);  // parameter 1, -10 %
+  EXPECT_DOUBLE_EQ(down.muscle.heat_loss, 0.9 * c.muscle.heat_loss);
+  EXPECT_EQ(down.more_actuators[0].muscle.heat_loss, c.more_actuators[0].muscle.heat_loss);
+}
+
+TEST(Actuators, AControllerDrivesTheFirstActuator) {
+  const std::string control = R"([controller]
+type = "pid"
+quantity = "power"
+measure = "q1"
+kp = 5.0
+ki = 1.5
+sample_time = 0.01
+output_max = 1.5
+
+[controller.reference]
+type = "constant"
+value = -0.2
+)";
+  // one [[actuator]] table with a controller: the same run as [tendon] and [muscle]
+  const std::string single =
+      std::string(kFinger) + control + "[tendon]\noffset = 0.0045\n[muscle]\n" + kThermal + "\n";
+  const std::string one = std::string(kFinger) + control +
+                          "[[actuator]]\nname = \"flexor\"\noffset = 0.0045\n"
+                          "[actuator.muscle]\n" +
+                          kThermal + "\n";
+  EXPECT_EQ(Csv(single), Csv(one));
+  // a second, open-loop actuator: the controller's output u is the first one's power
+  const Table t = RunOf(
+      Parse(one + Actuator("extensor", "moment_arms = [-0.003, -0.003, -0.003]", kHeat, kThermal)));
+  const auto& u = Col(t, "u").values;
+  const auto& p = Col(t, "P_flexor").values;
+  const auto& pe = Col(t, "P_extensor").values;
+  for (std::size_t i = 0; i < t.rows(); ++i) EXPECT_EQ(p[i], u[i]);
+  EXPECT_EQ(pe[10], 1.0);  // the extensor's own step (1 W for 2 s)
+  try {
+    Parse(one + "[actuator.input]\nquantity = \"power\"\ntype = \"constant\"\nvalue = 1\n");
+    ADD_FAILURE() << "an input for the controlled actuator accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("actuator[0].input: does not apply with a [controller]"));
+  }
+}
+
+TEST(Actuators, CliMuscleListsEveryActuatorAndExportRefusesSeveral) {
+  const auto dir = testing::TempDir("actuators_cli");
+  const std::string ex = std::string(TCPFINGER_SOURCE_DIR) + "/examples/antagonist_pair.toml";
+  const auto m = testing::RunCli("muscle '" + ex + "'", dir);
+  EXPECT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_THAT(m.out, HasSubstr("actuator flexor (actuator[0])"));
+  EXPECT_THAT(m.out, HasSubstr("actuator extensor (actuator[1])"));
+  const auto x = testing::RunCli("export-mjcf '" + ex + "' -o finger.xml", dir);
+  EXPECT_EQ(x.exit_code, 2);
+  EXPECT_THAT(x.err, HasSubstr("actuator: the config has 2 actuators"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "finger.xml"));
+  // the run record lists each thermal muscle's lumped values and reruns to the same CSV
+  const auto s = testing::RunCli("simulate '" + ex + "' -o pair.csv", dir);
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const std::string record = testing::ReadFile(dir / "pair.config.toml");
+  EXPECT_THAT(record, HasSubstr("# actuator extensor's thermal muscle, its lumped values"));
+  ASSERT_EQ(testing::RunCli("simulate pair.config.toml -o again.csv", dir).exit_code, 0);
+  EXPECT_EQ(testing::ReadFile(dir / "again.csv"), testing::ReadFile(dir / "pair.csv"));
 }
 
 }  // namespace

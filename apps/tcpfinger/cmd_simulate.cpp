@@ -176,18 +176,27 @@ void AddMuscle(CLI::App& app, Action& action) {
     action = [args]() {
       const Config config = args->Load();
       args->WarnUnused(config);
-      if (config.muscle.model != MuscleKind::kThermal)
+      // every actuator's thermal muscle ([[actuator]] tables: each by its name)
+      std::string out;
+      for (int a = 0; a < config.num_actuators(); ++a) {
+        const ActuatorParams act = ActuatorOf(config, a);
+        if (act.muscle.model != MuscleKind::kThermal) continue;
+        const char* how = act.muscle.parameters == MuscleParameters::kGeometry
+                              ? "derived from its geometry"
+                              : "as given (parameters = \"lumped\")";
+        const std::string whose =
+            config.actuator_form() ? fmt::format(", actuator {} (actuator[{}])", act.name, a) : "";
+        out += fmt::format("{}thermal muscle of {}{}, {}:\n{}", out.empty() ? "" : "\n", args->path,
+                           whose, how, DescribeDerivedMuscle(act.muscle, "  "));
+      }
+      if (out.empty())
         throw InputError(fmt::format(
-            "{}: muscle.model: expected a thermal muscle (tcpfinger muscle describes it), "
+            "{}: {}muscle.model: expected a thermal muscle (tcpfinger muscle describes it), "
             "got {}",
-            args->path,
+            args->path, config.actuator_form() ? "actuator[0]." : "",
             config.muscle.model == MuscleKind::kNone ? "no [muscle] table"
                                                      : "\"transfer_function\""));
-      const char* how = config.muscle.parameters == MuscleParameters::kGeometry
-                            ? "derived from its geometry"
-                            : "as given (parameters = \"lumped\")";
-      WriteStdout(fmt::format("thermal muscle of {}, {}:\n{}", args->path, how,
-                              DescribeDerivedMuscle(config.muscle, "  ")));
+      WriteStdout(out);
       return 0;
     };
   });

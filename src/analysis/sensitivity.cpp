@@ -17,14 +17,18 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// the element paths a parameter path scales: "finger.damping" -> finger.damping[0..2]
-std::vector<std::string> Elements(const std::string& path) {
-  if (path.find('[') != std::string::npos) return {path};
-  const std::vector<std::string> all = ConfigValuePaths();
+// the element paths a parameter path scales in `c`: "finger.damping" -> finger.damping[0..2],
+// "actuator[1].moment_arms" -> actuator[1].moment_arms[0..2]; a number: the path itself
+std::vector<std::string> Elements(const Config& c, const std::string& path) {
+  if (!path.empty() && path.back() == ']') return {path};
   std::vector<std::string> out;
-  for (int k = 0;; ++k) {
+  for (int k = 0; k < 3; ++k) {
     const std::string e = fmt::format("{}[{}]", path, k);
-    if (std::find(all.begin(), all.end(), e) == all.end()) break;
+    try {
+      (void)GetConfigValue(c, e);
+    } catch (const InputError&) {
+      break;  // not an array, or past its end
+    }
     out.push_back(e);
   }
   if (out.empty()) out.push_back(path);
@@ -55,18 +59,18 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
         r.Fail(where[i], key,
                fmt::format("\"{}\" overlaps sensitivity.parameters[{}] (\"{}\")", p, j,
                            spec.parameters[j]));
-    const double p0 = GetConfigValue(base, Elements(p).front());
+    const double p0 = GetConfigValue(base, Elements(base, p).front());
     if (!std::isfinite(p0))
       r.Fail(where[i], key,
              fmt::format("{} has no nominal number in the config (not given, or given as a "
                          "table such as muscle.thermal_strain's): a relative perturbation needs "
                          "one (give a number, or sweep it)",
-                         Elements(p).front()));
+                         Elements(base, p).front()));
     if (p0 == 0)
       r.Fail(where[i], key,
              fmt::format("the nominal value of {} is 0: a relative perturbation of +/- percent "
                          "is undefined (sweep it instead)",
-                         Elements(p).front()));
+                         Elements(base, p).front()));
   }
   spec.percent = r.Number("percent", 5.0, "%");
   // below 1e-6 % the perturbation drowns in rounding (1e-320 % gave 0/0)
@@ -95,7 +99,7 @@ Config SensitivityConfig(const Config& base, const SensitivitySpec& spec, long r
   const auto j = static_cast<std::size_t>((run - 1) / 2);
   const double h = spec.percent / 100.0;
   const double factor = run % 2 == 1 ? 1.0 - h : 1.0 + h;
-  for (const auto& e : Elements(spec.parameters[j]))
+  for (const auto& e : Elements(base, spec.parameters[j]))
     SetConfigValue(c, e, GetConfigValue(base, e) * factor);
   return c;
 }
@@ -104,7 +108,7 @@ namespace {
 
 std::vector<double> RecordedParameters(const Config& c, const SensitivitySpec& spec) {
   std::vector<double> v;
-  for (const auto& p : spec.parameters) v.push_back(GetConfigValue(c, Elements(p).front()));
+  for (const auto& p : spec.parameters) v.push_back(GetConfigValue(c, Elements(c, p).front()));
   return v;
 }
 

@@ -188,6 +188,11 @@ const char* MjcfIntegratorName(MjcfIntegrator integrator) {
 
 std::string ExportMjcf(const Config& config, const MjcfOptions& options,
                        std::vector<std::string>* notes) {
+  if (config.num_actuators() > 1)
+    throw InputError(fmt::format(
+        "{}: actuator: the config has {} actuators ([[actuator]] tables); the MJCF export "
+        "carries one tendon and its motor (docs/mujoco.md)",
+        EscapeControl(config.source.string()), config.num_actuators()));
   const double timestep = options.timestep > 0.0 ? options.timestep : config.simulation.step;
   if (!(options.timestep >= 0.0) || !std::isfinite(options.timestep) || !(timestep > 0.0))
     throw InputError(

@@ -82,10 +82,19 @@ std::string RunRecord(const Config& config, const std::string& command,
       "# written by tcpfinger {}\n# command: {}\n# source config: {}\n{}\n{}", kVersion,
       EscapeControl(command), EscapeControl(config.source.string()), hash, ToToml(config));
   // the values a thermal muscle ran on, derived or given (comments: the record reads back as is)
-  if (config.muscle.model == MuscleKind::kThermal)
-    record +=
-        "# the thermal muscle's lumped values (docs/muscle.md; tcpfinger muscle prints them):\n" +
-        DescribeDerivedMuscle(config.muscle, "#   ");
+  for (int a = 0; a < config.num_actuators(); ++a) {
+    const ActuatorParams act = ActuatorOf(config, a);
+    if (act.muscle.model != MuscleKind::kThermal) continue;
+    record += config.actuator_form()
+                  ? fmt::format(
+                        "# actuator {}'s thermal muscle, its lumped values (docs/muscle.md; "
+                        "tcpfinger muscle prints them):\n",
+                        EscapeControl(act.name))
+                  : std::string(
+                        "# the thermal muscle's lumped values (docs/muscle.md; tcpfinger "
+                        "muscle prints them):\n");
+    record += DescribeDerivedMuscle(act.muscle, "#   ");
+  }
   if (!warnings.empty()) {
     record += "# the run's warnings:\n";
     for (const std::string& w : warnings) record += "#   " + EscapeControl(w) + "\n";
