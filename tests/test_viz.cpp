@@ -1091,6 +1091,11 @@ TEST(VizAnimate, EveryActuatorsMuscleAndForceAreDrawn) {
         << name;
     const double peak = *std::max_element(F[a].begin(), F[a].end());
     EXPECT_NEAR(std::stod(m[1]), peak, 1e-3 * peak);  // the report's 4 significant digits
+    // each muscle's thermal audit: E_elec = E_loss + E_stored + W_active
+    ASSERT_TRUE(std::regex_search(
+        html, m, std::regex("relative residual \\(thermal_" + name + "\\)</td><td>([0-9.e+-]+)<")))
+        << name;
+    EXPECT_LT(std::stod(m[1]), 1e-9);
   }
 }
 

@@ -174,6 +174,17 @@ std::string ShortProvenance(const Provenance& pr) {
 struct Bar {
   double x0, y0, w, h;
 };
+// with several muscles each actuator's tendon and force bar have a colour of their own (the
+// first keeps the one-muscle colours)
+constexpr std::array<std::uint32_t, 4> kActuatorColours = {kForceColour, 0x2ca02c, 0x8c564b,
+                                                           0xe377c2};
+std::uint32_t TendonColour(const AnimationPlan& p, std::size_t i) {
+  return p.muscles.size() == 1 ? kTendonColour : kActuatorColours[i % kActuatorColours.size()];
+}
+std::uint32_t BarColour(const AnimationPlan& p, std::size_t i) {
+  return p.muscles.size() == 1 ? kForceColour : kActuatorColours[i % kActuatorColours.size()];
+}
+
 // muscle i's force bar: one row each, the first at the top of the bottom band
 constexpr double kBarRow = 22.0;
 Bar ForceBar(const AnimationPlan& p, std::size_t i) {
@@ -221,8 +232,8 @@ void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& 
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
   for (std::size_t m = 0; m < p.muscles.size(); ++m) {
     const AnimationPlan::Muscle& mu = p.muscles[m];
-    SetColour(cr, kTendonColour);
-    cairo_set_line_width(cr, 1.5);
+    SetColour(cr, TendonColour(p, m));
+    cairo_set_line_width(cr, p.muscles.size() == 1 ? 1.5 : 2.5);
     const Point te = p.ToPixel(mu.end), tm = p.ToPixel({0.0, mu.end.y});
     cairo_move_to(cr, te.x, te.y);
     cairo_line_to(cr, tm.x, tm.y);
@@ -281,7 +292,7 @@ void Draw(cairo_t* cr, const AnimationPlan& p, std::size_t k, const Provenance& 
     cairo_move_to(cr, 14, bar.y0 + 13);
     cairo_show_text(cr, BarLabel(p.muscles[m]).c_str());
     const double frac = std::clamp(force / p.muscles[m].force_max, 0.0, 1.0);
-    SetColour(cr, kForceColour);
+    SetColour(cr, BarColour(p, m));
     cairo_rectangle(cr, bar.x0, bar.y0, bar.w * frac, bar.h);
     cairo_fill(cr);
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
@@ -727,12 +738,13 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
       std::min(qa.x, qb.x), std::min(qa.y, qb.y), std::abs(qb.x - qa.x), std::abs(qb.y - qa.y),
       Hex(kWallColour));
   std::vector<std::string> coils;
-  for (const AnimationPlan::Muscle& mu : p.muscles) {
+  for (std::size_t m = 0; m < p.muscles.size(); ++m) {
+    const AnimationPlan::Muscle& mu = p.muscles[m];
     const Point te = p.ToPixel(mu.end), tm = p.ToPixel({0.0, mu.end.y});
     s += fmt::format(
         "<line class=\"tendon\" x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" "
-        "stroke=\"{}\" stroke-width=\"1.5\"/>\n",
-        te.x, te.y, tm.x, tm.y, Hex(kTendonColour));
+        "stroke=\"{}\" stroke-width=\"{}\"/>\n",
+        te.x, te.y, tm.x, tm.y, Hex(TendonColour(p, m)), p.muscles.size() == 1 ? "1.5" : "2.5");
     std::string coil;
     for (const Point& c : MuscleCoil(p, mu)) {
       const Point q = p.ToPixel(c);
@@ -838,7 +850,7 @@ std::string AnimationSvg(const AnimationPlan& p, const Provenance& pr) {
       const double frac = std::clamp(force / p.muscles[m].force_max, 0.0, 1.0);
       s += fmt::format(
           "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.2f}\" height=\"{:.1f}\" fill=\"{}\"/>",
-          bar.x0, bar.y0, bar.w * frac, bar.h, Hex(kForceColour));
+          bar.x0, bar.y0, bar.w * frac, bar.h, Hex(BarColour(p, m)));
       s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"14\">{:.3f} N</text>",
                        bar.x0 + bar.w + 8, bar.y0 + 13, force);
     }

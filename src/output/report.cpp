@@ -229,11 +229,11 @@ std::string SummaryHtml(const ReportSummary& s) {
   }
   h += "</table>\n<table id=\"run-summary\"><tr><th "
        "class=\"name\">quantity</th><th>value</th><th>at (s)</th></tr>\n";
-  std::vector<ReportSummary::ActuatorPeaks> peaks = s.actuators;
+  std::vector<ReportSummary::ActuatorSummary> peaks = s.actuators;
   if (peaks.empty())
     peaks.push_back({"", s.force_max, s.t_force_max, s.has_temperature, s.temperature_max,
                      s.t_temperature_max, s.has_power, s.power_max});
-  for (const ReportSummary::ActuatorPeaks& a : peaks) {
+  for (const ReportSummary::ActuatorSummary& a : peaks) {
     std::string x;
     if (!a.name.empty()) x.append("_").append(H(a.name));
     h += fmt::format(
@@ -280,6 +280,21 @@ std::string SummaryHtml(const ReportSummary& s) {
                      Num(s.thermal_relative, 3));
   } else if (s.has_e_elec) {
     row("electrical energy E_elec", s.e_elec);
+  }
+  for (const ReportSummary::ActuatorSummary& a : s.actuators) {
+    if (!a.has_thermal_audit) continue;
+    std::string x;
+    x.append("_").append(H(a.name));
+    row("electrical energy E_elec" + x, a.e_elec);
+    row("heat lost to the air E_loss" + x, a.e_loss);
+    row("heat stored E_stored" + x, a.e_stored);
+    row((a.work_coupling ? "active work (drawn from the heat) W_active"
+                         : "active work (not drawn from the heat) W_active") +
+            x,
+        a.w_active);
+    row("residual of the thermal audit" + x, a.thermal_residual);
+    h += fmt::format("<tr><td class=\"name\">relative residual (thermal{})</td><td>{}</td></tr>\n",
+                     x, Num(a.thermal_relative, 3));
   }
   h += "</table>\n";
   return h;
@@ -337,7 +352,7 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
   }
   // each actuator's peaks (one with the unsuffixed columns)
   auto peaks = [&](const std::string& suffix) {
-    ReportSummary::ActuatorPeaks a;
+    ReportSummary::ActuatorSummary a;
     if (!suffix.empty()) a.name = suffix.substr(1);
     const std::vector<double> F = r.Numbers("F" + suffix);
     const std::size_t fm = ArgMax(F);
@@ -359,7 +374,7 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
   };
   const std::vector<std::string> names = ActuatorNames(r);
   for (const std::string& n : names) s.actuators.push_back(peaks("_" + n));
-  const ReportSummary::ActuatorPeaks first = names.empty() ? peaks("") : s.actuators.front();
+  const ReportSummary::ActuatorSummary first = names.empty() ? peaks("") : s.actuators.front();
   s.force_max = first.force_max;
   s.t_force_max = first.t_force_max;
   s.has_temperature = first.has_temperature;
@@ -397,6 +412,30 @@ ReportSummary Summarise(const CsvTable& r, const Provenance& p) {
     const double th_scale =
         std::max({std::abs(s.e_elec), std::abs(s.e_loss), std::abs(s.e_stored), 1e-300});
     s.thermal_relative = std::abs(s.thermal_residual) / th_scale;
+  }
+  // several actuators: each muscle's own audit; its work_coupling from its [[actuator]] table
+  // of the run record (blocks in file order)
+  std::vector<std::string> blocks;
+  for (std::size_t at = p.config_text.find("[[actuator]]"); at != std::string::npos;) {
+    const std::size_t next = p.config_text.find("[[actuator]]", at + 1);
+    blocks.push_back(p.config_text.substr(at, next == std::string::npos ? next : next - at));
+    at = next;
+  }
+  for (std::size_t i = 0; i < s.actuators.size(); ++i) {
+    ReportSummary::ActuatorSummary& a = s.actuators[i];
+    const std::string x = "_" + a.name;
+    if (!(r.Has("E_elec" + x) && r.Has("E_loss" + x) && r.Has("E_stored" + x))) continue;
+    a.has_thermal_audit = true;
+    a.work_coupling =
+        i >= blocks.size() || blocks[i].find("work_coupling = false") == std::string::npos;
+    a.e_elec = delta(("E_elec" + x).c_str());
+    a.e_loss = delta(("E_loss" + x).c_str());
+    a.e_stored = delta(("E_stored" + x).c_str());
+    a.w_active = r.Has("W_active" + x) ? delta(("W_active" + x).c_str()) : 0.0;
+    a.thermal_residual = a.e_elec - a.e_loss - a.e_stored - (a.work_coupling ? a.w_active : 0.0);
+    a.thermal_relative =
+        std::abs(a.thermal_residual) /
+        std::max({std::abs(a.e_elec), std::abs(a.e_loss), std::abs(a.e_stored), 1e-300});
   }
   return s;
 }

@@ -38,16 +38,22 @@ struct ReportSummary {
   double temperature_max = 0, t_temperature_max = 0;  ///< deg C, s
   bool has_power = false;
   double power_max = 0;  ///< W
-  /// With several actuators, each one's peaks (then the fields above are the first one's).
-  struct ActuatorPeaks {
+  /// With several actuators, each one's peaks and its muscle's thermal audit (then the fields
+  /// above are the first one's, and the thermal audit below is empty).
+  struct ActuatorSummary {
     std::string name;
     double force_max = 0, t_force_max = 0;  ///< N, s
     bool has_temperature = false;
     double temperature_max = 0, t_temperature_max = 0;  ///< deg C, s
     bool has_power = false;
     double power_max = 0;  ///< W
+    /// its thermal audit, J (as the fields of the same names below)
+    bool has_thermal_audit = false;
+    bool work_coupling = true;
+    double e_elec = 0, e_loss = 0, e_stored = 0, w_active = 0, thermal_residual = 0,
+           thermal_relative = 0;
   };
-  std::vector<ActuatorPeaks> actuators;
+  std::vector<ActuatorSummary> actuators;
   // mechanical energy audit over the run (changes from the first to the last row), J:
   // W_tendon = dE_mech + E_damp
   double w_tendon = 0, de_mech = 0, e_damp = 0, mech_residual = 0, mech_relative = 0;
