@@ -293,6 +293,12 @@ TEST(Actuators, ValuePathsNameTheActuator) {
   EXPECT_EQ(GetConfigValue(c, "actuator[1].input.value"), 0.7);
   EXPECT_EQ(GetConfigValue(c, "actuator[0].muscle.heat_capacity"), c.muscle.heat_capacity);
   EXPECT_THROW(SetConfigValue(c, "actuator[2].muscle.stiffness", 1.0), InputError);
+  // the --set warnings follow each actuator's own muscle and input
+  EXPECT_FALSE(UnusedConfigValue(c, "actuator[1].muscle.heat_loss").has_value());
+  const auto gain = UnusedConfigValue(c, "actuator[1].muscle.gain");
+  ASSERT_TRUE(gain.has_value());
+  EXPECT_THAT(*gain, HasSubstr("transfer"));
+  EXPECT_TRUE(UnusedConfigValue(c, "actuator[0].input.frequency").has_value());  // a step
   try {
     SetConfigValue(c, "muscle.stiffness", 1.0);
     ADD_FAILURE() << "muscle.stiffness accepted in the [[actuator]] form";

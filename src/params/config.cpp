@@ -384,6 +384,18 @@ void SetConfigValue(Config& config, const std::string& path, double value) {
 }
 
 std::optional<std::string> UnusedConfigValue(const Config& c, const std::string& path) {
+  // an element of an array of tables ("actuator[1].muscle.gain"): its table's own rules
+  if (path.find("].") != std::string::npos) {
+    try {
+      const Resolved r = Resolve(path);
+      if (!r.key->present(c)) return r.key->absent_why;
+      if (r.element >= 0 && r.key->unused_at &&
+          static_cast<std::size_t>(r.element) < r.key->count(c))
+        return r.key->unused_at(c, static_cast<std::size_t>(r.element));
+    } catch (const InputError&) {
+    }
+    return std::nullopt;
+  }
   const BoundKey* key = KeyAt(path.substr(0, path.find('[')));
   if (!key) return std::nullopt;
   if (!key->present(c)) return key->absent_why;

@@ -2111,6 +2111,20 @@ BoundKey ActuatorKey(const Key<Owner>& k, const std::string& part,
   bk.count = [](const Config& c) {
     return c.actuator_form() ? static_cast<std::size_t>(c.num_actuators()) : std::size_t{0};
   };
+  // the key's own rules in actuator i's context (its input's quantity, its muscle's model)
+  if (at)
+    bk.unused_at = [at, k, part](const Config& c, std::size_t i) -> std::optional<std::string> {
+      Config& m = const_cast<Config&>(c);
+      const ActuatorParams a = ActuatorOf(c, static_cast<int>(i));
+      const Context ctx{&c, &a.input, &a.muscle};
+      if (part == "muscle" && a.muscle.model == MuscleKind::kNone)
+        return std::string("the actuator has no muscle model (a force input drives its tendon)");
+      if (part == "input" && i == 0 && c.controller.enabled())
+        return std::string("with a [controller] (it computes the first actuator's input)");
+      if (k.refused)
+        if (auto na = k.refused(at(m, i), ctx)) return na->no_effect;
+      return k.unused ? k.unused(at(m, i), ctx) : std::nullopt;
+    };
   return bk;
 }
 

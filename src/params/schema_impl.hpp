@@ -266,6 +266,9 @@ struct BoundKey {
   std::function<Value(const Config&, std::size_t)> get_at;
   std::function<void(Config&, std::size_t, const Value&)> set_at;
   std::function<std::size_t(const Config&)> count;
+  /// an element key's "does not apply" or "cannot change the run" reason in element i (the
+  /// --set warning), when its table has one ([[actuator]]: the muscle's or input's own rules)
+  std::function<std::optional<std::string>(const Config&, std::size_t)> unused_at;
   bool settable() const {
     return !element &&
            (type == KeyType::kNumber || type == KeyType::kVector2 || type == KeyType::kVector3);
