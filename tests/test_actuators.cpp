@@ -2,13 +2,16 @@
 // actuator give the same run bit for bit; symmetry, name swaps, the energy audit of each
 // muscle, the exact Jacobian against central differences, solver agreement, value paths and
 // bad tables.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
+#include <regex>
 #include <string>
 
 #include "tcpfinger/analysis/sensitivity.hpp"
@@ -194,8 +197,8 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
   ASSERT_EQ(n, 8 + 4 + 4 + 5);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double worst = 0.0;
-  int taut = 0, checked = 0;
+  double worst = 0.0, worst_t = 0.0;
+  int taut = 0, checked = 0, moving = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const double t = 0.2 + 0.1 * trial;
     const Piece piece = sys.SegmentPiece(t);
@@ -220,6 +223,20 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
     StateMatrix J;
     State dfdt;
     sys.Jacobian(t, x, piece, J, dfdt);
+    // df/dt through the inputs (sines on two actuators): the piece held, t moved
+    {
+      const double h = 1e-4;
+      auto f = [&](double d) {
+        State out;
+        sys.Derivative(t + d, x, piece, out);
+        return Eigen::VectorXd(out.head(n));
+      };
+      const Eigen::VectorXd num =
+          (4.0 * (f(0.5 * h) - f(-0.5 * h)) / h - (f(h) - f(-h)) / (2.0 * h)) / 3.0;
+      for (int i = 0; i < n; ++i)
+        worst_t = std::max(worst_t, std::abs(dfdt[i] - num[i]) / std::max(1.0, std::abs(num[i])));
+      moving += num.cwiseAbs().maxCoeff() > 1e-3;
+    }
     for (int j = 0; j < n; ++j) {
       const double h = 1e-4 * std::max(1.0, std::abs(x[j]));
       auto f = [&](double d) {
@@ -237,6 +254,8 @@ TEST(Actuators, JacobianMatchesCentralDifferences) {
     }
   }
   EXPECT_GE(checked, 10);
+  EXPECT_EQ(moving, checked);  // the inputs do move: dfdt is tested
+  EXPECT_LT(worst_t, 1e-7);
   EXPECT_GT(taut, 20);  // most tendons were taut: their coupling was tested
   EXPECT_LT(worst, 1e-7);
 }
@@ -340,6 +359,17 @@ TEST(Actuators, BadTablesNameTheKey) {
        {Actuator("a", "offset = 0.004", "quantity = \"voltage\"\ntype = \"constant\"\nvalue = 2",
                  kThermal),
         "actuator[0].muscle.resistance: missing required key"}},
+      {"empty name",
+       {Actuator("", "offset = 0.004", force) + Actuator("b", "offset = 0.004", force),
+        "actuator[0].name: expected a letter"}},
+      {"states do not fit",
+       {Actuator("a", "offset = 0.004", kHeat,
+                 "model = \"transfer_function\"\ndenominator = [1, 1, 1, 1, 1]\nnumerator = [1]") +
+            Actuator("b", "offset = 0.004", kHeat,
+                     "model = \"transfer_function\"\ndenominator = [1, 1, 1, 1, 1]\n"
+                     "numerator = [1]") +
+            Actuator("c", "offset = 0.004", kHeat, kThermal),
+        "actuator[2].muscle: the actuators' states do not fit: up to this actuator they need 26"}},
       {"too many",
        {Actuator("a", "offset = 0.004", force) + Actuator("b", "offset = 0.004", force) +
             Actuator("c", "offset = 0.004", force) + Actuator("d", "offset = 0.004", force) +
@@ -356,6 +386,63 @@ TEST(Actuators, BadTablesNameTheKey) {
       EXPECT_THAT(e.what(), HasSubstr(tc.second));
     }
   }
+}
+
+TEST(Actuators, AViolationInALaterActuatorPointsAtItsTable) {
+  // heat_loss_fan is missing from the second actuator's muscle: the error points at that table
+  const std::string text =
+      std::string(kFinger) + Actuator("a", "offset = 0.004", kHeat, kThermal) +
+      Actuator("b", "offset = 0.004", std::string(kHeat) + "\nfan = [[0.0, 1.0]]", kThermal);
+  try {
+    Parse(text);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_THAT(msg, HasSubstr("actuator[1].muscle.heat_loss_fan"));
+    // the line of the second [actuator.muscle] table, not the first [[actuator]]
+    const std::size_t second = text.find("[actuator.muscle]", text.find("name = \"b\""));
+    const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(second), '\n');
+    EXPECT_THAT(msg, HasSubstr(fmt::format("actuators_test.toml:{}:", line)));
+  }
+}
+
+TEST(Actuators, ControlMetricsReadTheControlledActuatorsColumns) {
+  const auto dir = testing::TempDir("actuators_metrics");
+  std::string cfg =
+      testing::ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/control_step.toml");
+  cfg.replace(cfg.find("[tendon]"), 8, "[[actuator]]\nname = \"flexor\"");
+  cfg.replace(cfg.find("[muscle]"), 8, "[actuator.muscle]");
+  cfg.replace(cfg.find("duration = 20.0"), 15, "duration = 6.0");
+  cfg +=
+      "\n[[actuator]]\nname = \"extensor\"\nmoment_arms = [-0.003, -0.003, -0.003]\n"
+      "[actuator.input]\nquantity = \"power\"\ntype = \"constant\"\nvalue = 0.2\n";
+  testing::WriteFile(dir / "c.toml", cfg);
+  ASSERT_EQ(testing::RunCli("simulate c.toml -o c.csv", dir).exit_code, 0);
+  const auto run = testing::RunCli("metrics c.csv --json m.json", dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string json = testing::ReadFile(dir / "m.json");
+  // the controlled (first) actuator's power, energy and temperature: numbers, not null
+  for (const char* key : {"peak_power_W", "energy_J", "peak_temperature_degC"}) {
+    std::smatch m;
+    ASSERT_TRUE(
+        std::regex_search(json, m, std::regex(std::string("\"") + key + "\": ([0-9.e+-]+)")))
+        << key << ": " << json;
+    EXPECT_GT(std::stod(m[1]), 0.1) << key;
+  }
+  // an actuator's input CSV is an input: -o cannot overwrite it
+  testing::WriteFile(dir / "drive.csv", "t,P\n0,0.1\n10,0.3\n");
+  std::string two =
+      testing::ReadFile(std::string(TCPFINGER_SOURCE_DIR) + "/examples/antagonist_pair.toml");
+  const auto at = two.find("type = \"step\"", two.find("name = \"extensor\""));
+  two.replace(at, 13, "type = \"csv\"\nfile = \"drive.csv\"\nvalue_column = \"P\"");
+  two.replace(two.find("value = 1.0 ", at), 12, "#");
+  two.replace(two.find("t0 = 6.0", at), 8, "#");
+  two.replace(two.find("t1 = 9.0", at), 8, "#");
+  testing::WriteFile(dir / "two.toml", two);
+  const auto o = testing::RunCli("simulate two.toml -o drive.csv", dir);
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_THAT(o.err, HasSubstr("drive.csv"));
+  EXPECT_EQ(testing::ReadFile(dir / "drive.csv"), "t,P\n0,0.1\n10,0.3\n");
 }
 
 TEST(Actuators, SensitivityScalesEveryElementOfAnActuatorsArray) {

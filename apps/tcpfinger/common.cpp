@@ -73,7 +73,7 @@ Config ConfigArgs::Load() const {
   Config c = LoadConfig(path);
   for (const auto& [key, value] : Overrides()) {
     SetConfigValue(c, key, value);
-    c.keys_given.insert(key.substr(0, key.find('[')));
+    c.keys_given.insert(ConfigKeyOf(key));
   }
   if (!sets.empty()) ValidateConfig(c, path + " (after --set)");
   CheckPlausible(c);
@@ -132,7 +132,10 @@ void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_pat
     if (p.kind == ProfileKind::kCsv && !p.file_resolved.empty())
       inputs.push_back({p.file_resolved, what, "(of " + config_path + ")"});
   };
-  csv(config.input.profile, "the input CSV");
+  for (int a = 0; a < config.num_actuators(); ++a) {
+    const ActuatorParams act = ActuatorOf(config, a);
+    csv(act.input.profile, a == 0 ? "the input CSV" : "an actuator's input CSV");
+  }
   if (config.controller.enabled()) {
     csv(config.controller.reference.profile, "the controller's reference CSV");
     if (config.controller.has_feedforward)

@@ -155,6 +155,11 @@ class PySimulator {
  public:
   explicit PySimulator(const PyConfigPtr& cfg) : config_(CopyConfig(*cfg)) {
     const Config& c = *config_->config;
+    if (c.num_actuators() > 1)
+      throw InputError(fmt::format(
+          "{}: actuator: the config has {} actuators ([[actuator]] tables); Simulator.step sets "
+          "the input of one; use simulate(), or a config with one actuator",
+          config_->name(), c.num_actuators()));
     if (c.muscle.model == MuscleKind::kTransferFunction && c.muscle.dead_time > 0)
       throw InputError(fmt::format(
           "{}: muscle.dead_time = {} s: Simulator.step holds the input for one step only "

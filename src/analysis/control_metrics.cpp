@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/json.hpp"
 
 namespace tcpfinger::analysis {
@@ -43,15 +44,22 @@ ControlMetrics ComputeControlMetrics(const CsvTable& r,
   s.y = r.Numbers("y");
   s.u = r.Numbers("u");
   s.e = r.Numbers("e");
-  if (r.Has("P")) s.power = r.Numbers("P");
-  if (r.Has("T")) s.temperature = r.Numbers("T");
-  if (r.Has("E_elec")) s.electrical_energy = r.Numbers("E_elec");
+  // the controller drives the first actuator: its columns with several ([[actuator]])
+  const std::string p = FirstActuatorColumn(r.columns(), "P"),
+                    temp = FirstActuatorColumn(r.columns(), "T"),
+                    e_elec = FirstActuatorColumn(r.columns(), "E_elec");
+  if (r.Has(p)) s.power = r.Numbers(p);
+  if (r.Has(temp)) s.temperature = r.Numbers(temp);
+  if (r.Has(e_elec)) s.electrical_energy = r.Numbers(e_elec);
   return ComputeControlMetrics(s, bounds);
 }
 
 ControlSeries ControlSeriesOf(const Table& table, const std::string& source) {
+  std::vector<std::string> names;
+  for (const Column& c : table.columns) names.push_back(c.name);
+  // the controller drives the first actuator: its columns with several ([[actuator]])
   auto column = [&](const char* name) {
-    const Column* c = table.Find(name);
+    const Column* c = table.Find(FirstActuatorColumn(names, name));
     return c ? c->values : std::vector<double>();
   };
   ControlSeries s;

@@ -411,7 +411,9 @@ Covariance ComputeCovariance(const FitProblem& pb, const Scaling& sc, const Eige
 std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, const Config& config,
                                                     const FitOptions& options, long* steps) {
   Config c = config;
-  c.muscle.stop_at_max_temperature = false;  // a fit run always covers the whole experiment
+  // a fit run always covers the whole experiment
+  c.muscle.stop_at_max_temperature = false;
+  for (ActuatorParams& a : c.more_actuators) a.muscle.stop_at_max_temperature = false;
   const FingerSystem sys(c);
   SimulationOptions so = c.simulation;
   so.rtol = options.rtol;

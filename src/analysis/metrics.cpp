@@ -111,13 +111,20 @@ RunOutcome OutputEvaluator::Run(const Config& config) const {
     out.status = RunStatus::kStopped;
     out.message = r.stop_reason;
   }
-  if (const auto limit =
-          sys.muscle().temperature_limit()) {  // checked on the samples, as Simulate does
-    out.max_temperature = limit->max;
+  // checked on the samples, as Simulate does; with several muscles, the one that comes closest
+  // to (or furthest past) its own limit
+  double worst_margin = -std::numeric_limits<double>::infinity();
+  for (int a = 0; a < sys.num_actuators(); ++a) {
+    const auto limit = sys.actuator(a).muscle->temperature_limit();
+    if (!limit || r.t.empty()) continue;
     double peak = -std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < r.t.size(); ++i)
-      peak = std::max(peak, sys.Temperature(r.t[i], r.x[i]));
-    if (!r.t.empty()) out.peak_temperature = peak;
+      peak = std::max(peak, sys.Temperature(r.t[i], r.x[i], a));
+    if (peak - limit->max > worst_margin) {
+      worst_margin = peak - limit->max;
+      out.max_temperature = limit->max;
+      out.peak_temperature = peak;
+    }
   }
   Table table;
   if (needs_table_) table = MakeTable(sys, r);

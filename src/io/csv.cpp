@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -259,5 +260,18 @@ std::vector<double> CsvTable::Times(const std::string& name) const {
 }
 
 std::string FormatNumber(double x) { return fmt::format("{}", x); }
+
+std::vector<std::string> ActuatorNames(const std::vector<std::string>& columns) {
+  std::vector<std::string> names;
+  for (const std::string& c : columns)
+    if (c.rfind("slack_", 0) == 0 && c.size() > 6) names.push_back(c.substr(6));
+  return names;
+}
+
+std::string FirstActuatorColumn(const std::vector<std::string>& columns, const std::string& base) {
+  if (std::find(columns.begin(), columns.end(), base) != columns.end()) return base;
+  const std::vector<std::string> names = ActuatorNames(columns);
+  return names.empty() ? base : base + "_" + names.front();
+}
 
 }  // namespace tcpfinger

@@ -34,12 +34,12 @@ FingerSystem::FingerSystem(const Config& config)
     act.fan = p.input.fan;
     act.base = base;
     base += act.states();
-    if (base > kStateCapacity)
+    if (base > kStateCapacity || acts_.size() >= static_cast<std::size_t>(kMaxActuators))
       throw InputError(fmt::format(
-          "{}actuator: the actuators' muscles need {} states or more, at most {} fit (fewer "
-          "actuators, or lower-order transfer functions)",
+          "{}actuator: the actuators need {} states or more, at most {} fit, and at most {} "
+          "actuators (ValidateConfig says which)",
           config.source.empty() ? "" : EscapeControl(config.source.string()) + ": ", base,
-          kStateCapacity - idx::kEElec));
+          kStateCapacity, kMaxActuators));
     acts_.push_back(std::move(act));
   }
 }

@@ -545,17 +545,10 @@ bool Wanted(const PlotOptions& o, const std::string& name) {
 
 }  // namespace
 
-std::vector<std::string> ActuatorNames(const CsvTable& t) {
-  std::vector<std::string> names;
-  for (const std::string& c : t.columns())
-    if (c.rfind("slack_", 0) == 0 && c.size() > 6) names.push_back(c.substr(6));
-  return names;
-}
+std::vector<std::string> ActuatorNames(const CsvTable& t) { return ActuatorNames(t.columns()); }
 
 std::string FirstActuatorColumn(const CsvTable& t, const std::string& base) {
-  if (t.Has(base)) return base;
-  const std::vector<std::string> names = ActuatorNames(t);
-  return names.empty() ? base : base + "_" + names.front();
+  return FirstActuatorColumn(t.columns(), base);
 }
 
 const std::vector<std::string>& PlotFigureNames() {

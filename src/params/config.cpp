@@ -190,9 +190,9 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
     // point at the key if it was written, else at its table
     std::string k = v->key;
     auto it = positions.find(k);
-    while (it == positions.end() && k.find('.') != std::string::npos) {
-      const auto br = k.find('[');
-      k = br != std::string::npos ? k.substr(0, br) : k.substr(0, k.rfind('.'));
+    // up the path one component at a time: "actuator[1].muscle.x" -> "actuator[1].muscle"
+    while (it == positions.end() && (k.find('.') != std::string::npos || k.back() == ']')) {
+      k = k.back() == ']' ? k.substr(0, k.rfind('[')) : k.substr(0, k.rfind('.'));
       it = positions.find(k);
     }
     const toml::source_position pos =
@@ -357,6 +357,18 @@ void CheckActuatorForm(const Config& config, const Resolved& r, const std::strin
 }
 
 }  // namespace
+
+int MuscleStateCount(const MuscleParams& m, Quantity q) {
+  switch (m.model) {
+    case MuscleKind::kNone:
+      return 0;
+    case MuscleKind::kThermal:
+      return q == Quantity::kTemperature ? 0 : 1;
+    case MuscleKind::kTransferFunction:
+      return m.denominator.empty() ? 1 : static_cast<int>(m.denominator.size()) - 1;
+  }
+  return 0;
+}
 
 ActuatorParams ActuatorOf(const Config& config, int i) {
   if (i == 0) return {config.actuator_name, config.tendon, config.muscle, config.input};

@@ -1966,6 +1966,10 @@ void ReadActuators(Config& c, detail::TableReader& top, const std::filesystem::p
                 "the tendon's routing: moment_arms = [r1, r2, r3] in m (signed, positive flexes), "
                 "or offset in m (with torque_fractions)");
     for (const Key<ActuatorParams>& k : keys.keys) engine::ReadKey(k, act, r, base);
+    if (!ValidActuatorName(act.name))
+      r.FailKey("name", fmt::format("expected a letter, then up to 31 letters, digits or _ (a "
+                                    "column suffix), got \"{}\"",
+                                    EscapeControl(act.name)));
     const auto dup = std::find(names.begin(), names.end(), act.name);
     if (dup != names.end())
       r.FailKey("name", fmt::format("duplicate actuator name \"{}\" (actuator[{}] has it)",
@@ -2047,6 +2051,23 @@ std::string WriteActuators(const Config& c, bool file_paths) {
 
 std::optional<Violation> ValidateActuators(const Config& c) {
   if (!c.actuator_form()) return std::nullopt;
+  if (c.num_actuators() > kMaxActuators)
+    return Violation{"actuator", fmt::format("expected at most {} [[actuator]] tables, got {}",
+                                             kMaxActuators, c.num_actuators())};
+  // the state vector's room (model/state.hpp): q, q', W_tendon, E_damp, then each actuator's
+  // E_elec, E_loss, W_active and its muscle's states
+  int states = 8;
+  for (int i = 0; i < c.num_actuators(); ++i) {
+    const ActuatorParams a = ActuatorOf(c, i);
+    states += 3 + MuscleStateCount(a.muscle, a.input.quantity);
+    if (states > kMaxStates)
+      return Violation{
+          ActuatorPrefix(static_cast<std::size_t>(i)) + ".muscle",
+          fmt::format("the actuators' states do not fit: up to this actuator they need {}, at "
+                      "most {} (each actuator 3 for its energies plus its muscle's: 1 thermal, "
+                      "a transfer function's order)",
+                      states, kMaxStates)};
+  }
   for (int i = 0; i < c.num_actuators(); ++i) {
     const ActuatorParams a = ActuatorOf(c, i);
     const Context ctx{&c, &a.input, &a.muscle};

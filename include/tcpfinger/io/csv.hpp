@@ -76,4 +76,12 @@ std::string NumberProblem(const std::string& field, bool decimal_comma = false);
 /// Shortest text that reads back to the same double.
 std::string FormatNumber(double x);
 
+/// The actuators of a result with several ([[actuator]] tables, docs/actuators.md): the names
+/// of its slack_<name> columns, in column order; empty for a result with one actuator.
+std::vector<std::string> ActuatorNames(const std::vector<std::string>& columns);
+
+/// The first actuator's column `base` ("F", "T", "P", "E_elec"): `base` itself when `columns`
+/// has it (one actuator), else base_<the first actuator's name>.
+std::string FirstActuatorColumn(const std::vector<std::string>& columns, const std::string& base);
+
 }  // namespace tcpfinger

@@ -24,7 +24,7 @@
 
 namespace tcpfinger {
 
-inline constexpr int kStateCapacity = 24;
+inline constexpr int kStateCapacity = kMaxStates;
 using State = Eigen::Matrix<double, kStateCapacity, 1>;
 /// A Jacobian df/dx of the state's rates (FingerSystem::Jacobian).
 using StateMatrix = Eigen::Matrix<double, kStateCapacity, kStateCapacity>;

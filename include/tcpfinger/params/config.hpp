@@ -43,6 +43,9 @@ struct SimulationOptions {
 
 /// The most actuators a finger may have ([[actuator]] tables).
 inline constexpr int kMaxActuators = 4;
+/// The most state variables a run may have (model/state.hpp's fixed capacity): q, q', W_tendon,
+/// E_damp, and each actuator's E_elec, E_loss, W_active and its muscle's states.
+inline constexpr int kMaxStates = 24;
 
 /// One actuator: a tendon, the muscle that pulls it and the muscle's input (docs/actuators.md).
 struct ActuatorParams {
@@ -76,13 +79,18 @@ struct Config {
   /// code. PlausibilityWarnings looks only at these: a default follows from them.
   std::set<std::string> keys_given;
 
-  /// The config gives its actuators as [[actuator]] tables.
-  bool actuator_form() const { return !actuator_name.empty(); }
+  /// The config gives its actuators as [[actuator]] tables (then every actuator has a name).
+  bool actuator_form() const { return !actuator_name.empty() || !more_actuators.empty(); }
   int num_actuators() const { return 1 + static_cast<int>(more_actuators.size()); }
 };
 
 /// Actuator i of the config (0: the first, from Config::tendon, muscle, input), as a copy.
 ActuatorParams ActuatorOf(const Config& config, int i);
+
+/// The number of states a muscle model has (model/muscle.hpp: MuscleModel::num_states): 0 for
+/// a force input, 1 for the thermal muscle (0 with a temperature input), the order of a
+/// transfer function.
+int MuscleStateCount(const MuscleParams& muscle, Quantity quantity);
 
 /// Reads and checks a config file; throws InputError naming file, line, key and expectation.
 Config LoadConfig(const std::filesystem::path& path);
