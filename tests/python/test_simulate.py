@@ -105,7 +105,13 @@ def test_sampled_at_given_times():
 
 
 def test_gil_is_released_while_it_runs():
-    cfg = tcpfinger.load(EXAMPLES / "power_1.0W.toml").set("simulation.duration", 60.0)
+    # a run of about 0.5 s of CPU (2e6 fixed rk4 steps, few output rows): long against the main
+    # loop's ticks even when a loaded machine delays each 1 ms sleep by tens of ms (the stress
+    # run found the earlier 0.1 s run, most of it output rows, too short: 3 ticks)
+    cfg = tcpfinger.load(EXAMPLES / "power_1.0W.toml")
+    cfg.solver = "rk4"
+    cfg = (cfg.set("simulation.duration", 20.0).set("simulation.step", 1e-5)
+           .set("simulation.output_dt", 0.1))
     done = threading.Event()
     worker = threading.Thread(target=lambda: (tcpfinger.simulate(cfg), done.set()))
     ticks = 0
