@@ -195,16 +195,7 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, cons
   if (cf.in_contact) dx[idx::kEDamp] += cf.dissipation;
 
   if (signals) {
-    const ActuatorSignals& first = signals->actuators[0];
-    signals->input = first.input;
-    signals->power = first.power;
-    signals->temperature = first.temperature;
-    signals->resistance = first.resistance;
-    signals->force = first.force;
-    signals->force_raw = first.force_raw;
-    signals->slack = first.slack;
-    signals->excursion = first.excursion;
-    signals->excursion_rate = first.excursion_rate;
+    signals->ShowActuator(0);
     signals->tau = tau;
     signals->qdd = qdd;
     signals->stop_tau = stop_tau;

@@ -16,16 +16,7 @@ namespace {
 // x[kEElec..]): the muscle models' columns read those
 Signals ActuatorView(const Signals& s, int a) {
   Signals v = s;
-  const ActuatorSignals& as = s.actuators[static_cast<std::size_t>(a)];
-  v.input = as.input;
-  v.power = as.power;
-  v.temperature = as.temperature;
-  v.resistance = as.resistance;
-  v.force = as.force;
-  v.force_raw = as.force_raw;
-  v.slack = as.slack;
-  v.excursion = as.excursion;
-  v.excursion_rate = as.excursion_rate;
+  v.ShowActuator(a);
   return v;
 }
 

@@ -103,6 +103,19 @@ struct Signals {
   std::array<double, kMaxObjects> object_fn{};
   std::array<double, kMaxObjects> object_ft{};
   std::array<ActuatorSignals, kMaxActuators> actuators{};  ///< [0] repeats the fields above
+  /// Sets the actuator fields above (input to excursion_rate) to actuator a's.
+  void ShowActuator(int a) {
+    const ActuatorSignals& s = actuators[static_cast<std::size_t>(a)];
+    input = s.input;
+    power = s.power;
+    temperature = s.temperature;
+    resistance = s.resistance;
+    force = s.force;
+    force_raw = s.force_raw;
+    slack = s.slack;
+    excursion = s.excursion;
+    excursion_rate = s.excursion_rate;
+  }
 };
 
 /// An output quantity a part of the model adds to a run's columns (docs/output.md): its CSV
