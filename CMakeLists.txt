@@ -27,8 +27,10 @@ find_package(Ceres REQUIRED)
 # SHA-256 of the CSV in its run record (io/sha256.cpp): libcrypto's EVP (Debian libssl-dev)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 # SUNDIALS' own CMake package drags in PETSc/hypre/MPI paths; link the two libraries we use.
-find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
-find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
+# CVODES (CVODE with forward sensitivities) serves both the bdf solver and the fit's exact
+# gradients; CVODE itself is not linked: the two libraries export the same CVode* symbols.
+find_path(SUNDIALS_INCLUDE_DIR cvodes/cvodes.h REQUIRED)
+find_library(SUNDIALS_CVODES_LIB sundials_cvodes REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
 # MAT-files (matio, with HDF5 for version 7.3)
 find_path(MATIO_INCLUDE_DIR matio.h REQUIRED)

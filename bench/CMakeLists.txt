@@ -29,7 +29,7 @@ endif()
 # the Rosenbrock solver (header-only) against CVODE on Test Set problems: needs no tcpfinger::core
 add_executable(bench_rosenbrock bench_rosenbrock.cpp)
 target_link_libraries(bench_rosenbrock PRIVATE Eigen3::Eigen benchmark::benchmark tcpfinger_warnings
-                      ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
+                      ${SUNDIALS_CVODES_LIB} ${SUNDIALS_NVECSERIAL_LIB})
 target_include_directories(bench_rosenbrock PRIVATE ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(bench_rosenbrock SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
 target_compile_features(bench_rosenbrock PRIVATE cxx_std_20)

@@ -63,14 +63,16 @@ void BM_Baseline_3Experiments(benchmark::State& state) {
 }
 BENCHMARK(BM_Baseline_3Experiments)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Arg: 0 = rk45, central differences (the default differences); 1 = rk45, forward differences
-// during the iterations; 2 = bdf, central; 3 = bdf, forward; 4 = rosenbrock, central; 5 =
-// rosenbrock, forward
+// Arg: 0 = rk45, central differences; 1 = rk45, forward differences during the iterations;
+// 2 = bdf, central; 3 = bdf, forward; 4 = rosenbrock, central; 5 = rosenbrock, forward;
+// 6 = rosenbrock, forward sensitivities (the defaults)
 void BM_Fit6Params3Experiments(benchmark::State& state) {
   analysis::FitProblem pb = Problem();
   const Solver solvers[] = {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock};
-  const Solver solver = solvers[state.range(0) / 2];
-  pb.options.forward_differences = state.range(0) % 2 == 1;
+  const bool sensitivities = state.range(0) == 6;
+  const Solver solver = sensitivities ? Solver::kRosenbrock : solvers[state.range(0) / 2];
+  pb.options.sensitivities = sensitivities;
+  pb.options.forward_differences = !sensitivities && state.range(0) % 2 == 1;
   for (auto& e : pb.experiments) e.config.simulation.solver = solver;
   const double baseline = BaselineSeconds(pb);
   analysis::FitResult r;
@@ -89,12 +91,14 @@ void BM_Fit6Params3Experiments(benchmark::State& state) {
   state.counters["iterations"] = r.iterations;
   state.counters["max_rel_error"] = worst;
   state.counters["final_cost"] = r.final_cost;
-  state.SetLabel(fmt::format("{}, {} differences, {}", SolverName(solver),
-                             pb.options.forward_differences ? "forward" : "central",
+  state.SetLabel(fmt::format("{}, {}, {}", SolverName(solver),
+                             sensitivities                    ? "sensitivities"
+                             : pb.options.forward_differences ? "forward differences"
+                                                              : "central differences",
                              r.converged ? "converged" : "NOT converged"));
 }
 BENCHMARK(BM_Fit6Params3Experiments)
-    ->DenseRange(0, 5)
+    ->DenseRange(0, 6)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

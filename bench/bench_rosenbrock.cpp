@@ -8,7 +8,7 @@
 // rtol of the grid 10^(-k/8) whose error is at most E. The program prints, after Google
 // Benchmark's table, each method's CPU time as a ratio to CVODE's in the same run.
 #include <benchmark/benchmark.h>
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>

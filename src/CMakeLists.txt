@@ -28,6 +28,7 @@ add_library(tcpfinger_core
   integration/steppers_odeint.cpp
   integration/stepper_cvode.cpp
   integration/stepper_rosenbrock.cpp
+  integration/sensitivities.cpp
   results/columns.cpp
   results/table.cpp
   results/mat.cpp
@@ -56,7 +57,7 @@ target_include_directories(tcpfinger_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tcpfinger_core
   PUBLIC Eigen3::Eigen fmt::fmt
-  PRIVATE tomlplusplus::tomlplusplus Boost::headers ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB}
+  PRIVATE tomlplusplus::tomlplusplus Boost::headers ${SUNDIALS_CVODES_LIB} ${SUNDIALS_NVECSERIAL_LIB}
           $<BUILD_INTERFACE:tcpfinger_warnings>)
 # fit (issue 4): Ceres least squares, OpenMP-parallel simulations
 target_link_libraries(tcpfinger_core PRIVATE Ceres::ceres OpenMP::OpenMP_CXX)

@@ -82,6 +82,8 @@ tcpfinger_add_test(test_csv test_csv.cpp)
 # SHA-256 (FIPS 180-4 vectors) and the CSV's hash in its run record
 tcpfinger_add_test(test_record_hash test_record_hash.cpp)
 tcpfinger_add_test(test_fit test_fit.cpp)
+# forward sensitivities and the fit's exact gradients
+tcpfinger_add_test(test_fit_sensitivities test_fit_sensitivities.cpp)
 # MAT-files (matio): names, both formats read back, the CLI's .mat outputs
 tcpfinger_add_test(test_mat test_mat.cpp)
 target_include_directories(test_mat SYSTEM PRIVATE ${MATIO_INCLUDE_DIR})

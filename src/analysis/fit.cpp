@@ -22,6 +22,7 @@
 
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/measured.hpp"
@@ -158,6 +159,7 @@ class Evaluator {
       jac = j_;
       return true;
     }
+    if (exact_) return ExactJacobian(z, r, jac, delta, error);
     const int n = scaling_.size();
     const double h = pb_.options.fd_step;
     std::vector<Eigen::VectorXd> zs;
@@ -229,17 +231,59 @@ class Evaluator {
     return true;
   }
 
- private:
-  void ExperimentResiduals(const Eigen::VectorXd& z, std::size_t e, double* out) {
-    const FitExperiment& ex = pb_.experiments[e];
-    Config c = ex.config;
+  /// Jacobians by forward sensitivities from now on (FitOptions::sensitivities).
+  void UseSensitivities() { exact_ = true; }
+  bool sensitivities() const { return exact_; }
+  long sensitivity_runs() const { return sensitivity_runs_.load(); }
+
+  /// The z of parameter j's two sensitivity systems: z_j +- kDelta, one-sided at a bound.
+  std::pair<double, double> Stencil(const Eigen::VectorXd& z, int j) const {
+    const double up = z[j] + kDelta <= scaling_.Upper(j) ? z[j] + kDelta : z[j];
+    const double down = z[j] - kDelta >= scaling_.Lower(j) ? z[j] - kDelta : z[j];
+    if (up == down) return {z[j] + kDelta, z[j] - kDelta};  // a box narrower than the stencil
+    return {up, down};
+  }
+
+  /// The experiment's config at z (its free parameters written in, checked, the step budget).
+  Config ConfigAt(std::size_t e, const Eigen::VectorXd& z) const {
+    Config c = pb_.experiments[e].config;
     for (int j = 0; j < scaling_.size(); ++j)
       SetConfigValue(c, pb_.parameters[static_cast<std::size_t>(j)].name, scaling_.ToP(j, z[j]));
     if (auto v = FindViolation(c))
       throw InputError(
           fmt::format("the parameter values give an invalid config: {}: {}", v->key, v->message));
     if (step_budget_ > 0) c.simulation.max_steps = std::min(c.simulation.max_steps, step_budget_);
-    const auto sim = SimulateExperiment(ex, c, pb_.options);
+    c.muscle.stop_at_max_temperature = false;  // a fit run always covers the whole experiment
+    for (ActuatorParams& a : c.more_actuators) a.muscle.stop_at_max_temperature = false;
+    return c;
+  }
+
+  /// Why the sensitivities do not apply to this problem at z ("" if they do).
+  std::string SensitivitiesUnsupportedAt(const Eigen::VectorXd& z) const {
+    for (std::size_t e = 0; e < pb_.experiments.size(); ++e) {
+      const FitExperiment& ex = pb_.experiments[e];
+      const FingerSystem sys(ConfigAt(e, z));
+      if (std::string why = SensitivitiesUnsupported(sys); !why.empty())
+        return fmt::format("experiment '{}' has {}", ex.name, why);
+      const double end = ex.times.back();
+      const std::vector<double> bp = sys.Breakpoints(0.0, end);
+      for (int j = 0; j < scaling_.size(); ++j) {
+        Eigen::VectorXd zj = z;
+        zj[j] = Stencil(z, j).first;
+        if (FingerSystem(ConfigAt(e, zj)).Breakpoints(0.0, end) != bp)
+          return fmt::format("parameter '{}' moves the input's breakpoints in experiment '{}'",
+                             pb_.parameters[static_cast<std::size_t>(j)].name, ex.name);
+      }
+    }
+    return "";
+  }
+
+ private:
+  static constexpr double kDelta = 1e-5;  // the df/dz stencil in z (sensitivities.hpp)
+
+  void ExperimentResiduals(const Eigen::VectorXd& z, std::size_t e, double* out) {
+    const FitExperiment& ex = pb_.experiments[e];
+    const auto sim = SimulateExperiment(ex, ConfigAt(e, z), pb_.options);
     ++simulations_;
     const std::size_t nt = ex.times.size();
     for (std::size_t s = 0; s < ex.signals.size(); ++s) {
@@ -249,13 +293,124 @@ class Evaluator {
     }
   }
 
+  // experiment e's rows of dr/dz, columns [j0, j1), by one forward-sensitivity run
+  void ExperimentJacobian(const Eigen::VectorXd& z, std::size_t e, int j0, int j1,
+                          Eigen::MatrixXd& jac) {
+    const FitExperiment& ex = pb_.experiments[e];
+    const int n = j1 - j0;
+    const Config c = ConfigAt(e, z);
+    const FingerSystem sys(c);
+    std::vector<FingerSystem> plus, minus;
+    plus.reserve(static_cast<std::size_t>(n));
+    minus.reserve(static_cast<std::size_t>(n));
+    std::vector<SensitivityParameter> params(static_cast<std::size_t>(n));
+    std::vector<std::pair<double, double>> dz(static_cast<std::size_t>(n));  // z+ - z, z- - z
+    const State x0 = StartState(sys, c);
+    for (int j = 0; j < n; ++j) {
+      const auto [up, down] = Stencil(z, j0 + j);
+      Eigen::VectorXd zp = z, zm = z;
+      zp[j0 + j] = up;
+      zm[j0 + j] = down;
+      const Config cp = ConfigAt(e, zp), cm = ConfigAt(e, zm);
+      plus.emplace_back(cp);
+      minus.emplace_back(cm);
+      SensitivityParameter& p = params[static_cast<std::size_t>(j)];
+      p.plus = &plus.back();
+      p.minus = &minus.back();
+      p.span = up - down;
+      p.s0 = (StartState(plus.back(), cp) - StartState(minus.back(), cm)) / p.span;
+      dz[static_cast<std::size_t>(j)] = {up - z[j0 + j], down - z[j0 + j]};
+    }
+    SimulationOptions so = c.simulation;
+    so.rtol = pb_.options.sensitivity_rtol;
+    so.atol = pb_.options.atol * pb_.options.sensitivity_rtol / pb_.options.rtol;
+    so.duration = ex.times.back();
+    const bool prepend = ex.times.front() > 0.0;
+    std::vector<double> times;
+    times.reserve(ex.times.size() + 1);
+    if (prepend) times.push_back(0.0);
+    times.insert(times.end(), ex.times.begin(), ex.times.end());
+    bool need_signals = false;
+    for (const auto& sg : ex.signals)
+      if (sg.name == "F" || sg.name == "T" || sg.name == "P") need_signals = true;
+    const std::size_t nt = ex.times.size(), off = prepend ? 1 : 0;
+    const long row0 = offsets_[e];
+    auto value = [](const std::string& name, const Signals& sg) {
+      return name == "F" ? sg.force : name == "T" ? sg.temperature : sg.power;
+    };
+    auto sink = [&](std::size_t k, double t, const State& x, std::span<const State> s) {
+      if (k < off) return;
+      const std::size_t kk = k - off;
+      for (std::size_t si = 0; si < ex.signals.size(); ++si) {
+        const FitSignal& sg = ex.signals[si];
+        const long row = row0 + static_cast<long>(si * nt + kk);
+        const int a = AngleColumnIndex(sg.name);
+        for (int j = 0; j < n; ++j) {
+          const State& sj = s[static_cast<std::size_t>(j)];
+          double d = 0.0;
+          if (a >= 0) {
+            d = a < 3 ? sj[idx::kQ + a] : sj[idx::kQd + (a - 3)];
+          } else if (need_signals) {
+            // the total derivative of the signal: along s_j and through the parameter
+            const auto [dp, dm] = dz[static_cast<std::size_t>(j)];
+            const State xp = x + dp * sj, xm = x + dm * sj;
+            d = (value(sg.name, plus[static_cast<std::size_t>(j)].Evaluate(t, xp)) -
+                 value(sg.name, minus[static_cast<std::size_t>(j)].Evaluate(t, xm))) /
+                (dp - dm);
+          }
+          jac(row, j0 + j) = sg.weight * d;
+        }
+      }
+    };
+    try {
+      (void)SimulateSensitivities(sys, x0, params, so, times, sink);
+    } catch (const SimulationError& err) {
+      throw SimulationError(fmt::format("experiment '{}' ({}): {}", ex.name, ex.file, err.what()),
+                            err.reason());
+    }
+    ++simulations_;
+    ++sensitivity_runs_;
+  }
+
+  // r(z) (the solver's own runs, as every residual) and dr/dz by sensitivities, the experiments
+  // in parallel
+  bool ExactJacobian(const Eigen::VectorXd& z, Eigen::VectorXd& r, Eigen::MatrixXd& jac,
+                     Eigen::VectorXd* delta, std::exception_ptr* error) {
+    if (!Residuals(z, r, error)) return false;
+    const int ne = static_cast<int>(pb_.experiments.size()), n = scaling_.size();
+    jac.resize(m_, n);
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(ne));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads_, ne)))
+    for (int e = 0; e < ne; ++e) {
+      try {
+        ExperimentJacobian(z, static_cast<std::size_t>(e), 0, n, jac);
+      } catch (...) {
+        errors[static_cast<std::size_t>(e)] = std::current_exception();
+      }
+    }
+    for (const auto& err : errors)
+      if (err) {
+        if (error) *error = err;
+        return false;
+      }
+    if (delta)  // the change a central stencil of fd_step would show, to first order
+      *delta = 2.0 * pb_.options.fd_step * jac.cwiseAbs().colwise().maxCoeff().transpose();
+    j_z_ = z;
+    j_r_ = r;
+    j_ = jac;
+    have_j_ = true;
+    j_central_ = true;
+    return true;
+  }
+
   const FitProblem& pb_;
   Scaling scaling_;
   double step_budget_ = FitStepBudget(pb_);
   std::vector<long> offsets_;
   long m_ = 0;
   int threads_ = 1;
-  std::atomic<long> simulations_{0};
+  std::atomic<long> simulations_{0}, sensitivity_runs_{0};
+  bool exact_ = false;  // Jacobians by forward sensitivities
   // caches: the last residual point and the last Jacobian point
   bool have_r_ = false, have_j_ = false, j_central_ = false;
   Eigen::VectorXd r_z_, r_, j_z_, j_r_;
@@ -460,6 +615,25 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
   return out;
 }
 
+Eigen::MatrixXd FitJacobian(const FitProblem& pb, const Eigen::VectorXd& values,
+                            bool sensitivities) {
+  Evaluator ev(pb);
+  const Eigen::VectorXd z = ev.scaling().ToZ(values);
+  if (sensitivities) {
+    if (const std::string why = ev.SensitivitiesUnsupportedAt(z); !why.empty())
+      throw InputError("forward sensitivities do not apply: " + why);
+    ev.UseSensitivities();
+  }
+  Eigen::VectorXd r;
+  Eigen::MatrixXd jac;
+  std::exception_ptr err;
+  if (!ev.Jacobian(z, r, jac, true, nullptr, &err)) {
+    if (err) std::rethrow_exception(err);
+    throw SimulationError("the simulation failed at the given values");
+  }
+  return jac;
+}
+
 double FitStepBudget(const FitProblem& pb) {
   double most = 0.0, cap = 0.0;
   try {
@@ -497,6 +671,18 @@ Eigen::VectorXd SetUp(const FitProblem& pb, Evaluator& ev, FitResult& res) {
   res.num_residuals = ev.m();
   res.dof = ev.m() - n;
   const Eigen::VectorXd z0 = sc.ToZ(res.start);
+  res.derivatives = pb.options.forward_differences ? "forward" : "central";
+  if (pb.options.sensitivities) {
+    if (const std::string why = ev.SensitivitiesUnsupportedAt(z0); why.empty()) {
+      ev.UseSensitivities();
+      res.derivatives = "sensitivities";
+    } else {
+      res.warnings.push_back(fmt::format(
+          "fit.derivatives = \"sensitivities\" does not apply ({}): the Jacobians are by {} "
+          "differences",
+          why, res.derivatives));
+    }
+  }
   Eigen::VectorXd r, delta;
   Eigen::MatrixXd jac;
   std::exception_ptr err;
@@ -727,6 +913,7 @@ FitResult Fit(const FitProblem& pb, const FitCallback& callback) {
   for (std::size_t j = 0; j < res.names.size(); ++j)
     SetConfigValue(res.fitted, res.names[j], res.values[static_cast<Eigen::Index>(j)]);
   res.simulations = ev.simulations();
+  res.sensitivity_runs = ev.sensitivity_runs();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
   return res;
 }

@@ -375,8 +375,12 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   positive("fd_step", o.fd_step, "scaled parameter units", 1.0);
   positive("rtol", o.rtol, "1 (relative)", 1.0);
   positive("atol", o.atol, "state units", 1.0);  // an atol of 1 rad or more controls nothing
+  positive("sensitivity_rtol", o.sensitivity_rtol, "1 (relative)", 1.0);
   positive("confidence", o.confidence, "1 (fraction)", 1.0);
-  o.forward_differences = fit.Choice("derivatives", "central", {"central", "forward"}) == "forward";
+  const std::string derivatives =
+      fit.Choice("derivatives", "sensitivities", {"sensitivities", "central", "forward"});
+  o.sensitivities = derivatives == "sensitivities";
+  o.forward_differences = derivatives == "forward";
   std::vector<std::string> solvers = NamesOf(kSolverNames);
   solvers.insert(solvers.begin(), "");  // "": the base config's solver
   const std::string solver = fit.Choice("solver", "", solvers);

@@ -107,7 +107,9 @@ std::string FitReportJson(const FitProblem& pb, const FitResult& r, const std::s
     o << "]}" << (e + 1 < pb.experiments.size() ? "," : "") << "\n";
   }
   o << "  ],\n"
+    << "  \"derivatives\": " << JsonString(r.derivatives) << ",\n"
     << "  \"simulations\": " << r.simulations << ",\n"
+    << "  \"sensitivity_runs\": " << r.sensitivity_runs << ",\n"
     << "  \"seconds\": " << JsonNumber(r.seconds) << ",\n"
     << "  \"warnings\": [";
   for (std::size_t i = 0; i < r.warnings.size(); ++i)
@@ -181,8 +183,11 @@ std::string FitSummary(const FitProblem& pb, const FitResult& r) {
                    pb.source.string(), pb.experiments.size(), pb.experiments.size() == 1 ? "" : "s",
                    r.num_residuals, r.names.size(), r.names.size() == 1 ? "" : "s", r.starts.size(),
                    r.starts.size() == 1 ? "" : "s");
-  o << fmt::format("cost {:.6g} -> {:.6g} in {} iterations ({}); {} simulations, {:.2f} s\n",
+  o << fmt::format("cost {:.6g} -> {:.6g} in {} iterations ({}); {} simulations{}, {:.2f} s\n",
                    r.initial_cost, r.final_cost, r.iterations, r.termination, r.simulations,
+                   r.derivatives == "sensitivities"
+                       ? fmt::format(" ({} with forward sensitivities)", r.sensitivity_runs)
+                       : fmt::format(" (Jacobians by {} differences)", r.derivatives),
                    r.seconds);
   std::size_t w = 9;
   for (const auto& name : r.names) w = std::max(w, name.size());

@@ -24,6 +24,32 @@ void SolverFailed(double t, const std::string& why) {
                   t, why));
 }
 
+// Breakpoints within a rounding error of an output time are moved onto it (a table point at
+// 1.4 s and the sample 140 * 0.01 s must be one time, not two 2e-16 s apart).
+static std::vector<double> SnappedBreakpoints(const FingerSystem& sys,
+                                              const std::vector<double>& times, double duration) {
+  std::vector<double> bp = sys.Breakpoints(0.0, duration);
+  const double eps = 1e-9 * duration;
+  for (double& b : bp) {
+    auto it = std::lower_bound(times.begin(), times.end(), b);
+    if (it != times.end() && *it - b < eps) b = *it;
+    if (it != times.begin() && b - *(it - 1) < eps) b = *(it - 1);
+  }
+  bp.erase(
+      std::remove_if(bp.begin(), bp.end(), [&](double b) { return b <= 0.0 || b >= duration; }),
+      bp.end());
+  bp.erase(std::unique(bp.begin(), bp.end()), bp.end());
+  return bp;
+}
+
+std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,
+                                  double duration) {
+  std::vector<double> b{0.0};
+  for (double t : SnappedBreakpoints(sys, times, duration)) b.push_back(t);
+  b.push_back(duration);
+  return b;
+}
+
 }  // namespace integration
 
 std::vector<double> OutputTimes(double duration, double output_dt) {
@@ -115,24 +141,6 @@ class Recorder {
   std::vector<Watch> watches_;
 };
 
-// Breakpoints within a rounding error of an output time are moved onto it (a table point at
-// 1.4 s and the sample 140 * 0.01 s must be one time, not two 2e-16 s apart).
-std::vector<double> SnappedBreakpoints(const FingerSystem& sys, const std::vector<double>& times,
-                                       double duration) {
-  std::vector<double> bp = sys.Breakpoints(0.0, duration);
-  const double eps = 1e-9 * duration;
-  for (double& b : bp) {
-    auto it = std::lower_bound(times.begin(), times.end(), b);
-    if (it != times.end() && *it - b < eps) b = *it;
-    if (it != times.begin() && b - *(it - 1) < eps) b = *(it - 1);
-  }
-  bp.erase(
-      std::remove_if(bp.begin(), bp.end(), [&](double b) { return b <= 0.0 || b >= duration; }),
-      bp.end());
-  bp.erase(std::unique(bp.begin(), bp.end()), bp.end());
-  return bp;
-}
-
 // A run that needs more steps than simulation.max_steps stops (exit code 3) instead of crawling
 // for hours: an explicit method on a very stiff system (a huge tendon offset, a tiny heat
 // capacity), or a stiff solver that cannot get past a point.
@@ -145,15 +153,6 @@ long StepBudget(const SimulationOptions& o) { return static_cast<long>(o.max_ste
                   "physical; try solver = \"bdf\" or check the parameters",
                   t, solver, static_cast<double>(budget), dt),
       SimulationError::Reason::kStepBudget);
-}
-
-// segment boundaries: 0, breakpoints, duration
-std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,
-                                  double duration) {
-  std::vector<double> b{0.0};
-  for (double t : SnappedBreakpoints(sys, times, duration)) b.push_back(t);
-  b.push_back(duration);
-  return b;
 }
 
 // the input piece of segment [a, b], taken at its midpoint (immune to snapping)
@@ -176,7 +175,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
            const std::vector<double>& times, const std::vector<Event*>& events, RunContext& run,
            Stepper& stepper, Recorder& rec, SimulationResult& out) {
   SolverStats& st = out.stats;
-  std::vector<double> bounds = SegmentBounds(sys, times, o.duration);
+  std::vector<double> bounds = integration::SegmentBounds(sys, times, o.duration);
   // rk4 integrates up to its last sample, which may sit a rounding error past the duration
   if (stepper.name() == std::string_view("rk4"))
     bounds.back() = std::max(bounds.back(), times.back());

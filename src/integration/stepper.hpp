@@ -50,6 +50,11 @@ class Stepper {
   virtual void EnableInterpolation() {}
 };
 
+/// The run's segment boundaries: 0, the input breakpoints inside (0, duration) (those within a
+/// rounding error of a sample time moved onto it), duration.
+std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,
+                                  double duration);
+
 std::unique_ptr<Stepper> MakeRk45(const FingerSystem& sys, const SimulationOptions& options);
 /// rk4 places its fixed steps on the output times (every interval between output times and
 /// breakpoints split into equal steps of at most options.step).

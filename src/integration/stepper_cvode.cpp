@@ -4,7 +4,7 @@
 // Nordsieck interpolant (CVodeGetDky); the steps are the ones CV_NORMAL mode takes, and the
 // first call after each (re)start passes the first output time as tout, which CVODE's initial
 // step uses, as CV_NORMAL mode did.
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <fmt/format.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>

@@ -10,13 +10,15 @@
 ///
 /// Parameters are optimised in a scaled variable z: z = ln p ("log", the default when min > 0)
 /// or z = p / s with s = |start| (or (max - min) / 2 when start = 0) ("linear"). Derivatives
-/// are central finite differences in z with step `fd_step` (a relative step of 1e-3 for log
-/// parameters), one-sided at a bound (optionally forward differences during the iterations);
-/// the 2n + 1 simulations of every experiment run in parallel (OpenMP).
+/// dr/dz are by forward sensitivities (the default: the variational equations integrated with
+/// the state, integration/sensitivities.hpp), or by central finite differences in z with step
+/// `fd_step` (a relative step of 1e-3 for log parameters), one-sided at a bound (optionally
+/// forward differences during the iterations). The experiments' simulations (and the 2n + 1
+/// of every experiment with differences) run in parallel (OpenMP).
 ///
 /// Covariance at the optimum: C_z = s^2 (J^T J)^-1 with s^2 = 2 cost / (m - n) and J the
-/// central-difference Jacobian in z; C_p = G C_z G with G = diag(dp/dz) (delta method).
-/// Intervals: p +- t_{dof, (1 + confidence)/2} se_p (Student t quantile, dof = m - n).
+/// Jacobian in z (sensitivities, or central differences); C_p = G C_z G with G = diag(dp/dz) (delta
+/// method). Intervals: p +- t_{dof, (1 + confidence)/2} se_p (Student t quantile, dof = m - n).
 
 #include <Eigen/Core>
 #include <filesystem>
@@ -71,11 +73,23 @@ struct FitOptions {
   double gradient_tolerance = 1e-14;   ///< Ceres: stop when the max-norm of the gradient is below
   double parameter_tolerance = 1e-10;  ///< Ceres: stop when |dz| / (|z| + tol) is below
   double fd_step = 1e-3;               ///< finite-difference step in the scaled variable z
-  /// Jacobians during the iterations: central (2n simulations per experiment) or forward (n);
-  /// the guard at the start and the covariance at the optimum always use central differences
+  /// Jacobians by forward sensitivities (integration/sensitivities.hpp: one CVODES run per
+  /// experiment integrates the state and all n sensitivities) for the guard, the iterations
+  /// and the covariance; the default. Falls back to central differences, with a warning, where
+  /// they do not apply (a controller, joint limits, contact, a parameter that moves the input's
+  /// breakpoints).
+  bool sensitivities = true;
+  /// Without sensitivities: Jacobians during the iterations by central (2n simulations per
+  /// experiment) or forward (n) differences; the guard at the start and the covariance at the
+  /// optimum always use central differences
   bool forward_differences = false;
   double rtol = 1e-10;  ///< simulation tolerances of the fit runs
   double atol = 1e-12;
+  /// rtol of the sensitivity runs (their atol: atol * sensitivity_rtol / rtol). CVODES' BDF
+  /// needs about 10x the steps at 1e-10 than at 1e-8, and the Jacobians agree with central
+  /// differences alike at both (to 1e-7, the differences' own error): only the residuals need
+  /// the tight rtol.
+  double sensitivity_rtol = 1e-8;
   double confidence = 0.95;  ///< level of the reported intervals
   int threads = 0;           ///< OpenMP threads for the simulations; 0 = all cores
 };
@@ -156,9 +170,12 @@ struct FitResult {
   int best_start = 0;
   std::vector<FitExperimentResult> experiments;
   std::vector<std::string> warnings;
-  long simulations = 0;  ///< simulations run in total
-  double seconds = 0.0;  ///< wall time of Fit
-  Config fitted;         ///< problem.base with the fitted values
+  /// how the Jacobians were computed: "sensitivities", or "central" / "forward" (differences)
+  std::string derivatives;
+  long simulations = 0;       ///< simulations run in total (a sensitivity run counts as one)
+  long sensitivity_runs = 0;  ///< of them, forward-sensitivity runs
+  double seconds = 0.0;       ///< wall time of Fit
+  Config fitted;              ///< problem.base with the fitted values
 };
 
 /// Runs the fit. First checks that every free parameter changes the simulated signals at the
@@ -172,6 +189,13 @@ FitResult Fit(const FitProblem& problem, const FitCallback& callback = {});
 std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& experiment,
                                                     const Config& config, const FitOptions& options,
                                                     long* steps = nullptr);
+
+/// The Jacobian dr/dz of the fit's residuals (m x n, rows in the order of FitResidualsCsv,
+/// columns in the scaled parameters z of fit.hpp's header) at parameter values `values`: by
+/// forward sensitivities if `sensitivities` (InputError if they do not apply), else by central
+/// differences with options.fd_step. For checks: the two agree to about 1e-6 relative.
+Eigen::MatrixXd FitJacobian(const FitProblem& problem, const Eigen::VectorXd& values,
+                            bool sensitivities);
 
 /// The step budget of the fit's simulations: 100 times the most steps an experiment takes at
 /// the start values, at least 1e5, at most simulation.max_steps (0 if a start simulation
