@@ -29,8 +29,8 @@ std::vector<State> Sensitivity(const Config& c, Set set, double p, const std::ve
   SensitivityParameter par;
   par.plus = &sp;
   par.minus = &sm;
-  par.span = 2 * h;
-  par.s0 = (StartState(sp, cp) - StartState(sm, cm)) / par.span;
+  par.up = par.down = h;
+  par.s0 = (StartState(sp, cp) - StartState(sm, cm)) / par.span();
   SimulationOptions o = c.simulation;
   o.rtol = rtol;
   o.atol = 1e-3 * rtol;
@@ -95,6 +95,33 @@ TEST(Sensitivities, JointAnglesAgainstDifferencesOfWholeRuns) {
   }
 }
 
+// The two forms, the block-structured Rosenbrock system (the default) and CVODES (bdf), are
+// independent integrations of the same variational equations: they agree on the thermal finger
+// (power on for 1.5 s of 3 s) for a finger and a muscle parameter.
+TEST(Sensitivities, RosenbrockAndCvodesAgree) {
+  Config c = testing::PowerConfig(1.0, 3.0, 1.5);
+  const std::vector<double> times = OutputTimes(3.0, 0.01);
+  auto kt2 = [](Config& x, double v) { x.finger.stiffness[1] = v; };
+  auto lambda = [](Config& x, double v) { x.muscle.heat_loss = v; };
+  for (int which = 0; which < 2; ++which) {
+    std::vector<State> s[2];
+    for (const Solver solver : {Solver::kRosenbrock, Solver::kBdf}) {
+      c.simulation.solver = solver;
+      s[solver == Solver::kBdf] = which == 0
+                                      ? Sensitivity(c, kt2, c.finger.stiffness[1], times, 1e-10)
+                                      : Sensitivity(c, lambda, c.muscle.heat_loss, times, 1e-10);
+    }
+    double scale = 0.0, worst = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k)
+      for (int i = 0; i < 6; ++i) {
+        scale = std::max(scale, std::abs(s[1][k][i]));
+        worst = std::max(worst, std::abs(s[0][k][i] - s[1][k][i]));
+      }
+    EXPECT_GT(scale, 0.1);
+    EXPECT_LT(worst / scale, 1e-8) << (which == 0 ? "kt2" : "lambda");  // measured 2.4e-10
+  }
+}
+
 TEST(Sensitivities, RefusesEventsAndControllers) {
   Config c = testing::ForceConfig(1.0);
   c.finger.joint_limits = {Eigen::Vector2d(-0.1, 1.0), Eigen::Vector2d(-0.1, 1.0),
@@ -103,7 +130,7 @@ TEST(Sensitivities, RefusesEventsAndControllers) {
   EXPECT_NE(SensitivitiesUnsupported(sys).find("joint limits"), std::string::npos);
   SensitivityParameter par;
   par.plus = par.minus = &sys;
-  par.span = 1.0;
+  par.up = 1.0;
   EXPECT_THROW(SimulateSensitivities(
                    sys, StartState(sys, c), std::span(&par, 1), c.simulation, OutputTimes(1.0, 0.1),
                    [](std::size_t, double, const State&, std::span<const State>) {}),

@@ -587,6 +587,68 @@ Vec RunFixed(const Tableau& tab, System sys, const Vec& x0, double t_end, int st
   return x;
 }
 
+// Logistic growth y' = r y (1 - y) with its sensitivity s = dy/dr, s' = r (1 - 2y) s + y (1 - y):
+// y = 1 / (1 + u), u = (1/y0 - 1) e^(-r t), dy/dr = t u / (1 + u)^2. `blocks`: the Jacobian in
+// the sensitivity-block layout (J of y, and M = d(J s + f_r)/dy = 1 - 2y - 2 r s); otherwise the
+// full 2 x 2 Jacobian of the pair.
+struct LogisticSensitivity {
+  double r = 3.0, y0 = 0.1;
+  bool blocks = true;
+  void Rhs(double, const Vec& x, Vec& dx) {
+    dx[0] = r * x[0] * (1.0 - x[0]);
+    dx[1] = r * (1.0 - 2.0 * x[0]) * x[1] + x[0] * (1.0 - x[0]);
+  }
+  void Jacobian(double, const Vec& x, Mat& J, Vec&) {
+    J(0, 0) = r * (1.0 - 2.0 * x[0]);
+    J(1, 0) = 1.0 - 2.0 * x[0] - 2.0 * r * x[1];
+    if (!blocks) J(1, 1) = r * (1.0 - 2.0 * x[0]);
+  }
+  double Y(double t) const { return 1.0 / (1.0 + (1.0 / y0 - 1.0) * std::exp(-r * t)); }
+  double S(double t) const {
+    const double u = (1.0 / y0 - 1.0) * std::exp(-r * t);
+    return t * u / ((1.0 + u) * (1.0 + u));
+  }
+};
+
+// Sensitivity blocks: the block solve is the full solve (the same steps to rounding), the
+// sensitivity is the closed form's to the tolerance, and it converges at the method's order.
+TEST(RosenbrockSensitivityBlocks, LogisticGrowth) {
+  const double t_end = 4.0;
+  LogisticSensitivity sys;
+  const Vec x0 = MakeVec({sys.y0, 0.0});
+  auto run = [&](LogisticSensitivity& ode, Options o, int blocks) {
+    o.n_coupled = blocks > 0 ? 1 : -1;
+    o.sensitivity_blocks = blocks;
+    Solver<kN> s(kRodas5P, 2, o);
+    const Vec x = RunTo(s, ode, 0.0, x0, t_end);
+    return std::pair{x, s.stats().steps};
+  };
+  Options adaptive;
+  adaptive.rtol = 1e-10;
+  adaptive.atol = 1e-12;
+  LogisticSensitivity full = sys;
+  full.blocks = false;
+  const auto [xb, nb] = run(sys, adaptive, 1);
+  const auto [xf, nf] = run(full, adaptive, 0);
+  EXPECT_EQ(nb, nf);
+  EXPECT_LT((xb - xf).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT(std::abs(xb[0] - sys.Y(t_end)), 1e-10);
+  EXPECT_LT(std::abs(xb[1] / sys.S(t_end) - 1.0), 1e-8);
+  // with a fixed step, the sensitivity converges at the method's order 5, as the state does
+  auto error = [&](int steps) {
+    Options fixed;
+    fixed.fixed_step = t_end / steps;
+    const Vec x = run(sys, fixed, 1).first;
+    return std::pair{std::abs(x[0] - sys.Y(t_end)), std::abs(x[1] - sys.S(t_end))};
+  };
+  const auto [y20, s20] = error(20);
+  const auto [y40, s40] = error(40);
+  std::printf("logistic, 20 -> 40 steps: y order %.3f, s order %.3f (s error %.2e)\n",
+              std::log2(y20 / y40), std::log2(s20 / s40), s40);
+  EXPECT_NEAR(std::log2(s20 / s40), 5.0, 0.5);
+  EXPECT_GT(s40, 1e-12);
+}
+
 // =====================================================================================
 // Convergence orders with a fixed step (step halving)
 // =====================================================================================

@@ -317,8 +317,9 @@ class Evaluator {
       SensitivityParameter& p = params[static_cast<std::size_t>(j)];
       p.plus = &plus.back();
       p.minus = &minus.back();
-      p.span = up - down;
-      p.s0 = (StartState(plus.back(), cp) - StartState(minus.back(), cm)) / p.span;
+      p.up = up - z[j0 + j];
+      p.down = z[j0 + j] - down;
+      p.s0 = (StartState(plus.back(), cp) - StartState(minus.back(), cm)) / p.span();
       dz[static_cast<std::size_t>(j)] = {up - z[j0 + j], down - z[j0 + j]};
     }
     SimulationOptions so = c.simulation;
@@ -379,13 +380,26 @@ class Evaluator {
     if (!Residuals(z, r, error)) return false;
     const int ne = static_cast<int>(pb_.experiments.size()), n = scaling_.size();
     jac.resize(m_, n);
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(ne));
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads_, ne)))
+    // runs of at most SensitivityCapacity parameters each (one run per experiment but for very
+    // many parameters)
+    struct Task {
+      int e, j0, j1;
+    };
+    std::vector<Task> tasks;
     for (int e = 0; e < ne; ++e) {
+      const Config c = ConfigAt(static_cast<std::size_t>(e), z);
+      const int cap = SensitivityCapacity(FingerSystem(c), c.simulation.solver);
+      for (int j0 = 0; j0 < n; j0 += cap) tasks.push_back({e, j0, std::min(n, j0 + cap)});
+    }
+    const int nt = static_cast<int>(tasks.size());
+    std::vector<std::exception_ptr> errors(tasks.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads_, nt)))
+    for (int i = 0; i < nt; ++i) {
+      const Task& t = tasks[static_cast<std::size_t>(i)];
       try {
-        ExperimentJacobian(z, static_cast<std::size_t>(e), 0, n, jac);
+        ExperimentJacobian(z, static_cast<std::size_t>(t.e), t.j0, t.j1, jac);
       } catch (...) {
-        errors[static_cast<std::size_t>(e)] = std::current_exception();
+        errors[static_cast<std::size_t>(i)] = std::current_exception();
       }
     }
     for (const auto& err : errors)

@@ -50,6 +50,11 @@ class Stepper {
   virtual void EnableInterpolation() {}
 };
 
+/// The order the Rosenbrock solver keeps the finger's states in: perm[i] is the state index of
+/// the solver's i-th state, the coupled ones first (q, q', every muscle's states), then the
+/// energy integrals, on which f does not depend (quadratures). Returns the coupled count.
+int CoupledFirst(const FingerSystem& sys, int* perm);
+
 /// The run's segment boundaries: 0, the input breakpoints inside (0, duration) (those within a
 /// rounding error of a sample time moved onto it), duration.
 std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<double>& times,

@@ -21,17 +21,7 @@ using Mat = rb::Matrix<kMaxN>;
 class FingerOde {
  public:
   explicit FingerOde(const FingerSystem& sys) : sys_(sys), n_(sys.size()) {
-    int i = 0;
-    for (int k = 0; k < idx::kWTendon; ++k) perm_[i++] = k;  // q, q'
-    for (int a = 0; a < sys.num_actuators(); ++a) {          // the muscles' states
-      const Actuator& act = sys.actuator(a);
-      for (int k = act.base + 3; k < act.base + act.states(); ++k) perm_[i++] = k;
-    }
-    n_coupled_ = i;
-    perm_[i++] = idx::kWTendon;  // the energy integrals
-    perm_[i++] = idx::kEDamp;
-    for (int a = 0; a < sys.num_actuators(); ++a)
-      for (int k = 0; k < 3; ++k) perm_[i++] = sys.actuator(a).base + k;
+    n_coupled_ = CoupledFirst(sys, perm_);  // after perm_'s own initialiser
   }
   int size() const { return n_; }
   int n_coupled() const { return n_coupled_; }
@@ -140,6 +130,21 @@ class Rosenbrock final : public Stepper {
 };
 
 }  // namespace
+
+int CoupledFirst(const FingerSystem& sys, int* perm) {
+  int i = 0;
+  for (int k = 0; k < idx::kWTendon; ++k) perm[i++] = k;  // q, q'
+  for (int a = 0; a < sys.num_actuators(); ++a) {         // the muscles' states
+    const Actuator& act = sys.actuator(a);
+    for (int k = act.base + 3; k < act.base + act.states(); ++k) perm[i++] = k;
+  }
+  const int coupled = i;
+  perm[i++] = idx::kWTendon;  // the energy integrals
+  perm[i++] = idx::kEDamp;
+  for (int a = 0; a < sys.num_actuators(); ++a)
+    for (int k = 0; k < 3; ++k) perm[i++] = sys.actuator(a).base + k;
+  return coupled;
+}
 
 std::unique_ptr<Stepper> MakeRosenbrock(const FingerSystem& sys, const SimulationOptions& options) {
   // one instance per size a finger with one actuator can have: the 11 states of a force input,

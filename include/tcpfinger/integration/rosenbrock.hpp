@@ -37,6 +37,18 @@
 /// The quadratures' entries of the stage values x0 + sum_j a_ij u_j passed to Rhs are not formed
 /// (f must not read them).
 /// FiniteDifferenceJacobian below wraps a system that has only Rhs.
+///
+/// Sensitivity blocks (Options::sensitivity_blocks = b > 0): the state is [x, s_1, ..., s_b],
+/// each of n_coupled entries (n = n_coupled (1 + b)), the system x' = f(x) with its variational
+/// equations s_j' = J_xx s_j + df/dp_j. Their Jacobian is block lower triangular with the same
+/// diagonal block J_xx:
+///   W = [ W_xx   0    ... ]     u_x  = W_xx^-1 r_x
+///       [ -M_j   W_xx ... ],    u_sj = W_xx^-1 (r_sj + M_j u_x),   M_j = d(J_xx s_j + df/dp_j)/dx,
+/// so one LU of W_xx serves every block. The system fills J_xx (top left) and each M_j (the
+/// rows of block j, columns 0..n_coupled-1); the diagonal blocks of the s_j are J_xx by
+/// assumption and not read. No quadratures then. The method is then the same Rosenbrock method
+/// on the augmented system with its exact Jacobian: the s_j converge at the method's order
+/// (they are not the exact derivatives of the discrete x_n, whose W depends on x_0 too).
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -169,6 +181,8 @@ struct Options {
   double fixed_step =
       0.0;             ///< > 0: every step takes this h (clipped to the stop time), no error test
   int n_coupled = -1;  ///< states 0..n_coupled-1 coupled, the rest quadratures; -1 = n
+  /// b > 0: the states past n_coupled are b sensitivity blocks of n_coupled each (file comment)
+  int sensitivity_blocks = 0;
 };
 
 /// Rosenbrock one-step solver for systems of runtime size n <= MaxN (see the file comment).
@@ -185,9 +199,16 @@ class Solver {
   using Mat = Matrix<MaxN>;
 
   Solver(const Tableau& tableau, int n, const Options& options = {})
-      : tab_(tableau), opt_(options), n_(n), nc_(options.n_coupled < 0 ? n : options.n_coupled) {
+      : tab_(tableau),
+        opt_(options),
+        n_(n),
+        nc_(options.n_coupled < 0 ? n : options.n_coupled),
+        blocks_(options.sensitivity_blocks) {
     if (n_ < 1 || n_ > MaxN || nc_ > n_)
       throw std::invalid_argument("rosenbrock::Solver: need 1 <= n <= MaxN and n_coupled <= n");
+    if (blocks_ < 0 || (blocks_ > 0 && (FixedN > 0 || n_ != nc_ * (1 + blocks_))))
+      throw std::invalid_argument(
+          "rosenbrock::Solver: sensitivity blocks need n = n_coupled (1 + blocks), runtime sizes");
     if (FixedN > 0 && (n_ != FixedN || nc_ != FixedNc))
       throw std::invalid_argument("rosenbrock::Solver: n and n_coupled must be FixedN and FixedNc");
     if (tableau.stages < 1 || tableau.stages > kMaxStages || tableau.dense_rows < 0 ||
@@ -301,7 +322,7 @@ class Solver {
         const Vec* f = &f0_;
         if (i > 0) {
           // g = x0 + sum_j a_ij u_j, the coupled states only: f does not read the quadratures
-          Combine(x_, tab_.a[i], i, 1.0, g_, true);
+          Combine(x_, tab_.a[i], i, 1.0, g_, blocks_ == 0);
           sys.Rhs(t_ + tab_.alpha[i] * h, g_, fs_);
           ++stats_.rhs_evals;
           if (!AllFinite(fs_)) {
@@ -476,6 +497,21 @@ class Solver {
       for (int i = 0; i < nc; ++i) u[i] = r_[i];
       lu_.Solve(u);
     }
+    if (blocks_ > 0) {  // u_sj = W_xx^-1 (r_sj + M_j u_x)
+      for (int b = 1; b <= blocks_; ++b) {
+        const int off = b * nc;
+        for (int i = 0; i < nc; ++i) tmp_[i] = r_[off + i];
+        for (int j = 0; j < nc; ++j) {
+          const double uj = u[j];
+          const double* col = J_.data() + static_cast<Eigen::Index>(j) * J_.rows() + off;
+          for (int i = 0; i < nc; ++i) tmp_[i] += col[i] * uj;
+        }
+        lu_.Solve(tmp_);
+        for (int i = 0; i < nc; ++i) u[off + i] = tmp_[i];
+      }
+      ++stats_.solves;
+      return;
+    }
     if (nc < n) {
       // u_q = h gamma (r_q + J_qc u_c), by columns (for these sizes a plain loop beats Eigen's
       // general matrix-vector kernel, which costs more to set up than the arithmetic)
@@ -570,8 +606,8 @@ class Solver {
 
   Tableau tab_;
   Options opt_;
-  int n_, nc_;
-  Vec atol_;
+  int n_, nc_, blocks_;
+  Vec atol_, tmp_ = Vec::Zero(MaxN);
   double stop_time_ = std::numeric_limits<double>::infinity();
   double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0;
   Vec x_, x_prev_, f0_, dfdt_, xnew_, g_, fs_, r_, zero_;
