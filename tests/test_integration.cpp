@@ -14,6 +14,7 @@
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/input_signal.hpp"
+#include "tcpfinger/model/time_grid.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "test_support.hpp"
 
@@ -160,6 +161,27 @@ TEST(Sampling, OutputTimesAreExactMultiples) {
     // 0.35000000000000003)
     for (std::size_t k = 0; k < r.t.size(); ++k) EXPECT_EQ(r.t[k], static_cast<double>(k) / 100.0);
     EXPECT_EQ(r.t.back(), 0.35);
+  }
+}
+
+// The grid's times are k dt's decimal product rounded once (k / 10^d for a dt of 10^-d, k 7 /
+// 10^4 for 7e-4, exact integers for dt = 1.5 and 2.5e3): TimeGrid (dt read once) and GridTime
+// give the same doubles, up to k = 1e9.
+TEST(Sampling, TimeGridIsTheDecimalProduct) {
+  for (const double dt : {0.01, 0.001, 0.1, 7e-4, 1.5, 2.5e3, 0.02}) {
+    const TimeGrid grid(dt);
+    for (const long k : {0L, 1L, 3L, 35L, 1000L, 123457L, 1000000000L}) {
+      EXPECT_EQ(grid(k), GridTime(k, dt)) << dt << " " << k;
+      double expect = 0.0;
+      if (dt == 0.01) expect = static_cast<double>(k) / 100.0;
+      if (dt == 0.001) expect = static_cast<double>(k) / 1000.0;
+      if (dt == 0.1) expect = static_cast<double>(k) / 10.0;
+      if (dt == 7e-4) expect = static_cast<double>(7 * k) / 10000.0;
+      if (dt == 1.5) expect = 1.5 * static_cast<double>(k);
+      if (dt == 2.5e3) expect = 2500.0 * static_cast<double>(k);
+      if (dt == 0.02) expect = static_cast<double>(2 * k) / 100.0;
+      EXPECT_EQ(grid(k), expect) << dt << " " << k;
+    }
   }
 }
 

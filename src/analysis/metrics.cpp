@@ -97,9 +97,11 @@ std::vector<std::string> OutputEvaluator::names() const {
 RunOutcome OutputEvaluator::Run(const Config& config) const {
   RunOutcome out;
   const FingerSystem sys(config);
-  SimulationResult r;
+  // one result buffer per thread, reused run after run (its samples are about 200 KB: allocated
+  // and freed per run, glibc returned them to the kernel each time)
+  thread_local SimulationResult r;
   try {
-    r = Simulate(sys, config);
+    SimulateInto(sys, config, r);
   } catch (const SimulationError& e) {
     out.status = RunStatus::kFailed;
     out.failure = e.reason();

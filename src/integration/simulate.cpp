@@ -53,12 +53,24 @@ std::vector<double> SegmentBounds(const FingerSystem& sys, const std::vector<dou
 }  // namespace integration
 
 std::vector<double> OutputTimes(double duration, double output_dt) {
+  // the last grid of this thread again (a sweep's runs share theirs): a copy, not 1e3-1e5
+  // decimal conversions
+  thread_local double last_duration = -1.0, last_dt = -1.0;
+  thread_local std::vector<double> last;
+  if (duration == last_duration && output_dt == last_dt) return last;
   const long n = static_cast<long>(std::floor(duration / output_dt * (1.0 + 1e-12) + 1e-9));
   std::vector<double> t(static_cast<std::size_t>(n + 1));
   const bool decimal = std::isfinite(output_dt) && output_dt > 0;
-  for (long k = 0; k <= n; ++k)
-    t[static_cast<std::size_t>(k)] =
-        decimal ? GridTime(k, output_dt) : static_cast<double>(k) * output_dt;
+  if (decimal) {
+    const TimeGrid grid(output_dt);
+    for (long k = 0; k <= n; ++k) t[static_cast<std::size_t>(k)] = grid(k);
+  } else {
+    for (long k = 0; k <= n; ++k)
+      t[static_cast<std::size_t>(k)] = static_cast<double>(k) * output_dt;
+  }
+  last_duration = duration;
+  last_dt = output_dt;
+  last = t;
   return t;
 }
 
@@ -351,13 +363,32 @@ SimulationResult Simulate(const FingerSystem& system, const State& x0,
 SimulationResult Simulate(const FingerSystem& system, const State& x0,
                           const SimulationOptions& options, const std::vector<double>& times,
                           std::span<Event* const> events) {
+  SimulationResult out;
+  SimulateInto(system, x0, options, times, events, out);
+  return out;
+}
+
+void SimulateInto(const FingerSystem& system, const Config& config, SimulationResult& out) {
+  SimulateInto(system, StartState(system, config), config.simulation,
+               OutputTimes(config.simulation.duration, config.simulation.output_dt), {}, out);
+}
+
+void SimulateInto(const FingerSystem& system, const State& x0, const SimulationOptions& options,
+                  const std::vector<double>& times, std::span<Event* const> events,
+                  SimulationResult& out) {
   if (times.empty() || times.front() != 0.0 || times.back() > options.duration * (1 + 1e-12))
     throw InputError("output times must start at 0 s and end at most at simulation.duration");
   for (std::size_t i = 1; i < times.size(); ++i)
     if (!(times[i] > times[i - 1]))
       throw InputError(
           fmt::format("output times must increase: {} s follows {} s", times[i], times[i - 1]));
-  SimulationResult out;
+  out.t.clear();  // keeping the vectors' capacity
+  out.x.clear();
+  out.modes.clear();
+  out.stats = SolverStats{};
+  out.warnings.clear();
+  out.stopped_early = false;
+  out.stop_reason.clear();
   out.t.reserve(times.size());
   out.x.reserve(times.size());
   RunContext run;
@@ -385,7 +416,6 @@ SimulationResult Simulate(const FingerSystem& system, const State& x0,
         "t = {:.4f} s): the muscle went above controller.max_temperature = {} deg C",
         c.supervisor_acts, c.supervisor_acts == 1 ? "" : "s", c.supervisor_first,
         FormatNumber(system.controller().max_temperature)));
-  return out;
 }
 
 }  // namespace tcpfinger

@@ -69,6 +69,14 @@ SimulationResult Simulate(const FingerSystem& system, const State& x0,
 SimulationResult Simulate(const FingerSystem& system, const State& x0,
                           const SimulationOptions& options, const std::vector<double>& times,
                           std::span<Event* const> events);
+/// As above into `out`, which is cleared first: its vectors keep their capacity, so a caller
+/// that runs many configs (a sweep) reuses one buffer instead of allocating and freeing the
+/// samples of every run.
+void SimulateInto(const FingerSystem& system, const State& x0, const SimulationOptions& options,
+                  const std::vector<double>& times, std::span<Event* const> events,
+                  SimulationResult& out);
+/// A run of `config` (as Simulate(system, config) below) into `out`, reusing its capacity.
+void SimulateInto(const FingerSystem& system, const Config& config, SimulationResult& out);
 /// As above at the output times of `options` (every output_dt).
 SimulationResult Simulate(const FingerSystem& system, const State& x0,
                           const SimulationOptions& options);

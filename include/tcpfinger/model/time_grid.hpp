@@ -11,4 +11,16 @@ namespace tcpfinger {
 /// once. dt must be finite and positive; k >= 0.
 double GridTime(long k, double dt);
 
+/// The same grid with dt's decimal form read once: grid(k) == GridTime(k, dt), bit for bit,
+/// for the many times of one grid (the output samples of a run).
+class TimeGrid {
+ public:
+  explicit TimeGrid(double dt);
+  double operator()(long k) const;
+
+ private:
+  unsigned long long mantissa_ = 0;  ///< dt's shortest decimal digits (at most 17)
+  int exponent_ = 0;                 ///< dt = mantissa_ x 10^exponent_
+};
+
 }  // namespace tcpfinger
