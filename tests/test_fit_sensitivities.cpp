@@ -4,12 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 #include "fit_support.hpp"
 #include "tcpfinger/analysis/fit.hpp"
+#include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
+#include "temp_dir.hpp"
 
 namespace tcpfinger {
 namespace {
@@ -233,6 +238,101 @@ TEST(FitSensitivities, ABreakpointParameterFallsBackToDifferences) {
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings[0].find("moves the input's breakpoints"), std::string::npos)
       << r.warnings[0];
+}
+
+// `tcpfinger sensitivity` with derivatives = "sensitivities": the exact local derivatives of the
+// example's outputs (and of a temperature, a force and more metrics) against central differences
+// at +/- 0.01 % (2P + 1 runs). On the example's outputs the dY/dp agree to 1.5e-7 to 1.7e-7
+// relative (peak, final, rmse) and 1.1e-6 (t90, which interpolates between samples).
+std::string ExampleSensitivityText() {
+  std::ifstream in(std::string(TCPFINGER_SOURCE_DIR) + "/examples/sensitivity.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const auto at = text.find("outputs = [");
+  text.replace(at, text.find('\n', at) - at,
+               "outputs = [\"peak_q1\", \"peak_q3\", \"final_q1\", \"t90_q1\", \"rmse_q1\", "
+               "\"nrmse_q1\", \"r2_q1\", \"max_T\", \"peak_F\", \"min_q2\", \"final_dq1\", "
+               "\"tpeak_q1\"]");
+  return text;
+}
+
+TEST(ExactSensitivity, AgreesWithSmallDifferences) {
+  const std::filesystem::path src =
+      std::string(TCPFINGER_SOURCE_DIR) + "/examples/sensitivity.toml";
+  const Config base = LoadConfig(src);
+  const std::string text = ExampleSensitivityText();
+  analysis::SensitivitySpec fd = analysis::ParseSensitivitySpec(text, src, base);
+  fd.percent = 0.01;
+  analysis::SensitivitySpec ex = fd;
+  ex.exact = true;
+  analysis::ParallelOptions po;
+  const auto table = analysis::RunSensitivityPlan(base, fd, po, "test");
+  const auto d = analysis::Sensitivities(base, fd, table);
+  const auto e = analysis::ExactSensitivities(base, ex);
+  ASSERT_EQ(d.size(), e.size());
+  // compared in S = (dY/Y)/(dp/p), against the largest |S| of the output: a parameter that
+  // hardly moves an output (kt on the temperature) has a difference quotient of noise
+  std::map<std::pair<std::string, std::string>, double> exact;
+  std::map<std::string, double> largest;
+  for (const auto& x : e) exact[{x.output, x.parameter}] = x.s;
+  for (const auto& x : d)
+    if (std::isfinite(x.s)) largest[x.output] = std::max(largest[x.output], std::abs(x.s));
+  for (const auto& x : d) {
+    const double v = exact.at({x.output, x.parameter});
+    if (x.output == "tpeak_q1") {
+      EXPECT_TRUE(std::isnan(v)) << "a sample time has no derivative";
+      continue;
+    }
+    const double tol = x.output == "t90_q1" ? 1e-5 : 1e-6;
+    EXPECT_LT(std::abs(v - x.s), tol * largest[x.output])
+        << x.output << " / " << x.parameter << ": exact S " << v << ", differences " << x.s;
+  }
+}
+
+// the command: one run, the text says so; no run table to shard or merge (exit 2)
+TEST(ExactSensitivity, Command) {
+  const auto dir = testing::TempDir("exact_sensitivity");
+  std::string text = ExampleSensitivityText();
+  const std::string rel = "\"fit/measured_1.0W.csv\"";
+  text.replace(text.find(rel), rel.size(),
+               "\"" + std::string(TCPFINGER_SOURCE_DIR) + "/examples/fit/measured_1.0W.csv\"");
+  text.replace(text.find("percent = 5.0"), 13, "derivatives = \"sensitivities\"");
+  std::ofstream(dir / "s.toml") << text;
+  const auto ok = testing::RunCli("sensitivity s.toml -o s.csv --json s.json", dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("exact local derivatives"), std::string::npos) << ok.out;
+  const auto shard = testing::RunCli("sensitivity s.toml --shard 1/2 --runs-output r.csv", dir);
+  EXPECT_EQ(shard.exit_code, 2);
+  EXPECT_NE(shard.err.find("derivatives = \"differences\""), std::string::npos) << shard.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.csv"));
+}
+
+TEST(ExactSensitivity, RefusesWhatItDoesNotCover) {
+  const std::filesystem::path src =
+      std::string(TCPFINGER_SOURCE_DIR) + "/examples/sensitivity.toml";
+  Config base = LoadConfig(src);
+  analysis::SensitivitySpec spec =
+      analysis::ParseSensitivitySpec(ExampleSensitivityText(), src, base);
+  spec.exact = true;
+  analysis::SensitivitySpec tip = spec;
+  tip.outputs = {"peak_q1", "peak_tip_x"};
+  try {
+    (void)analysis::ExactSensitivities(base, tip);
+    ADD_FAILURE() << "tip_x has no exact derivative";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("sensitivity.outputs[1]"), std::string::npos)
+        << err.what();
+  }
+  base.finger.joint_limits = {Eigen::Vector2d(-1.0, 2.0), Eigen::Vector2d(-1.0, 2.0),
+                              Eigen::Vector2d(-1.0, 2.0)};
+  try {
+    (void)analysis::ExactSensitivities(base, spec);
+    ADD_FAILURE() << "joint limits are events";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("sensitivity.derivatives"), std::string::npos)
+        << err.what();
+  }
 }
 
 }  // namespace

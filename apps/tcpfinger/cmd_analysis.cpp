@@ -246,8 +246,19 @@ void AddSensitivity(CLI::App& app, Action& action) {
       if (!o->from_runs.empty() && (!run->shard.empty() || !o->runs_out.empty()))
         throw InputError(
             "--from-runs: does not go with --shard or --runs-output (it runs nothing)");
+      std::vector<SensitivityEntry> s;
+      double percent = spec.percent;  // 0 in the outputs: exact derivatives
+      if (spec.exact) {
+        if (!o->from_runs.empty() || !run->shard.empty() || !o->runs_out.empty())
+          throw InputError(
+              "sensitivity.derivatives = \"sensitivities\": one run, no run table: --from-runs, "
+              "--shard and --runs-output go with derivatives = \"differences\"");
+        s = ExactSensitivities(base, spec);
+        percent = 0.0;
+      }
       RunTable runs;
-      if (!o->from_runs.empty()) {
+      if (spec.exact) {
+      } else if (!o->from_runs.empty()) {
         CheckInputFile(o->from_runs, "run table (CSV)");
         runs = ReadRunTable(o->from_runs);
       } else {
@@ -266,15 +277,15 @@ void AddSensitivity(CLI::App& app, Action& action) {
         if (!o->runs_out.empty()) WriteFileAtomic(o->runs_out, RunTableCsv(runs));
         if (!options.shard.whole()) return 0;
       }
-      const std::vector<SensitivityEntry> s = Sensitivities(base, spec, runs);
-      WriteStdout(SensitivityText(s, spec.percent));
+      if (!spec.exact) s = Sensitivities(base, spec, runs);
+      WriteStdout(SensitivityText(s, percent));
       if (!o->out.empty()) {
         if (IsMatPath(o->out))
-          WriteSensitivityMat(o->out, s, spec.percent, mat_format);
+          WriteSensitivityMat(o->out, s, percent, mat_format);
         else
-          WriteFileAtomic(o->out, SensitivityCsv(s, spec.percent));
+          WriteFileAtomic(o->out, SensitivityCsv(s, percent));
       }
-      if (!o->json.empty()) WriteFileAtomic(o->json, SensitivityJson(s, spec.percent));
+      if (!o->json.empty()) WriteFileAtomic(o->json, SensitivityJson(s, percent));
       return 0;
     };
   });

@@ -9,7 +9,11 @@
 #include <numeric>
 
 #include "plan_reader.hpp"
+#include "tcpfinger/analysis/stats.hpp"
+#include "tcpfinger/integration/sensitivities.hpp"
+#include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/json.hpp"
+#include "tcpfinger/model/system.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -72,6 +76,8 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
                          "is undefined (sweep it instead)",
                          Elements(base, p).front()));
   }
+  spec.exact =
+      r.Choice("derivatives", "differences", {"differences", "sensitivities"}) == "sensitivities";
   spec.percent = r.Number("percent", 5.0, "%");
   // below 1e-6 % the perturbation drowns in rounding (1e-320 % gave 0/0)
   if (!(spec.percent >= 1e-6 && spec.percent < 100))
@@ -105,6 +111,18 @@ Config SensitivityConfig(const Config& base, const SensitivitySpec& spec, long r
 }
 
 namespace {
+
+// one output's entries ranked by |S| (NaN last), appended to `out`
+void RankInto(std::vector<SensitivityEntry>& group, std::vector<SensitivityEntry>& out) {
+  std::stable_sort(group.begin(), group.end(),
+                   [](const SensitivityEntry& a, const SensitivityEntry& b) {
+                     const bool an = std::isnan(a.s), bn = std::isnan(b.s);
+                     if (an != bn) return bn;
+                     return !an && std::abs(a.s) > std::abs(b.s);
+                   });
+  for (std::size_t i = 0; i < group.size(); ++i) group[i].rank = static_cast<int>(i + 1);
+  out.insert(out.end(), group.begin(), group.end());
+}
 
 std::vector<double> RecordedParameters(const Config& c, const SensitivitySpec& spec) {
   std::vector<double> v;
@@ -194,14 +212,192 @@ std::vector<SensitivityEntry> Sensitivities(const Config& base, const Sensitivit
       }
       group.push_back(e);
     }
-    std::stable_sort(group.begin(), group.end(),
-                     [](const SensitivityEntry& a, const SensitivityEntry& b) {
-                       const bool an = std::isnan(a.s), bn = std::isnan(b.s);
-                       if (an != bn) return bn;
-                       return !an && std::abs(a.s) > std::abs(b.s);
-                     });
-    for (std::size_t i = 0; i < group.size(); ++i) group[i].rank = static_cast<int>(i + 1);
-    out.insert(out.end(), group.begin(), group.end());
+    RankInto(group, out);
+  }
+  return out;
+}
+
+namespace {
+
+// The derivative of one output along a parameter: the metric's own formula differentiated,
+// from the samples y of its column and their derivatives dy (docs/analysis.md, "Exact
+// derivatives"). tpeak_ is a sample time: piecewise constant, no derivative (NaN).
+double MetricDerivative(const OutputSpec& o, const std::vector<double>& t,
+                        const std::vector<double>& y, const std::vector<double>& dy,
+                        const Experiment* experiment) {
+  switch (o.kind) {
+    case OutputKind::kFinal:
+      return dy.back();
+    case OutputKind::kMax:
+      return dy[static_cast<std::size_t>(std::max_element(y.begin(), y.end()) - y.begin())];
+    case OutputKind::kMin:
+      return dy[static_cast<std::size_t>(std::min_element(y.begin(), y.end()) - y.begin())];
+    case OutputKind::kPeak:
+      return dy[stats::FindPeak(t, y).index];
+    case OutputKind::kTimeToPeak:
+      return kNaN;
+    case OutputKind::kT90: {
+      // stats::TimeToFraction: t90 = t[i-1] + (t[i] - t[i-1]) N / D with N = target - e[i-1],
+      // D = e[i] - e[i-1], e = sign (y - y0), target = sign 0.9 (peak - y0)
+      const stats::Peak p = stats::FindPeak(t, y);
+      const double y0 = y[0];
+      if (p.value == y0) return kNaN;
+      const double sign = p.value > y0 ? 1.0 : -1.0;
+      const double target = sign * 0.9 * (p.value - y0);
+      const double dtarget = sign * 0.9 * (dy[p.index] - dy[0]);
+      for (std::size_t i = 1; i <= p.index; ++i) {
+        const double e = sign * (y[i] - y0);
+        if (e >= target) {
+          if (e == target) return 0.0;
+          const double ep = sign * (y[i - 1] - y0);
+          const double n = target - ep, d = e - ep;
+          const double dn = dtarget - sign * (dy[i - 1] - dy[0]);
+          const double dd = sign * (dy[i] - dy[i - 1]);
+          return (t[i] - t[i - 1]) * (dn * d - n * dd) / (d * d);
+        }
+      }
+      return kNaN;
+    }
+    case OutputKind::kRmse:
+    case OutputKind::kNrmse:
+    case OutputKind::kR2: {
+      const std::vector<double>& ym = experiment->columns.at(o.column);
+      try {
+        const std::vector<double> grid = stats::CommonGrid(t, experiment->t);
+        const std::vector<double> a = stats::Interpolate(t, y, grid);
+        const std::vector<double> da = stats::Interpolate(t, dy, grid);  // linear in y
+        const std::vector<double> b = stats::Interpolate(experiment->t, ym, grid);
+        double sum = 0.0;  // sum (a - b) da
+        for (std::size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]) * da[i];
+        const double m = static_cast<double>(a.size());
+        if (o.kind == OutputKind::kR2) {
+          const double mean = stats::Mean(b);
+          double ss_tot = 0.0;
+          for (double v : b) ss_tot += (v - mean) * (v - mean);
+          return ss_tot > 0 ? -2.0 * sum / ss_tot : kNaN;
+        }
+        const double rmse = stats::Rmse(a, b);
+        const double d = rmse > 0 ? sum / (m * rmse) : kNaN;
+        if (o.kind == OutputKind::kRmse) return d;
+        const auto [mn, mx] = std::minmax_element(b.begin(), b.end());
+        return *mx > *mn ? d / (*mx - *mn) : kNaN;
+      } catch (const InputError&) {
+        return kNaN;
+      }
+    }
+  }
+  return kNaN;
+}
+
+// the value of a column the exact derivatives cover at (t, x): q1..q3, dq1..dq3, F, T, P
+double ColumnValue(const FingerSystem& sys, const std::string& column, double t, const State& x) {
+  if (const int i = AngleColumnIndex(column); i >= 0) return x[i];
+  const Signals sg = sys.Evaluate(t, x);
+  return column == "F" ? sg.force : column == "T" ? sg.temperature : sg.power;
+}
+
+}  // namespace
+
+std::vector<SensitivityEntry> ExactSensitivities(const Config& base, const SensitivitySpec& spec) {
+  const std::string where =
+      base.source.empty() ? std::string("sensitivity") : base.source.string() + ": sensitivity";
+  const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
+  const FingerSystem sys(base);
+  if (const std::string why = SensitivitiesUnsupported(sys); !why.empty())
+    throw InputError(fmt::format(
+        "{}.derivatives: \"sensitivities\" do not cover {}; use \"differences\"", where, why));
+  const std::vector<OutputSpec>& outputs = evaluator.outputs();
+  std::vector<std::string> columns;  // the distinct columns the outputs read
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const std::string& c = outputs[i].column;
+    if (AngleColumnIndex(c) < 0 && c != "F" && c != "T" && c != "P")
+      throw InputError(fmt::format(
+          "{}.outputs[{}]: \"{}\": exact derivatives cover the columns q1..q3, dq1..dq3, F, T "
+          "and P; use derivatives = \"differences\" for {}",
+          where, i, outputs[i].name, c));
+    if (std::find(columns.begin(), columns.end(), c) == columns.end()) columns.push_back(c);
+  }
+  const RunOutcome nominal = evaluator.Run(base);
+  if (nominal.status == RunStatus::kFailed)
+    throw SimulationError(fmt::format("{}: the nominal run failed: {}", where, nominal.message),
+                          nominal.failure);
+  std::shared_ptr<const Experiment> experiment = spec.experiment_data;
+  if (!experiment && !spec.experiment.empty())
+    experiment = std::make_shared<const Experiment>(
+        LoadExperiment(spec.experiment, spec.experiment_time_column, spec.experiment_angle_unit));
+
+  // each parameter's common scale lambda (p = lambda p0), perturbed by +- kDelta
+  constexpr double kDelta = 1e-6;
+  const std::size_t np = spec.parameters.size(), nc = columns.size();
+  std::vector<Config> configs;
+  configs.reserve(2 * np);
+  for (const auto& path : spec.parameters)
+    for (const double f : {1.0 + kDelta, 1.0 - kDelta}) {
+      Config c = base;
+      for (const auto& e : Elements(base, path)) SetConfigValue(c, e, GetConfigValue(base, e) * f);
+      configs.push_back(std::move(c));
+    }
+  std::vector<FingerSystem> systems;
+  systems.reserve(configs.size());
+  for (const Config& c : configs) systems.emplace_back(c);
+  const State x0 = StartState(sys, base);
+  const std::vector<double> times =
+      OutputTimes(base.simulation.duration, base.simulation.output_dt);
+  std::vector<std::vector<double>> y(nc, std::vector<double>(times.size()));
+  // dy[c][j][k]: column c's derivative in parameter j's scale at sample k
+  std::vector<std::vector<std::vector<double>>> dy(
+      nc, std::vector<std::vector<double>>(np, std::vector<double>(times.size())));
+  const int capacity = SensitivityCapacity(sys, base.simulation.solver);
+  for (std::size_t j0 = 0; j0 < np; j0 += static_cast<std::size_t>(capacity)) {
+    const std::size_t j1 = std::min(np, j0 + static_cast<std::size_t>(capacity));
+    std::vector<SensitivityParameter> params(j1 - j0);
+    for (std::size_t j = j0; j < j1; ++j) {
+      SensitivityParameter& p = params[j - j0];
+      p.plus = &systems[2 * j];
+      p.minus = &systems[2 * j + 1];
+      p.up = p.down = kDelta;
+      p.s0 = (StartState(*p.plus, configs[2 * j]) - StartState(*p.minus, configs[2 * j + 1])) /
+             p.span();
+    }
+    auto sink = [&](std::size_t k, double t, const State& x, std::span<const State> s) {
+      for (std::size_t c = 0; c < nc; ++c) {
+        const std::string& col = columns[c];
+        if (j0 == 0) y[c][k] = ColumnValue(sys, col, t, x);
+        const int si = AngleColumnIndex(col);
+        for (std::size_t j = j0; j < j1; ++j) {
+          const State& sj = s[j - j0];
+          dy[c][j][k] = si >= 0 ? sj[si]
+                                : (ColumnValue(systems[2 * j], col, t, x + kDelta * sj) -
+                                   ColumnValue(systems[2 * j + 1], col, t, x - kDelta * sj)) /
+                                      (2 * kDelta);
+        }
+      }
+    };
+    try {
+      (void)SimulateSensitivities(sys, x0, params, base.simulation, times, sink);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}.derivatives: {}", where, e.what()));
+    }
+  }
+
+  std::vector<SensitivityEntry> out;
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    const std::size_t c = static_cast<std::size_t>(
+        std::find(columns.begin(), columns.end(), outputs[k].column) - columns.begin());
+    std::vector<SensitivityEntry> group;
+    for (std::size_t j = 0; j < np; ++j) {
+      SensitivityEntry e;
+      e.output = spec.outputs[k];
+      e.parameter = spec.parameters[j];
+      e.nominal = GetConfigValue(base, Elements(base, spec.parameters[j]).front());
+      e.y0 = nominal.values[k];
+      e.y_minus = e.y_plus = kNaN;
+      const double d = MetricDerivative(outputs[k], times, y[c], dy[c][j], experiment.get());
+      e.dy_dp = d / e.nominal;
+      e.s = e.y0 != 0 ? d / e.y0 : kNaN;
+      group.push_back(e);
+    }
+    RankInto(group, out);
   }
   return out;
 }
@@ -240,8 +436,13 @@ std::string SensitivityText(const std::vector<SensitivityEntry>& entries, double
     wp = std::max(wp, e.parameter.size());
   }
   std::string o =
-      fmt::format("one-at-a-time sensitivity, central difference at +/-{} %; S = (dY/Y)/(dp/p)\n",
-                  FormatNumber(percent));
+      percent == 0
+          ? std::string(
+                "one-at-a-time sensitivity, exact local derivatives (forward "
+                "sensitivities); S = (dY/Y)/(dp/p)\n")
+          : fmt::format(
+                "one-at-a-time sensitivity, central difference at +/-{} %; S = (dY/Y)/(dp/p)\n",
+                FormatNumber(percent));
   o += fmt::format("{:<{}}  {:>4}  {:<{}}  {:>12}  {:>12}  {:>12}  {:>9}\n", "output", wo, "rank",
                    "parameter", wp, "nominal", "Y", "dY/dp", "S");
   std::string last;

@@ -27,6 +27,9 @@ namespace tcpfinger::analysis {
 struct SensitivitySpec {
   std::vector<std::string> parameters;  ///< config paths
   double percent = 5.0;                 ///< relative perturbation, % (0 < percent < 100)
+  /// derivatives = "sensitivities": exact local derivatives dY/dp by forward sensitivities (one
+  /// run, ExactSensitivities) instead of the +/- percent differences (2P + 1 runs)
+  bool exact = false;
   std::vector<std::string> outputs;
   std::filesystem::path experiment;  ///< resolved; empty if none
   std::string experiment_time_column = "t";
@@ -72,6 +75,16 @@ struct SensitivityEntry {
 std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,
                                             const RunTable& runs);
 
+/// The ranked table by exact local derivatives (spec.exact): one run of `base` with the
+/// variational equations of every parameter's common scale (integration/sensitivities.hpp),
+/// dY/dp = dY/d(scale) / p0 and S = dY/d(scale) / Y0, the metrics differentiated along their
+/// own formulas (docs/analysis.md). y_minus and y_plus are NaN. Y0 is the plain run's (as with
+/// differences). Throws InputError for what sensitivities do not cover (events, a controller,
+/// a parameter that moves an input breakpoint, a column other than q, dq, F, T, P) naming the
+/// key, SimulationError if the run fails.
+std::vector<SensitivityEntry> ExactSensitivities(const Config& base, const SensitivitySpec& spec);
+
+/// The outputs; `percent` = 0 marks exact derivatives (ExactSensitivities).
 std::string SensitivityCsv(const std::vector<SensitivityEntry>& entries, double percent);
 std::string SensitivityJson(const std::vector<SensitivityEntry>& entries, double percent);
 std::string SensitivityText(const std::vector<SensitivityEntry>& entries, double percent);
