@@ -35,6 +35,26 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// the times a run of the experiment samples: its own, after t = 0 if it starts later
+std::vector<double> RunTimes(const FitExperiment& e) {
+  std::vector<double> times;
+  times.reserve(e.times.size() + 1);
+  if (e.times.front() > 0.0) times.push_back(0.0);
+  times.insert(times.end(), e.times.begin(), e.times.end());
+  return times;
+}
+
+// a measured muscle signal (F, T or P) of the system's signals
+bool IsMuscleSignal(const std::string& name) { return name == "F" || name == "T" || name == "P"; }
+double MuscleSignal(const std::string& name, const Signals& sg) {
+  return name == "F" ? sg.force : name == "T" ? sg.temperature : sg.power;
+}
+bool NeedsSignals(const FitExperiment& e) {
+  for (const auto& s : e.signals)
+    if (IsMuscleSignal(s.name)) return true;
+  return false;
+}
+
 // p <-> z for every parameter (fit.hpp: log or linear scaling)
 class Scaling {
  public:
@@ -326,19 +346,10 @@ class Evaluator {
     so.rtol = pb_.options.sensitivity_rtol;
     so.atol = pb_.options.atol * pb_.options.sensitivity_rtol / pb_.options.rtol;
     so.duration = ex.times.back();
-    const bool prepend = ex.times.front() > 0.0;
-    std::vector<double> times;
-    times.reserve(ex.times.size() + 1);
-    if (prepend) times.push_back(0.0);
-    times.insert(times.end(), ex.times.begin(), ex.times.end());
-    bool need_signals = false;
-    for (const auto& sg : ex.signals)
-      if (sg.name == "F" || sg.name == "T" || sg.name == "P") need_signals = true;
-    const std::size_t nt = ex.times.size(), off = prepend ? 1 : 0;
+    const std::vector<double> times = RunTimes(ex);
+    const bool need_signals = NeedsSignals(ex);
+    const std::size_t nt = ex.times.size(), off = times.size() - nt;
     const long row0 = offsets_[e];
-    auto value = [](const std::string& name, const Signals& sg) {
-      return name == "F" ? sg.force : name == "T" ? sg.temperature : sg.power;
-    };
     auto sink = [&](std::size_t k, double t, const State& x, std::span<const State> s) {
       if (k < off) return;
       const std::size_t kk = k - off;
@@ -355,8 +366,8 @@ class Evaluator {
             // the total derivative of the signal: along s_j and through the parameter
             const auto [dp, dm] = dz[static_cast<std::size_t>(j)];
             const State xp = x + dp * sj, xm = x + dm * sj;
-            d = (value(sg.name, plus[static_cast<std::size_t>(j)].Evaluate(t, xp)) -
-                 value(sg.name, minus[static_cast<std::size_t>(j)].Evaluate(t, xm))) /
+            d = (MuscleSignal(sg.name, plus[static_cast<std::size_t>(j)].Evaluate(t, xp)) -
+                 MuscleSignal(sg.name, minus[static_cast<std::size_t>(j)].Evaluate(t, xm))) /
                 (dp - dm);
           }
           jac(row, j0 + j) = sg.weight * d;
@@ -588,11 +599,7 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
   so.rtol = options.rtol;
   so.atol = options.atol;
   so.duration = e.times.back();
-  const bool prepend = e.times.front() > 0.0;
-  std::vector<double> times;
-  times.reserve(e.times.size() + 1);
-  if (prepend) times.push_back(0.0);
-  times.insert(times.end(), e.times.begin(), e.times.end());
+  const std::vector<double> times = RunTimes(e);
   SimulationResult res;
   try {
     res = Simulate(sys, StartState(sys, c), so, times);
@@ -603,10 +610,8 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
   if (steps) *steps = res.stats.steps;
   if (res.x.size() != times.size())
     throw SimulationError(fmt::format("experiment '{}': the simulation ended early", e.name));
-  bool need_signals = false;
-  for (const auto& s : e.signals)
-    if (s.name == "F" || s.name == "T" || s.name == "P") need_signals = true;
-  const std::size_t nt = e.times.size(), off = prepend ? 1 : 0;
+  const bool need_signals = NeedsSignals(e);
+  const std::size_t nt = e.times.size(), off = times.size() - nt;
   std::vector<std::vector<double>> out(e.signals.size(), std::vector<double>(nt));
   for (std::size_t k = 0; k < nt; ++k) {
     const State& x = res.x[k + off];
@@ -617,12 +622,8 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
       double v = 0.0;
       if (const int j = AngleColumnIndex(name); j >= 0)
         v = j < 3 ? x[idx::kQ + j] : x[idx::kQd + (j - 3)];
-      else if (name == "F")
-        v = sg.force;
-      else if (name == "T")
-        v = sg.temperature;
-      else if (name == "P")
-        v = sg.power;
+      else if (IsMuscleSignal(name))
+        v = MuscleSignal(name, sg);
       out[s][k] = v;
     }
   }
