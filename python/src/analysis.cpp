@@ -327,7 +327,9 @@ The ranked one-at-a-time sensitivities of `tcpfinger sensitivity`: one entry per
 parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
 )doc")
       .def("__len__", [](const PySensitivity& s) { return s.entries.size(); })
-      .def_readonly("percent", &PySensitivity::percent, "The relative perturbation, %.")
+      .def_readonly("percent", &PySensitivity::percent,
+                    "The relative perturbation, %; 0 for exact derivatives (derivatives = "
+                    "\"sensitivities\").")
       .def_readonly("runs", &PySensitivity::runs, "The table of runs behind it.")
       .def_property_readonly("output",
                              [](const PySensitivity& s) {
@@ -435,10 +437,16 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
         WarnUnusedParameters("sensitivity", base, spec.parameters);
         const ParallelOptions options = Options(threads, py::none());
         auto out = std::make_shared<PySensitivity>();
-        out->percent = spec.percent;
+        out->percent = spec.exact ? 0.0 : spec.percent;  // 0: exact derivatives
         out->runs = std::make_shared<PyRuns>();
         const std::shared_ptr<const Config> keep = cfg->config;
         const std::string context = cfg->name();
+        if (spec.exact) {  // one run, no run table (an empty one)
+          out->runs->table.kind = "sensitivity";
+          py::gil_scoped_release release;
+          out->entries = ExactSensitivities(*keep, spec);
+          return out;
+        }
         {
           py::gil_scoped_release release;
           out->runs->table = RunSensitivityPlan(*keep, spec, options, context);
@@ -451,7 +459,8 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
       py::arg("threads") = py::none(), R"doc(
 Runs the config's [sensitivity] table (docs/analysis.md), or `sensitivity`, a dict with the same
 keys, as `tcpfinger sensitivity` does, in parallel on the C++ threads with the GIL released.
-Returns the ranked Sensitivity.
+With derivatives = "sensitivities": the exact local derivatives from one run (percent 0, an
+empty runs table). Returns the ranked Sensitivity.
 )doc");
 
   py::class_<PyFit, std::shared_ptr<PyFit>>(m, "FitResult", R"doc(

@@ -70,6 +70,20 @@ def test_sensitivity_same_csv_and_json_as_cli(cli, tmp_path):
     assert np.isfinite(s.sensitivity).all()
 
 
+
+def test_exact_sensitivity_same_csv_as_cli(cli, tmp_path):
+    text = (EXAMPLES / "sensitivity.toml").read_text()
+    text = text.replace('"fit/measured_1.0W.csv"', '"%s"' % (EXAMPLES / "fit" / "measured_1.0W.csv"))
+    text = text.replace("percent = 5.0", 'derivatives = "sensitivities"')
+    cfg = tmp_path / "exact.toml"
+    cfg.write_text(text)
+    cli("sensitivity", cfg, "-o", tmp_path / "cli.csv")
+    s = tcpfinger.sensitivity(tcpfinger.load(cfg))
+    assert s.percent == 0
+    assert len(s.runs) == 0
+    assert s.to_csv() == (tmp_path / "cli.csv").read_text()
+    assert np.isfinite(s.dy_dp).all()
+
 def test_fit_same_numbers_as_cli(cli, tmp_path):
     config = EXAMPLES / "fit" / "fit_power.toml"
     cli("fit", config, "-o", tmp_path / "cli.toml", "--report", tmp_path / "cli.json",
