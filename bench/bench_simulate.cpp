@@ -69,7 +69,7 @@ double MaxAngleError(const SimulationResult& r, bool muscle) {
 }
 
 void Run(benchmark::State& state, Solver solver, double rtol) {
-  const bool muscle = state.range(0) == 1;
+  const bool muscle = state.range(0) % 10 == 1;
   Config config = TenSeconds(solver, muscle, rtol);
   if (state.range(0) == 2 || state.range(0) == 3) {  // reached in the 1 N hold, left after
     config.finger.joint_limits = {{-0.5, 0.3}, {-0.2, 0.5}, {-0.2, 0.6}};
@@ -86,21 +86,30 @@ void Run(benchmark::State& state, Solver solver, double rtol) {
   Reference(muscle);
   SolverStats st;
   SimulationResult last;
-  for (auto _ : state) {
-    SimulationResult r = Simulate(sys, config);
-    benchmark::DoNotOptimize(r.x.data());
-    if (st.steps == 0) last = std::move(r);
+  if (state.range(0) >= 10) {  // 10, 11: cases 0, 1 into one reused result (SimulateInto)
+    for (auto _ : state) {
+      SimulateInto(sys, config, last);
+      benchmark::DoNotOptimize(last.x.data());
+    }
     st = last.stats;
+  } else {
+    for (auto _ : state) {
+      SimulationResult r = Simulate(sys, config);
+      benchmark::DoNotOptimize(r.x.data());
+      if (st.steps == 0) last = std::move(r);
+      st = last.stats;
+    }
   }
   state.counters["steps"] = static_cast<double>(st.steps);
   state.counters["rhs_evals"] = static_cast<double>(st.rhs_evals);
   state.counters["jac_evals"] = static_cast<double>(st.jac_evals);
   state.counters["events"] = static_cast<double>(st.events);
   // the error against the reference without limits means something only without them
-  if (state.range(0) < 2) state.counters["max_dq_err"] = MaxAngleError(last, muscle);
+  if (state.range(0) % 10 < 2) state.counters["max_dq_err"] = MaxAngleError(last, muscle);
   const char* labels[] = {"force input", "thermal muscle, power input", "force input, hard stops",
                           "force input, compliant stops", "force input, contact with a plane"};
-  state.SetLabel(labels[state.range(0)]);
+  state.SetLabel(std::string(labels[state.range(0) % 10]) +
+                 (state.range(0) >= 10 ? ", result buffer reused (SimulateInto)" : ""));
 }
 
 void BM_Simulate10s_rk45(benchmark::State& s) { Run(s, Solver::kRk45, 1e-8); }
@@ -124,7 +133,12 @@ void BM_Simulate10s_rosenbrock_rtol15e7(benchmark::State& s) {
 }
 BENCHMARK(BM_Simulate10s_rosenbrock)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Simulate10s_rosenbrock_rtol1e6)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Simulate10s_rosenbrock_rtol15e7)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Simulate10s_rosenbrock_rtol15e7)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(10)
+    ->Arg(11)
+    ->Unit(benchmark::kMicrosecond);
 
 // The default solver's choice: every kind of finger run of the solver tests
 // (tests/finger_cases.hpp: force table, slack, paper model with a sine, from equilibrium, the

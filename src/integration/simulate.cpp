@@ -83,7 +83,7 @@ class Recorder {
  public:
   /// `mode`: the run's mode, recorded with every sample (SimulationResult::modes), or null.
   Recorder(const FingerSystem& sys, SimulationResult& out, const Mode* mode)
-      : sys_(sys), out_(out), mode_(mode) {
+      : sys_(sys), out_(out), mode_(mode), n_(sys.size()) {
     for (int a = 0; a < sys.num_actuators(); ++a)
       if (const auto limit = sys.actuator(a).muscle->temperature_limit())
         watches_.push_back({a, limit->max, limit->stop});
@@ -91,7 +91,7 @@ class Recorder {
 
   /// Records (t, x); false when the run must stop (temperature limit with stop set).
   bool Emit(double t, const State& x) {
-    CheckFinite(t, x, sys_.size());
+    CheckFinite(t, x, n_);
     for (Watch& w : watches_) {
       const double temp = sys_.Temperature(t, x, w.actuator);
       if (temp > w.t_max && !w.crossed) {
@@ -143,6 +143,7 @@ class Recorder {
   const FingerSystem& sys_;
   SimulationResult& out_;
   const Mode* mode_;
+  int n_;  // sys_.size(), a virtual call away
   // a muscle's temperature limit (model/muscle.hpp): crossed once per run, warned or stopped at
   struct Watch {
     int actuator = 0;
