@@ -69,12 +69,32 @@ using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, MaxN, 1>;
 template <int MaxN>
 using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MaxN, MaxN>;
 
+namespace detail {
+/// x itself, hidden from the optimiser by an empty asm statement (no instruction). In the
+/// triangular substitutions below it keeps GCC's SLP vectoriser from pairing the products of
+/// two rows: that stores the entries one by one and reloads them as pairs, a failed store
+/// forwarding on every step of the substitution's dependency chain (a 6 x 6 solve took twice
+/// as long as with each entry in a register, which this gives). The values are unchanged.
+inline double Opaque(double x) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+  asm("" : "+x"(x));
+#elif defined(__GNUC__) && defined(__aarch64__)
+  asm("" : "+w"(x));
+#endif
+  return x;
+}
+}  // namespace detail
+
 /// In-place LU decomposition with partial pivoting (row interchanges) of a runtime n x n
 /// matrix, n <= MaxN, P A = L U with unit lower L: the solver's linear algebra. For the sizes
 /// this solver is for (n of 2 to about 12) it is 1.15-1.3x faster than Eigen::PartialPivLU on
 /// the same fixed-capacity matrix, and whole runs 17-20 % faster (bench_rosenbrock, BM_Lu*;
 /// Eigen's version goes through its general code, computes an L1 norm for rcond() and applies
 /// a permutation object).
+/// The factors are kept in a plain column-major array of leading dimension n (a compile-time
+/// constant with FixedN, so every index is a constant offset), and Solve works on a local copy
+/// of the right-hand side (the compiler keeps it in registers for a fixed size; on the solver's
+/// member vectors every substitution went through a store and a reload, with alias checks).
 template <int MaxN, int FixedN = 0>
 class PivotedLu {
   static_assert(FixedN >= 0 && FixedN <= MaxN,
@@ -83,49 +103,54 @@ class PivotedLu {
  public:
   /// Factorises a (n x n). False if a pivot is zero or not finite (then Solve must not be used).
   bool Compute(const Matrix<MaxN>& a) {
-    lu_ = a;
     n_ = static_cast<int>(a.rows());
     if (FixedN > 0 && n_ != FixedN) return false;
     const int n = N();
-    for (int k = 0; k < n; ++k) {
-      int p = k;
-      double best = std::abs(lu_(k, k));
-      for (int i = k + 1; i < n; ++i)
-        if (std::abs(lu_(i, k)) > best) {
-          best = std::abs(lu_(i, k));
-          p = i;
-        }
-      piv_[k] = p;
-      if (!(best > 0.0) || !std::isfinite(best)) return false;
-      if (p != k)
-        for (int j = 0; j < n; ++j) std::swap(lu_(k, j), lu_(p, j));
-      const double inv = 1.0 / lu_(k, k);
-      inv_diag_[k] = inv;
-      for (int i = k + 1; i < n; ++i) lu_(i, k) *= inv;
-      for (int j = k + 1; j < n; ++j) {  // column-major: the inner loop runs down a column
-        const double ukj = lu_(k, j);
-        if (ukj != 0.0)
-          for (int i = k + 1; i < n; ++i) lu_(i, j) -= lu_(i, k) * ukj;
-      }
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) At(i, j) = a(i, j);
+    return Factor();
+  }
+  /// Factorises s I - B, B the leading n x n block of a column-major array b of leading
+  /// dimension ldb (the solver's W = I / (h gamma) - J, formed here without a copy of J):
+  /// the entries -b_ij, then s added to the diagonal, as a separate W = -J; W += s I would.
+  bool ComputeShiftedNegative(double s, const double* b, Eigen::Index ldb, int n) {
+    n_ = n;
+    if (FixedN > 0 && n_ != FixedN) return false;
+    const int m = N();
+    for (int j = 0; j < m; ++j) {
+      const double* col = b + static_cast<Eigen::Index>(j) * ldb;
+      for (int i = 0; i < m; ++i) At(i, j) = -col[i];
     }
-    return true;
+    for (int i = 0; i < m; ++i) At(i, i) += s;
+    return Factor();
   }
   /// b <- A^-1 b on b's first n entries.
   template <class V>
   void Solve(V& b) const {
+    SolveInto(b, b);
+  }
+  /// x <- A^-1 b on the first n entries (b and x may be the same vector, or raw pointers).
+  template <class In, class Out>
+  void SolveInto(const In& b, Out& x) const {
     const int n = N();
-    for (int k = 0; k < n; ++k)
-      if (piv_[k] != k) std::swap(b[k], b[piv_[k]]);
-    // no test for zero entries: for these sizes the branches cost more than the arithmetic
-    for (int j = 0; j < n; ++j) {  // L y = b, by columns
-      const double bj = b[j];
-      for (int i = j + 1; i < n; ++i) b[i] -= lu_(i, j) * bj;
+    double v[MaxN];
+    // P b: perm_ composes the interchanges in the order they were made
+    for (int k = 0; k < n; ++k) v[k] = b[perm_[k]];
+    // L y = P b, then U x = y, by rows: each entry takes the same products in the same order
+    // as by columns (L: j = 0, 1, ..; U: j = n - 1, n - 2, .., then the pivot's inverse), with a
+    // register for the running entry instead of n - j updates in memory. No test for zero
+    // entries: for these sizes the branches cost more than the arithmetic.
+    for (int i = 1; i < n; ++i) {
+      double s = v[i];
+      for (int j = 0; j < i; ++j) s -= detail::Opaque(At(i, j) * v[j]);
+      v[i] = s;
     }
-    for (int j = n - 1; j >= 0; --j) {  // U x = y, by columns
-      b[j] *= inv_diag_[j];
-      const double bj = b[j];
-      for (int i = 0; i < j; ++i) b[i] -= lu_(i, j) * bj;
+    for (int i = n - 1; i >= 0; --i) {
+      double s = v[i];
+      for (int j = n - 1; j > i; --j) s -= detail::Opaque(At(i, j) * v[j]);
+      v[i] = s * inv_diag_[i];
     }
+    for (int k = 0; k < n; ++k) x[k] = v[k];
   }
   int size() const { return n_; }
 
@@ -137,9 +162,42 @@ class PivotedLu {
     else
       return n_;
   }
-  Matrix<MaxN> lu_;
+  // entry (i, j) of the factors, column-major with leading dimension N()
+  double& At(int i, int j) { return lu_[i + j * N()]; }
+  double At(int i, int j) const { return lu_[i + j * N()]; }
+
+  // in place on lu_ (N() x N()): the row interchanges and the elimination
+  bool Factor() {
+    const int n = N();
+    for (int k = 0; k < n; ++k) perm_[k] = k;
+    for (int k = 0; k < n; ++k) {
+      int p = k;
+      double best = std::abs(At(k, k));
+      for (int i = k + 1; i < n; ++i)
+        if (std::abs(At(i, k)) > best) {
+          best = std::abs(At(i, k));
+          p = i;
+        }
+      if (!(best > 0.0) || !std::isfinite(best)) return false;
+      if (p != k) {
+        for (int j = 0; j < n; ++j) std::swap(At(k, j), At(p, j));
+        std::swap(perm_[k], perm_[p]);
+      }
+      const double inv = 1.0 / At(k, k);
+      inv_diag_[k] = inv;
+      for (int i = k + 1; i < n; ++i) At(i, k) *= inv;
+      for (int j = k + 1; j < n; ++j) {  // column-major: the inner loop runs down a column
+        const double ukj = At(k, j);
+        if (ukj != 0.0)
+          for (int i = k + 1; i < n; ++i) At(i, j) -= At(i, k) * ukj;
+      }
+    }
+    return true;
+  }
+
+  double lu_[MaxN * MaxN] = {};
   int n_ = 0;
-  int piv_[MaxN] = {};
+  int perm_[MaxN] = {};  // row k of P A is row perm_[k] of A
   double inv_diag_[MaxN] = {};
 };
 
@@ -219,7 +277,6 @@ class Solver {
     for (auto& u : u_) u = Vec::Zero(n_);
     for (auto& d : dense_) d = Vec::Zero(n_);
     J_ = Mat::Zero(n_, n_);
-    W_ = Mat::Zero(nc_, nc_);
   }
 
   /// Per-component absolute tolerances (size n), replacing the scalar options.atol.
@@ -270,13 +327,17 @@ class Solver {
     if (!have_jacobian_) {
       sys.Rhs(t_, x_, f0_);
       ++stats_.rhs_evals;
-      J_.setZero();
-      dfdt_.setZero();
+      std::fill_n(J_.data(), N() * N(), 0.0);  // J_ is n x n (checked below), column-major
+      std::fill_n(dfdt_.data(), N(), 0.0);
       const long fd_before = JacRhsEvals(sys);
       sys.Jacobian(t_, x_, J_, dfdt_);
       stats_.jac_rhs_evals += JacRhsEvals(sys) - fd_before;
       ++stats_.jac_evals;
-      if (!f0_.allFinite() || !J_.leftCols(nc_).allFinite() || !dfdt_.allFinite())
+      // the loops below take J_ as an n x n column-major array (leading dimension N())
+      if (J_.rows() != n_ || J_.cols() != n_)
+        throw std::logic_error("rosenbrock::Solver: the system's Jacobian resized J");
+      if (!EveryFinite(f0_.data(), N()) || !EveryFinite(J_.data(), Nc() * N()) ||
+          !EveryFinite(dfdt_.data(), N()))
         return Fail(Failure::kNonFiniteAtStart,
                     "t = %.17g s: the right-hand side or its Jacobian is not finite at the current "
                     "state (h = %.3g s)",
@@ -305,9 +366,7 @@ class Solver {
 
       // W = I / (h gamma) - J on the coupled block, factorised once for all stages
       const double hg = h * tab_.gamma;
-      W_ = -J_.topLeftCorner(nc_, nc_);
-      W_.diagonal().array() += 1.0 / hg;
-      const bool regular = nc_ == 0 || lu_.Compute(W_);
+      const bool regular = nc_ == 0 || lu_.ComputeShiftedNegative(1.0 / hg, J_.data(), N(), Nc());
       ++stats_.decompositions;
       if (!regular) {
         if (++singular >= 5)
@@ -332,7 +391,13 @@ class Solver {
           f = &fs_;
         }
         Combine(*f, tab_.c[i], i, 1.0 / h, r_);  // r = f + sum_j (c_ij / h) u_j + gamma_i h f_t
-        if (tab_.gamma_sum[i] != 0.0) r_.noalias() += (tab_.gamma_sum[i] * h) * dfdt_;
+        if (tab_.gamma_sum[i] != 0.0) {
+          const double w = tab_.gamma_sum[i] * h;
+          const double* __restrict ft = dfdt_.data();
+          double* __restrict r = r_.data();
+          const int n = N();
+          for (int k = 0; k < n; ++k) r[k] += w * ft[k];
+        }
         Solve(hg, u_[i]);
       }
       double err = 0.0;
@@ -450,6 +515,20 @@ class Solver {
     for (int i = 0; i < n; ++i) s += p[i];
     return std::isfinite(s);
   }
+  // every one of p[0..count) finite, exactly (for f, J and df/dt at the accepted point; Eigen's
+  // allFinite on a runtime-size block is an out-of-line call): x * 0 is 0 for a finite x and
+  // NaN for an infinite or NaN one, and a NaN stays NaN in any sum; two partial sums, which
+  // the compiler vectorises
+  static bool EveryFinite(const double* p, int count) {
+    double z0 = 0.0, z1 = 0.0;
+    int i = 0;
+    for (; i + 1 < count; i += 2) {
+      z0 += p[i] * 0.0;
+      z1 += p[i + 1] * 0.0;
+    }
+    if (i < count) z0 += p[i] * 0.0;
+    return z0 + z1 == 0.0;
+  }
 
   // the sizes, compile-time constants when FixedN is given
   int N() const {
@@ -490,24 +569,27 @@ class Solver {
     }
   }
 
-  // u = W^-1 r_ (block lower triangular W, see the file comment)
+  // u = W^-1 r_ (block lower triangular W, see the file comment). J_ is read as an n x n
+  // column-major array (leading dimension N()), the partial sums kept in local arrays: on the
+  // members themselves the compiler must assume that u, r_ and J_ overlap.
   void Solve(double hg, Vec& u) {
     const int n = N(), nc = Nc();
-    if (nc > 0) {
-      for (int i = 0; i < nc; ++i) u[i] = r_[i];
-      lu_.Solve(u);
-    }
+    double* __restrict uc = u.data();
+    const double* __restrict r = r_.data();
+    const double* __restrict jac = J_.data();
+    if (nc > 0) lu_.SolveInto(r, uc);
     if (blocks_ > 0) {  // u_sj = W_xx^-1 (r_sj + M_j u_x)
+      double t[MaxN];
       for (int b = 1; b <= blocks_; ++b) {
         const int off = b * nc;
-        for (int i = 0; i < nc; ++i) tmp_[i] = r_[off + i];
+        for (int i = 0; i < nc; ++i) t[i] = r[off + i];
         for (int j = 0; j < nc; ++j) {
-          const double uj = u[j];
-          const double* col = J_.data() + static_cast<Eigen::Index>(j) * J_.rows() + off;
-          for (int i = 0; i < nc; ++i) tmp_[i] += col[i] * uj;
+          const double uj = uc[j];
+          const double* col = jac + static_cast<Eigen::Index>(j) * n + off;
+          for (int i = 0; i < nc; ++i) t[i] += col[i] * uj;
         }
-        lu_.Solve(tmp_);
-        for (int i = 0; i < nc; ++i) u[off + i] = tmp_[i];
+        double* us = uc + off;
+        lu_.SolveInto(t, us);
       }
       ++stats_.solves;
       return;
@@ -515,30 +597,42 @@ class Solver {
     if (nc < n) {
       // u_q = h gamma (r_q + J_qc u_c), by columns (for these sizes a plain loop beats Eigen's
       // general matrix-vector kernel, which costs more to set up than the arithmetic)
-      double* uq = u.data() + nc;
-      const double* rq = r_.data() + nc;
       const int nq = n - nc;
-      for (int i = 0; i < nq; ++i) uq[i] = rq[i];
+      double q[MaxN];
+      for (int i = 0; i < nq; ++i) q[i] = r[nc + i];
       for (int j = 0; j < nc; ++j) {
-        const double uj = u[j];
-        const double* col = J_.data() + static_cast<Eigen::Index>(j) * J_.rows() + nc;
-        for (int i = 0; i < nq; ++i) uq[i] += col[i] * uj;
+        const double uj = uc[j];
+        const double* col = jac + static_cast<Eigen::Index>(j) * n + nc;
+        for (int i = 0; i < nq; ++i) q[i] += col[i] * uj;
       }
-      for (int i = 0; i < nq; ++i) uq[i] *= hg;
+      for (int i = 0; i < nq; ++i) uc[nc + i] = q[i] * hg;
     }
     ++stats_.solves;
   }
 
-  double ErrorNorm() {
-    double sum = 0.0;
+  double ErrorNorm() const {
     const int n = N();
-    for (int i = 0; i < n; ++i) {
-      double d = 0.0;
-      for (int k = 0; k < tab_.stages; ++k)
-        if (tab_.e[k] != 0.0) d += tab_.e[k] * u_[k][i];
-      const double sk = atol_[i] + opt_.rtol * std::max(std::abs(x_[i]), std::abs(xnew_[i]));
-      sum += (d / sk) * (d / sk);
+    // d = sum_k e_k u_k, the stages with e_k != 0 in order, a pass over the components each
+    // (the same sums as component by component), then the scaled squares, all vectorisable;
+    // only the final sum runs component by component, in order
+    double d[MaxN];
+    for (int i = 0; i < n; ++i) d[i] = 0.0;
+    for (int k = 0; k < tab_.stages; ++k) {
+      const double ek = tab_.e[k];
+      if (ek == 0.0) continue;
+      const double* __restrict uk = u_[k].data();
+      for (int i = 0; i < n; ++i) d[i] += ek * uk[i];
     }
+    const double* __restrict at = atol_.data();
+    const double* __restrict x0 = x_.data();
+    const double* __restrict x1 = xnew_.data();
+    const double rtol = opt_.rtol;
+    for (int i = 0; i < n; ++i) {
+      const double sk = at[i] + rtol * std::max(std::abs(x0[i]), std::abs(x1[i]));
+      d[i] = (d[i] / sk) * (d[i] / sk);
+    }
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += d[i];
     return std::sqrt(sum / static_cast<double>(n));
   }
 
@@ -546,9 +640,9 @@ class Solver {
     for (int r = 0; r < tab_.dense_rows; ++r)
       Combine(zero_, tab_.h[r], tab_.stages, 1.0, dense_[r]);
     t_prev_ = t_;
-    x_prev_ = x_;
     t_ = clipped ? stop_time_ : t_ + h;
-    x_ = xnew_;
+    std::copy_n(x_.data(), N(), x_prev_.data());  // all of size n (constant with FixedN)
+    std::copy_n(xnew_.data(), N(), x_.data());
     h_last_ = h;
     have_jacobian_ = false;
     reject_ = false;
@@ -607,13 +701,13 @@ class Solver {
   Tableau tab_;
   Options opt_;
   int n_, nc_, blocks_;
-  Vec atol_, tmp_ = Vec::Zero(MaxN);
+  Vec atol_;
   double stop_time_ = std::numeric_limits<double>::infinity();
   double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0;
   Vec x_, x_prev_, f0_, dfdt_, xnew_, g_, fs_, r_, zero_;
   Vec u_[kMaxStages];
   Vec dense_[kMaxDenseRows];
-  Mat J_, W_;
+  Mat J_;
   PivotedLu<MaxN, FixedNc> lu_;
   bool have_jacobian_ = false, reject_ = false, have_acc_ = false, accepted_since_init_ = false;
   double h_acc_ = 0.0, err_acc_ = 1e-2;
