@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <ctime>
 
 #include "fit_support.hpp"
 #include "tcpfinger/params/names.hpp"
@@ -65,21 +66,27 @@ BENCHMARK(BM_Baseline_3Experiments)->Unit(benchmark::kMillisecond)->UseRealTime(
 
 // Arg: 0 = rk45, central differences; 1 = rk45, forward differences during the iterations;
 // 2 = bdf, central; 3 = bdf, forward; 4 = rosenbrock, central; 5 = rosenbrock, forward;
-// 6 = rosenbrock, forward sensitivities (the defaults)
+// 6 = rosenbrock, forward sensitivities (the defaults); 7 = bdf, forward sensitivities (CVODES)
 void BM_Fit6Params3Experiments(benchmark::State& state) {
   analysis::FitProblem pb = Problem();
   const Solver solvers[] = {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock};
-  const bool sensitivities = state.range(0) == 6;
-  const Solver solver = sensitivities ? Solver::kRosenbrock : solvers[state.range(0) / 2];
+  const bool sensitivities = state.range(0) >= 6;
+  const Solver solver = state.range(0) == 6   ? Solver::kRosenbrock
+                        : state.range(0) == 7 ? Solver::kBdf
+                                              : solvers[state.range(0) / 2];
   pb.options.sensitivities = sensitivities;
   pb.options.forward_differences = !sensitivities && state.range(0) % 2 == 1;
   for (auto& e : pb.experiments) e.config.simulation.solver = solver;
   const double baseline = BaselineSeconds(pb);
   analysis::FitResult r;
+  double process_cpu = 0.0;  // every thread's CPU time (Google Benchmark's column: this thread's)
   for (auto _ : state) {
+    const std::clock_t c0 = std::clock();
     r = analysis::Fit(pb);
+    process_cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     benchmark::DoNotOptimize(r.values.data());
   }
+  state.counters["process_cpu_s"] = process_cpu;
   double worst = 0.0;
   for (std::size_t j = 0; j < r.names.size(); ++j)
     worst = std::max(
@@ -98,7 +105,7 @@ void BM_Fit6Params3Experiments(benchmark::State& state) {
                              r.converged ? "converged" : "NOT converged"));
 }
 BENCHMARK(BM_Fit6Params3Experiments)
-    ->DenseRange(0, 6)
+    ->DenseRange(0, 7)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
