@@ -324,6 +324,15 @@ TEST(ExactSensitivity, RefusesWhatItDoesNotCover) {
     EXPECT_NE(std::string(err.what()).find("sensitivity.outputs[1]"), std::string::npos)
         << err.what();
   }
+  Config hot = base;  // the nominal run stops at the temperature limit: not the whole run
+  hot.muscle.max_temperature = 40.0;
+  hot.muscle.stop_at_max_temperature = true;
+  try {
+    (void)analysis::ExactSensitivities(hot, spec);
+    ADD_FAILURE() << "the nominal run stops early";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("stopped early"), std::string::npos) << err.what();
+  }
   base.finger.joint_limits = {Eigen::Vector2d(-1.0, 2.0), Eigen::Vector2d(-1.0, 2.0),
                               Eigen::Vector2d(-1.0, 2.0)};
   try {

@@ -321,6 +321,11 @@ std::vector<SensitivityEntry> ExactSensitivities(const Config& base, const Sensi
   if (nominal.status == RunStatus::kFailed)
     throw SimulationError(fmt::format("{}: the nominal run failed: {}", where, nominal.message),
                           nominal.failure);
+  if (nominal.status == RunStatus::kStopped)
+    throw InputError(fmt::format(
+        "{}.derivatives: the nominal run stopped early ({}); exact derivatives need the whole "
+        "run: raise the limit or use \"differences\"",
+        where, nominal.message));
   std::shared_ptr<const Experiment> experiment = spec.experiment_data;
   if (!experiment && !spec.experiment.empty())
     experiment = std::make_shared<const Experiment>(
