@@ -602,8 +602,17 @@ TEST(FitCli, Example) {
   const auto dir = testing::TempDir("fit_example");
   const std::string cfg = std::string(TCPFINGER_SOURCE_DIR) + "/examples/fit/fit_power.toml";
   const auto r =
-      testing::RunCli(fmt::format("fit '{}' -o '{}'", cfg, (dir / "fitted.toml").string()), dir);
+      testing::RunCli(fmt::format("fit '{}' -o '{}' --report '{}'", cfg,
+                                  (dir / "fitted.toml").string(), (dir / "fit.json").string()),
+                      dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // exact gradients by default: one sensitivity run per experiment and Jacobian
+  EXPECT_NE(r.out.find("with forward sensitivities"), std::string::npos) << r.out;
+  const std::string report = testing::ReadFile(dir / "fit.json");
+  EXPECT_NE(report.find("\"derivatives\": \"sensitivities\""), std::string::npos);
+  const auto at = report.find("\"sensitivity_runs\": ");
+  ASSERT_NE(at, std::string::npos) << report;
+  EXPECT_GE(std::stol(report.substr(at + 20)), 3) << "at least one run per experiment";
   const Config fitted = LoadConfig(dir / "fitted.toml");
   EXPECT_LT(Rel(fitted.finger.stiffness[0], 0.01), 1e-4);
   EXPECT_LT(Rel(fitted.muscle.heat_loss, 0.016), 1e-4);
