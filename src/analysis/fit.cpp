@@ -251,6 +251,16 @@ class Evaluator {
     return true;
   }
 
+  /// Central (or exact) r(z) and J at z; throws the failing simulation's error, or
+  /// SimulationError "the simulation failed at <where>".
+  void JacobianOrThrow(const Eigen::VectorXd& z, Eigen::VectorXd& r, Eigen::MatrixXd& jac,
+                       Eigen::VectorXd* delta, const char* where) {
+    std::exception_ptr err;
+    if (Jacobian(z, r, jac, true, delta, &err)) return;
+    if (err) std::rethrow_exception(err);
+    throw SimulationError(std::string("the simulation failed at ") + where);
+  }
+
   /// Jacobians by forward sensitivities from now on (FitOptions::sensitivities).
   void UseSensitivities() { exact_ = true; }
   bool sensitivities() const { return exact_; }
@@ -641,11 +651,7 @@ Eigen::MatrixXd FitJacobian(const FitProblem& pb, const Eigen::VectorXd& values,
   }
   Eigen::VectorXd r;
   Eigen::MatrixXd jac;
-  std::exception_ptr err;
-  if (!ev.Jacobian(z, r, jac, true, nullptr, &err)) {
-    if (err) std::rethrow_exception(err);
-    throw SimulationError("the simulation failed at the given values");
-  }
+  ev.JacobianOrThrow(z, r, jac, nullptr, "the given values");
   return jac;
 }
 
@@ -700,11 +706,7 @@ Eigen::VectorXd SetUp(const FitProblem& pb, Evaluator& ev, FitResult& res) {
   }
   Eigen::VectorXd r, delta;
   Eigen::MatrixXd jac;
-  std::exception_ptr err;
-  if (!ev.Jacobian(z0, r, jac, true, &delta, &err)) {
-    if (err) std::rethrow_exception(err);
-    throw SimulationError("the simulation failed at the start values");
-  }
+  ev.JacobianOrThrow(z0, r, jac, &delta, "the start values");
   CheckSensitivity(pb, ev, delta);
   res.initial_cost = 0.5 * r.squaredNorm();
   res.start_sensitivity = jac.colwise().norm().transpose();
@@ -796,11 +798,7 @@ Covariance Statistics(const FitProblem& pb, Evaluator& ev, const Eigen::VectorXd
   // the Jacobian is usually cached from the last accepted step
   Eigen::VectorXd r;
   Eigen::MatrixXd jac;
-  std::exception_ptr err;
-  if (!ev.Jacobian(best_z, r, jac, true, nullptr, &err)) {
-    if (err) std::rethrow_exception(err);
-    throw SimulationError("the simulation failed at the fitted values");
-  }
+  ev.JacobianOrThrow(best_z, r, jac, nullptr, "the fitted values");
   res.final_cost = 0.5 * r.squaredNorm();
   res.residual_variance = res.dof > 0 ? 2.0 * res.final_cost / static_cast<double>(res.dof) : kNaN;
   Covariance cv = ComputeCovariance(pb, ev.scaling(), best_z, jac, res.residual_variance);
