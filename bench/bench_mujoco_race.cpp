@@ -149,7 +149,7 @@ struct ControlState {
   const InputSignal* signal = nullptr;
   std::vector<double> breakpoints;
   std::size_t next = 0;
-  Piece piece;
+  PieceShape piece;
 };
 ControlState g_control;
 void Control(const mjModel*, mjData* d) { d->ctrl[0] = g_control.piece(d->time); }

@@ -615,7 +615,7 @@ TEST(Chirp, ProfileIsItsClosedFormWithBreakpointsOnlyAtItsEnds) {
     }
   }
   // the instantaneous frequency is f0 at t0 and f1 at t1
-  const Piece piece = u.PieceAt(p.t0);
+  const PieceShape piece = u.PieceAt(p.t0);
   EXPECT_NEAR(piece.omega / (2 * pi), p.frequency, 1e-15);
   EXPECT_NEAR((piece.omega + piece.rate * T) / (2 * pi), p.frequency_end, 1e-12);
   // smooth inside: the only breakpoints are t0 and t1

@@ -22,9 +22,9 @@ double PieceShape::Derivative(double t) const {
 
 InputSignal::InputSignal(const Profile& profile) : p_(profile) {}
 
-Piece InputSignal::PieceAt(double t) const {
+PieceShape InputSignal::PieceAt(double t) const {
   const Profile& p = p_;
-  Piece out;
+  PieceShape out;
   const bool inside = t >= p.t0 && t < p.t1;
   switch (p.kind) {
     case ProfileKind::kConstant:

@@ -318,7 +318,7 @@ void FingerSystem::Jacobian(double t, const State& x, const Piece& piece, const 
 
 double FingerSystem::Temperature(double t, const State& x, int a) const {
   const Actuator& act = acts_[static_cast<std::size_t>(a)];
-  const double u = SegmentPiece(t).of(a)(t - act.delay);
+  const double u = act.input(t - act.delay);  // this actuator's piece only
   return act.muscle->Temperature(
       {t, u, act.r.dot(x.segment<3>(idx::kQ)), act.r.dot(x.segment<3>(idx::kQd))},
       x.data() + act.base + 3);

@@ -40,7 +40,7 @@ class InputSignal {
  public:
   explicit InputSignal(const Profile& profile);
   /// The piece valid on the segment that starts at (or contains) time t.
-  Piece PieceAt(double t) const;
+  PieceShape PieceAt(double t) const;
   /// u(t) with the piece of the segment containing t (right-continuous at breakpoints).
   double operator()(double t) const { return PieceAt(t)(t); }
   /// Breakpoints strictly inside (t_begin, t_end), sorted.
