@@ -354,6 +354,27 @@ TEST(Thermal, TemperatureLimitReportedAtTheRightTime) {
   const SimulationResult rs = Simulate(FingerSystem(c), c);
   EXPECT_TRUE(rs.stopped_early);
   EXPECT_NEAR(rs.t.back(), t_star, 1.5e-3);
+  // with every solver: the stopped run is the full run's samples up to and including the first
+  // one past the limit, bit for bit (the samples are recorded a step's worth at a time)
+  for (Solver solver : {Solver::kRk45, Solver::kRk4, Solver::kBdf, Solver::kRosenbrock}) {
+    c.simulation.solver = solver;
+    c.muscle.stop_at_max_temperature = false;
+    const SimulationResult full = Simulate(FingerSystem(c), c);
+    c.muscle.stop_at_max_temperature = true;
+    const SimulationResult stopped = Simulate(FingerSystem(c), c);
+    const int name = static_cast<int>(solver);
+    ASSERT_TRUE(stopped.stopped_early) << name;
+    ASSERT_EQ(stopped.t.size(), stopped.x.size()) << name;
+    ASSERT_GE(stopped.t.size(), 2u) << name;
+    ASSERT_LT(stopped.t.size(), full.t.size()) << name;
+    for (std::size_t k = 0; k < stopped.t.size(); ++k) {
+      ASSERT_EQ(stopped.t[k], full.t[k]) << name << " " << k;
+      ASSERT_TRUE(stopped.x[k] == full.x[k]) << name << " " << k;
+    }
+    const std::size_t last = stopped.t.size() - 1;
+    EXPECT_GT(stopped.x[last][idx::kMuscle], m.max_temperature) << name;
+    EXPECT_LE(stopped.x[last - 1][idx::kMuscle], m.max_temperature) << name;
+  }
 }
 
 // Voltage drive: P = V^2 / R(T), R = R0 (1 + alpha_R (T - T0)).

@@ -92,42 +92,55 @@ class Recorder {
   /// Records (t, x); false when the run must stop (temperature limit with stop set).
   bool Emit(double t, const State& x) {
     CheckFinite(t, x, n_);
-    for (Watch& w : watches_) {
-      const double temp = sys_.Temperature(t, x, w.actuator);
-      if (temp > w.t_max && !w.crossed) {
-        w.crossed = true;
-        // linear interpolation between the last two samples for the crossing time
-        double tc = t;
-        if (!out_.t.empty() && w.last_temp <= w.t_max)
-          tc = out_.t.back() + (t - out_.t.back()) * (w.t_max - w.last_temp) / (temp - w.last_temp);
-        const std::string& name = sys_.actuator(w.actuator).name;
-        const std::string msg = fmt::format(
-            "{} temperature crossed {}muscle.max_temperature = {} deg C at t = {:.4f} s",
-            name.empty() ? "muscle" : "actuator " + name + "'s muscle",
-            name.empty() ? "" : fmt::format("actuator[{}].", w.actuator), w.t_max, tc);
-        out_.warnings.push_back(msg);
-        if (w.stop) {
-          out_.t.push_back(t);
-          out_.x.push_back(x);
-          if (mode_) out_.modes.push_back(*mode_);
-          out_.stopped_early = true;
-          out_.stop_reason = msg;
-          return false;
-        }
-      }
-      w.last_temp = temp;
-    }
+    const bool stop = Watch(t, x, out_.t.empty() ? nullptr : &out_.t.back());
     out_.t.push_back(t);
     out_.x.push_back(x);
     if (mode_) out_.modes.push_back(*mode_);
-    return true;
+    return !stop;
   }
 
-  static void CheckFinite(double t, const State& x, int n) {
-    // one test of the sum (not finite if any state is not, or if it overflows), then each
+  /// Appends `count` states for the caller to write (then Commit with their times).
+  State* Append(std::size_t count) {
+    const std::size_t old = out_.x.size();
+    out_.x.resize(old + count);
+    return out_.x.data() + old;
+  }
+  /// Records the times t[0..count) of the states Append gave, as `count` Emit calls would
+  /// (the same checks, warnings and stop).
+  bool Commit(const double* t, std::size_t count) {
+    const std::size_t first = out_.x.size() - count;
+    std::size_t kept = count;
+    bool stop = false;
+    for (std::size_t i = 0; i < count && !stop; ++i) {
+      if (NonFinite(out_.x[first + i], n_)) {  // the samples before it kept, as Emit's would be
+        const State bad = out_.x[first + i];
+        out_.x.resize(first + i);
+        Record(t, i);
+        CheckFinite(t[i], bad, n_);  // throws
+      }
+      if (!watches_.empty()) {
+        const double* previous = i > 0 ? &t[i - 1] : (out_.t.empty() ? nullptr : &out_.t.back());
+        stop = Watch(t[i], out_.x[first + i], previous);
+        if (stop) kept = i + 1;
+      }
+    }
+    out_.x.resize(first + kept);
+    Record(t, kept);
+    return !stop;
+  }
+
+  /// Some state of x[0..n) is not finite: one test of the sum (not finite if any state is not,
+  /// or if it overflows), then each.
+  static bool NonFinite(const State& x, int n) {
     double sum = 0.0;
     for (int i = 0; i < n; ++i) sum += x[i];
-    if (std::isfinite(sum)) return;
+    if (std::isfinite(sum)) return false;
+    for (int i = 0; i < n; ++i)
+      if (!std::isfinite(x[i])) return true;
+    return false;
+  }
+  static void CheckFinite(double t, const State& x, int n) {
+    if (!NonFinite(x, n)) return;
     for (int i = 0; i < n; ++i) {
       if (!std::isfinite(x[i])) {
         throw SimulationError(fmt::format(
@@ -144,14 +157,46 @@ class Recorder {
   SimulationResult& out_;
   const Mode* mode_;
   int n_;  // sys_.size(), a virtual call away
+
+  void Record(const double* t, std::size_t count) {
+    out_.t.insert(out_.t.end(), t, t + count);
+    if (mode_) out_.modes.insert(out_.modes.end(), count, *mode_);
+  }
+  // the temperature limits at sample (t, x) (`previous`: the last sample's time, or null);
+  // true when the run must stop there
+  bool Watch(double t, const State& x, const double* previous) {
+    for (Limit& w : watches_) {
+      const double temp = sys_.Temperature(t, x, w.actuator);
+      if (temp > w.t_max && !w.crossed) {
+        w.crossed = true;
+        // linear interpolation between the last two samples for the crossing time
+        double tc = t;
+        if (previous && w.last_temp <= w.t_max)
+          tc = *previous + (t - *previous) * (w.t_max - w.last_temp) / (temp - w.last_temp);
+        const std::string& name = sys_.actuator(w.actuator).name;
+        const std::string msg = fmt::format(
+            "{} temperature crossed {}muscle.max_temperature = {} deg C at t = {:.4f} s",
+            name.empty() ? "muscle" : "actuator " + name + "'s muscle",
+            name.empty() ? "" : fmt::format("actuator[{}].", w.actuator), w.t_max, tc);
+        out_.warnings.push_back(msg);
+        if (w.stop) {
+          out_.stopped_early = true;
+          out_.stop_reason = msg;
+          return true;
+        }
+      }
+      w.last_temp = temp;
+    }
+    return false;
+  }
   // a muscle's temperature limit (model/muscle.hpp): crossed once per run, warned or stopped at
-  struct Watch {
+  struct Limit {
     int actuator = 0;
     double t_max = 0.0;
     bool stop = false, crossed = false;
     double last_temp = -1e300;
   };
-  std::vector<Watch> watches_;
+  std::vector<Limit> watches_;
 };
 
 // A run that needs more steps than simulation.max_steps stops (exit code 3) instead of crawling
@@ -200,14 +245,16 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   std::vector<double> before(events.size(), 0.0), after(events.size(), 0.0);
   double g_after = 0.0;
   std::size_t k = 0;
-  State xk = x0;  // the states past size() stay as they came in
   auto emit_until = [&](double t_end,
                         bool inclusive) {  // the samples up to t_end from the dense output
-    while (k < times.size() && (inclusive ? times[k] <= t_end : times[k] < t_end)) {
-      stepper.Interpolate(times[k], xk);
-      if (!rec.Emit(times[k++], xk)) return false;
-    }
-    return true;
+    std::size_t end = k;
+    while (end < times.size() && (inclusive ? times[end] <= t_end : times[end] < t_end)) ++end;
+    if (end == k) return true;
+    const std::size_t count = end - k;
+    stepper.InterpolateMany(&times[k], count, x0, rec.Append(count));
+    const bool go = rec.Commit(&times[k], count);
+    k = end;
+    return go;
   };
   auto next_output = [&](double t, double b) {
     const auto it = std::upper_bound(times.begin(), times.end(), t);

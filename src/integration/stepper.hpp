@@ -41,6 +41,16 @@ class Stepper {
   /// at t = time() for the solvers whose samples fall on step ends (rk4, rosenbrock). Writes at
   /// least the first size() states of x; the caller keeps the rest (they never change).
   virtual void Interpolate(double t, State& x) = 0;
+  /// Interpolate at each of t[0..count) into out[i], whose states past size() are those of
+  /// `fill`: the values of `out[i] = fill; Interpolate(t[i], out[i])`, which is what this
+  /// default does. A solver overrides it to save a virtual call and a copy per output sample (a
+  /// 10 s run at 1 ms has 10,001 of them).
+  virtual void InterpolateMany(const double* t, std::size_t count, const State& fill, State* out) {
+    for (std::size_t i = 0; i < count; ++i) {
+      out[i] = fill;
+      Interpolate(t[i], out[i]);
+    }
+  }
   /// The last step size or the next one planned (for messages).
   virtual double step_size() const = 0;
   /// Adds the solver's own counters (right-hand sides, rejections, Jacobians, decompositions) to

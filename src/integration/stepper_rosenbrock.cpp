@@ -110,6 +110,17 @@ class Rosenbrock final : public Stepper {
     }
     solver_.CalcDenseOutput(t, x.data(), ode_.permutation());  // the first size() states
   }
+  void InterpolateMany(const double* t, std::size_t count, const State& fill, State* out) override {
+    const int n = ode_.size();
+    for (std::size_t i = 0; i < count; ++i) {
+      State& x = out[i];
+      for (int j = n; j < kMaxN; ++j) x[j] = fill[j];
+      if (t[i] == solver_.current_time())
+        for (int j = 0; j < n; ++j) x[j] = x_[j];
+      else
+        solver_.CalcDenseOutput(t[i], x.data(), ode_.permutation());
+    }
+  }
   double step_size() const override {
     return solver_.last_step() > 0.0 ? solver_.last_step() : solver_.suggested_step();
   }
