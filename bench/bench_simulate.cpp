@@ -19,6 +19,7 @@
 
 #include "finger_cases.hpp"
 #include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/params/config.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -208,6 +209,28 @@ void BM_EveryFingerCase(benchmark::State& state) {
   state.SetLabel(fc.name);
 }
 BENCHMARK(BM_EveryFingerCase)->DenseRange(0, 12)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The bundled examples with restarts (their own solver, rosenbrock, and tolerances): a sampled
+// controller's step response (control_step: 2,000 segments of 10 ms), its sine tracking
+// (control_sine), a grasp with contact (grasp_cylinder_1W) and an antagonistic pair under
+// power tables (antagonist_pair). Counters: accepted steps, rejected attempts, segments.
+void BM_BundledExample(benchmark::State& state) {
+  const char* names[] = {"control_step", "control_sine", "grasp_cylinder_1W", "antagonist_pair"};
+  const char* name = names[state.range(0)];
+  const Config c = LoadConfig(std::string(TCPFINGER_SOURCE_DIR) + "/examples/" + name + ".toml");
+  const FingerSystem sys(c);
+  SimulationResult r;
+  for (auto _ : state) {
+    SimulateInto(sys, c, r);
+    benchmark::DoNotOptimize(r.x.data());
+  }
+  state.counters["steps"] = static_cast<double>(r.stats.steps);
+  state.counters["rejected"] = static_cast<double>(r.stats.rejected);
+  state.counters["segments"] = static_cast<double>(r.stats.segments);
+  state.counters["rhs_evals"] = static_cast<double>(r.stats.rhs_evals);
+  state.SetLabel(name);
+}
+BENCHMARK(BM_BundledExample)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 void BM_Simulate10s_limits_rk45(benchmark::State& s) { Run(s, Solver::kRk45, 1e-8); }
 void BM_Simulate10s_limits_bdf(benchmark::State& s) { Run(s, Solver::kBdf, 1e-8); }

@@ -1481,3 +1481,71 @@ TEST(RosenbrockAllocation, StepLoopAllocatesNothing) {
 }
 
 }  // namespace
+
+// A restart at every switch of a piecewise-constant input (as the finger's driver does at input
+// breakpoints and controller samples): y' = -lambda (y - u), z' = y - z, u alternating 1, 0
+// every 10 ms, lambda = 1e3. Exact on each segment (tau from its start, u held):
+// y = u + (y0 - u) e^(-lambda tau), z = u + B e^(-lambda tau) + (z0 - u - B) e^(-tau),
+// B = (y0 - u) / (1 - lambda). With Options::restart_memory each restart tries at most the step
+// proposed after the previous restart's first step, not the long step planned at the end of
+// the previous segment, whose error estimate at the switch does not shrink as h^5.
+struct SwitchedRun {
+  long rejected = 0;  // after the first two segments
+  long attempts = 0;  // accepted + rejected, all segments
+  double max_err = 0.0;
+};
+SwitchedRun RunSwitched(bool restart_memory) {
+  struct Switched {
+    double lambda = 1e3, u = 0.0;
+    void Rhs(double, const Vec& x, Vec& f) {
+      f[0] = -lambda * (x[0] - u);
+      f[1] = x[0] - x[1];
+    }
+    void Jacobian(double, const Vec&, Mat& J, Vec&) {
+      J(0, 0) = -lambda;
+      J(1, 0) = 1.0;
+      J(1, 1) = -1.0;
+    }
+  } sys;
+  Options o;
+  o.rtol = 1e-6;
+  o.atol = 1e-9;
+  o.restart_memory = restart_memory;
+  Solver<kN> s(kRodas5P, 2, o);
+  const double period = 0.01;
+  double y = 0.0, z = 0.0;  // the exact solution at the segment starts
+  s.Initialize(0.0, MakeVec({y, z}));
+  SwitchedRun out;
+  for (int k = 0; k < 200; ++k) {
+    sys.u = k % 2 == 0 ? 1.0 : 0.0;
+    const double t0 = k * period, t1 = (k + 1) * period;
+    if (k > 0) s.Reset(t0, s.current_state());
+    s.SetStopTime(t1);
+    const long rejected_before = s.stats().rejected;
+    while (s.current_time() < t1)
+      if (s.DoStep(sys) != StepStatus::kAccepted) return {};
+    if (k >= 2) out.rejected += s.stats().rejected - rejected_before;
+    const double b = (y - sys.u) / (1.0 - sys.lambda), ey = std::exp(-sys.lambda * period);
+    const double y1 = sys.u + (y - sys.u) * ey;
+    const double z1 = sys.u + b * ey + (z - sys.u - b) * std::exp(-period);
+    y = y1;
+    z = z1;
+    out.max_err = std::max(
+        {out.max_err, std::abs(s.current_state()[0] - y), std::abs(s.current_state()[1] - z)});
+  }
+  out.attempts = s.stats().steps + s.stats().rejected;
+  return out;
+}
+
+TEST(RosenbrockRestart, SwitchedInputRestartsWithFewerRejections) {
+  const SwitchedRun with = RunSwitched(true), without = RunSwitched(false);
+  // both accurate: rtol 1e-6 on values of order 1, over 200 restarts
+  EXPECT_LT(with.max_err, 1e-5);
+  EXPECT_LT(without.max_err, 1e-5);
+  // 198 restarts counted: 2 rejected attempts each without the memory (measured 396), one
+  // every other restart with it (99); the memory's first steps are shorter, so the attempts
+  // fall less, 4,499 -> 4,202 (on the finger's sampled controller: 15,097 -> 8,540)
+  EXPECT_GE(without.rejected, 300);
+  EXPECT_LE(with.rejected, 120);
+  EXPECT_LT(static_cast<double>(with.attempts), 0.95 * static_cast<double>(without.attempts));
+}
