@@ -534,6 +534,100 @@ TEST(FitCli, EndToEnd) {
 
 // fit --set changes the model before the [fit] table is read: a wrong damping the fit does not
 // free leaves a residual (the fitted stiffnesses move to compensate); a bad --set is exit 2
+// With [[actuator]] tables each actuator's F, T and P are signals of their own (F_<name>,
+// T_<name>, P_<name>; plain F, T, P are the first actuator's): the extensor's heat loss from
+// its own temperature and force, in the CSV that `simulate` writes (columns T_extensor,
+// F_extensor), with the flexor's temperature as plain T; its exact Jacobian against central
+// differences; unknown actuators in signals and weights are errors that list the signals.
+constexpr const char* kPair = R"(
+[finger]
+model = "full"
+[initial]
+equilibrium = true
+[[actuator]]
+name = "flexor"
+offset = 0.0045
+[actuator.input]
+quantity = "power"
+type = "step"
+value = 1.0
+t0 = 0.0
+t1 = 1.5
+[actuator.muscle]
+model = "thermal"
+pretension = 0.5
+[[actuator]]
+name = "extensor"
+moment_arms = [-0.003, -0.003, -0.003]
+[actuator.input]
+quantity = "power"
+type = "step"
+value = 1.0
+t0 = 1.5
+t1 = 3.0
+[actuator.muscle]
+model = "thermal"
+pretension = 0.5
+[simulation]
+duration = 4.0
+output_dt = 0.01
+)";
+
+TEST(FitCli, ActuatorSignals) {
+  const auto dir = testing::TempDir("fit_actuators");
+  testing::WriteFile(dir / "truth.toml", kPair);
+  const auto sim =
+      testing::RunCli(fmt::format("simulate '{}' -o '{}'", (dir / "truth.toml").string(),
+                                  (dir / "sim.csv").string()),
+                      dir);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const double truth =
+      GetConfigValue(LoadConfig(dir / "truth.toml"), "actuator[1].muscle.heat_loss");
+  auto fit_text = [&](const std::string& signals, const std::string& weights) {
+    return std::string(kPair) +
+           "[fit]\nparameters = [ { name = \"actuator[1].muscle.heat_loss\", start = " +
+           FormatNumber(1.25 * truth) + ", min = 1e-3, max = 0.1 } ]\n" + weights +
+           "[[fit.experiment]]\nfile = \"sim.csv\"\nsignals = " + signals + "\n";
+  };
+  testing::WriteFile(dir / "fit.toml",
+                     fit_text("[\"q1\", \"T_extensor\", \"F_extensor\", \"T\"]\n"
+                              "columns = { T = \"T_flexor\" }",  // the CSV's name for it
+                              "weights = { T_extensor = 0.1, T = 0.1 }\n"));
+  const FitProblem pb = analysis::LoadFitProblem(dir / "fit.toml");
+  ASSERT_EQ(pb.experiments.size(), 1u);
+  const auto& sg = pb.experiments[0].signals;
+  ASSERT_EQ(sg.size(), 4u);
+  EXPECT_EQ(sg[0].actuator, 0);
+  EXPECT_EQ(sg[1].actuator, 1);
+  EXPECT_EQ(sg[2].actuator, 1);
+  EXPECT_EQ(sg[3].actuator, 0);  // plain T: the flexor's
+  EXPECT_EQ(sg[3].column, "T_flexor");
+  EXPECT_EQ(sg[1].unit, "deg C");
+  EXPECT_EQ(sg[2].unit, "N");
+  EXPECT_DOUBLE_EQ(sg[1].weight, 0.1);
+  // the exact Jacobian (sensitivities) against central differences, column by column
+  const Eigen::VectorXd at = Eigen::VectorXd::Constant(1, 1.25 * truth);
+  const Eigen::MatrixXd js = analysis::FitJacobian(pb, at, true);
+  const Eigen::MatrixXd jd = analysis::FitJacobian(pb, at, false);
+  EXPECT_GT(js.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT((js - jd).cwiseAbs().maxCoeff(), 1e-5 * jd.cwiseAbs().maxCoeff());
+  // the fit ends on the truth (noise-free data from the same model)
+  const FitResult r = analysis::Fit(pb);
+  ASSERT_TRUE(r.converged) << r.termination;
+  EXPECT_LT(Rel(r.values[0], truth), 1e-5) << r.values[0] << " vs " << truth;
+  // an actuator the config does not have: exit code 2, the signals listed
+  for (const auto& [signals, weights] : std::vector<std::pair<std::string, std::string>>{
+           {"[\"F_nobody\"]", ""}, {"[\"q1\"]", "weights = { P_nobody = 1.0 }\n"}}) {
+    testing::WriteFile(dir / "bad.toml", fit_text(signals, weights));
+    const auto bad = testing::RunCli(
+        fmt::format("fit '{}' -o '{}'", (dir / "bad.toml").string(), (dir / "out.toml").string()),
+        dir);
+    EXPECT_EQ(bad.exit_code, 2) << signals << weights;
+    EXPECT_NE(bad.err.find("unknown signal"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("F_extensor, T_extensor, P_extensor"), std::string::npos) << bad.err;
+  }
+}
+
 TEST(FitCli, SetOverridesTheModel) {
   const auto dir = MakeMeasurement("fit_set");
   testing::WriteFile(dir / "fit.toml", FitConfig(kThreeKt));

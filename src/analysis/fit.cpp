@@ -44,14 +44,16 @@ std::vector<double> RunTimes(const FitExperiment& e) {
   return times;
 }
 
-// a measured muscle signal (F, T or P) of the system's signals
-bool IsMuscleSignal(const std::string& name) { return name == "F" || name == "T" || name == "P"; }
-double MuscleSignal(const std::string& name, const Signals& sg) {
-  return name == "F" ? sg.force : name == "T" ? sg.temperature : sg.power;
+// a measured muscle signal (F, T or P, of the signal's actuator) of the system's signals
+bool IsMuscleSignal(const FitSignal& s) { return MuscleSignalQuantity(s.name) != 0; }
+double MuscleSignal(const FitSignal& s, const Signals& sg) {
+  const ActuatorSignals& a = sg.actuators[static_cast<std::size_t>(s.actuator)];
+  const char q = MuscleSignalQuantity(s.name);
+  return q == 'F' ? a.force : q == 'T' ? a.temperature : a.power;
 }
 bool NeedsSignals(const FitExperiment& e) {
   for (const auto& s : e.signals)
-    if (IsMuscleSignal(s.name)) return true;
+    if (IsMuscleSignal(s)) return true;
   return false;
 }
 
@@ -376,8 +378,8 @@ class Evaluator {
             // the total derivative of the signal: along s_j and through the parameter
             const auto [dp, dm] = dz[static_cast<std::size_t>(j)];
             const State xp = x + dp * sj, xm = x + dm * sj;
-            d = (MuscleSignal(sg.name, plus[static_cast<std::size_t>(j)].Evaluate(t, xp)) -
-                 MuscleSignal(sg.name, minus[static_cast<std::size_t>(j)].Evaluate(t, xm))) /
+            d = (MuscleSignal(sg, plus[static_cast<std::size_t>(j)].Evaluate(t, xp)) -
+                 MuscleSignal(sg, minus[static_cast<std::size_t>(j)].Evaluate(t, xm))) /
                 (dp - dm);
           }
           jac(row, j0 + j) = sg.weight * d;
@@ -628,12 +630,12 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
     Signals sg;
     if (need_signals) sg = sys.Evaluate(res.t[k + off], x);
     for (std::size_t s = 0; s < e.signals.size(); ++s) {
-      const std::string& name = e.signals[s].name;
+      const FitSignal& signal = e.signals[s];
       double v = 0.0;
-      if (const int j = AngleColumnIndex(name); j >= 0)
+      if (const int j = AngleColumnIndex(signal.name); j >= 0)
         v = j < 3 ? x[idx::kQ + j] : x[idx::kQd + (j - 3)];
-      else if (IsMuscleSignal(name))
-        v = MuscleSignal(name, sg);
+      else if (IsMuscleSignal(signal))
+        v = MuscleSignal(signal, sg);
       out[s][k] = v;
     }
   }

@@ -33,10 +33,31 @@ const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3"
 bool IsAngle(const std::string& s) { return AngleColumnIndex(s) >= 0 && AngleColumnIndex(s) < 3; }
 bool IsRate(const std::string& s) { return AngleColumnIndex(s) >= 3; }
 
-std::string SignalList() {
+// the actuators' names of a config in the [[actuator]] form (none otherwise)
+std::vector<std::string> ActuatorNames(const Config& c) {
+  std::vector<std::string> names;
+  if (!c.actuator_form()) return names;
+  names.push_back(c.actuator_name);
+  for (const ActuatorParams& a : c.more_actuators) names.push_back(a.name);
+  return names;
+}
+
+std::string SignalList(const Config& base) {
   std::string out;
   for (const auto& s : kSignals) out += (out.empty() ? "" : ", ") + s;
+  for (const std::string& a : ActuatorNames(base)) out += fmt::format(", F_{0}, T_{0}, P_{0}", a);
   return out;
+}
+
+// the actuator a signal name is of (0 for q, dq and plain F, T, P; F_<name>: that actuator's
+// index), or -1 if it is no signal of `base`
+int SignalActuator(const std::string& s, const Config& base) {
+  if (std::find(kSignals.begin(), kSignals.end(), s) != kSignals.end()) return 0;
+  if (MuscleSignalQuantity(s) == 0) return -1;
+  const std::vector<std::string> names = ActuatorNames(base);
+  for (std::size_t a = 0; a < names.size(); ++a)
+    if (s.substr(2) == names[a]) return static_cast<int>(a);
+  return -1;
 }
 
 using detail::DescribeNode;
@@ -56,15 +77,15 @@ void Finish(const TableReader& r) { r.Finish({}, "", "unknown key (docs/fit.md l
 }
 
 // signal name -> weight, from a `weights = { q1 = 1.0, ... }` table
-void ReadWeights(TableReader& parent, const std::string& key,
+void ReadWeights(TableReader& parent, const std::string& key, const Config& base,
                  std::map<std::string, double>& weights) {
   const toml::table* t = parent.Table(key);
   if (!t) return;
   for (auto&& [k, v] : *t) {
     const std::string name(k.str());
     const std::string path = parent.Path(key) + "." + name;
-    if (std::find(kSignals.begin(), kSignals.end(), name) == kSignals.end())
-      parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList()));
+    if (SignalActuator(name, base) < 0)
+      parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList(base)));
     if (!v.is_number() || !(tcpfinger::detail::NumberValue(v) > 0) ||
         !std::isfinite(tcpfinger::detail::NumberValue(v)))
       parent.Fail(v, path,
@@ -161,8 +182,8 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
   if (!sig || sig->empty()) {
     if (sig)
       r.Fail(*r.table().get("signals"), r.Path("signals"),
-             fmt::format("expected at least one signal ({})", SignalList()));
-    r.Missing("signals", fmt::format("an array of the signals to compare ({})", SignalList()));
+             fmt::format("expected at least one signal ({})", SignalList(base)));
+    r.Missing("signals", fmt::format("an array of the signals to compare ({})", SignalList(base)));
   }
   std::vector<std::string> names;
   std::vector<const toml::node*> name_nodes;
@@ -171,8 +192,8 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     const std::string path = fmt::format("{}[{}]", r.Path("signals"), k);
     if (!n.is_string()) r.Fail(n, path, "expected a signal name, got " + DescribeNode(n));
     const std::string s = n.as_string()->get();
-    if (std::find(kSignals.begin(), kSignals.end(), s) == kSignals.end())
-      r.Fail(n, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList()));
+    if (SignalActuator(s, base) < 0)
+      r.Fail(n, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList(base)));
     if (std::find(names.begin(), names.end(), s) != names.end())
       r.Fail(n, path, fmt::format("signal \"{}\" is listed twice", s));
     names.push_back(s);
@@ -192,7 +213,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     }
   }
   std::map<std::string, double> weights = default_weights;
-  ReadWeights(r, "weights", weights);
+  ReadWeights(r, "weights", base, weights);
 
   // the model of this experiment
   e.config = base;
@@ -310,12 +331,27 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
         r.Fail(at, at_key,
                fmt::format("signal '{}' needs column '{}', which {} does not have (columns: {})",
                            s.name, s.column, e.file, have()));
-      if (s.name == "T" && !has_column("T"))
-        r.Fail(
-            at, at_key,
-            "signal 'T' needs a muscle temperature: a thermal muscle model or a temperature input");
-      if (s.name == "P" && !has_column("P"))
-        r.Fail(at, at_key, "signal 'P' needs an electric input (power, voltage or current)");
+      s.actuator = SignalActuator(s.name, e.config);
+      const char quantity = MuscleSignalQuantity(s.name);
+      // the run's own column of it: with [[actuator]] tables every actuator's is suffixed
+      const std::vector<std::string> actuators = ActuatorNames(e.config);
+      const std::string run_column =
+          actuators.empty()
+              ? std::string(1, quantity)
+              : fmt::format("{}_{}", quantity, actuators[static_cast<std::size_t>(s.actuator)]);
+      const std::string whose =
+          actuators.empty()
+              ? ""
+              : fmt::format(" of actuator '{}'", actuators[static_cast<std::size_t>(s.actuator)]);
+      if (quantity == 'T' && !has_column(run_column))
+        r.Fail(at, at_key,
+               fmt::format("signal '{}' needs a muscle temperature{}: a thermal muscle model or a "
+                           "temperature input",
+                           s.name, whose));
+      if (quantity == 'P' && !has_column(run_column))
+        r.Fail(at, at_key,
+               fmt::format("signal '{}' needs an electric input{} (power, voltage or current)",
+                           s.name, whose));
       const double deg = std::numbers::pi / 180.0;
       if (IsAngle(s.name)) {
         s.unit = angle_unit;
@@ -324,7 +360,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
         s.unit = angle_unit + "/s";
         s.to_si = angle_unit == "deg" ? deg : 1.0;
       } else {
-        s.unit = s.name == "F" ? "N" : s.name == "T" ? "deg C" : "W";
+        s.unit = quantity == 'F' ? "N" : quantity == 'T' ? "deg C" : "W";
       }
       s.weight = weights.count(s.name) ? weights[s.name] : 1.0;
       s.measured = csv.Numbers(s.column);
@@ -338,6 +374,12 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
 }
 
 }  // namespace
+
+char MuscleSignalQuantity(std::string_view name) {
+  if (name.empty() || (name[0] != 'F' && name[0] != 'T' && name[0] != 'P')) return 0;
+  if (name.size() == 1) return name[0];
+  return name.size() > 2 && name[1] == '_' ? name[0] : 0;
+}
 
 FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
                            const std::vector<std::pair<std::string, double>>& overrides) {
@@ -412,7 +454,7 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
                     Where(file, *fit.table().get("parameters")), v->key, v->message));
 
   std::map<std::string, double> weights;
-  ReadWeights(fit, "weights", weights);
+  ReadWeights(fit, "weights", p.base, weights);
 
   // experiments
   const toml::node* ex = fit.Node("experiment");

@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tcpfinger/params/config.hpp"
@@ -32,13 +33,20 @@ namespace tcpfinger::analysis {
 
 /// One measured signal of an experiment.
 struct FitSignal {
-  std::string name;     ///< q1 q2 q3 (rad), dq1 dq2 dq3 (rad/s), F (N), T (deg C), P (W)
+  /// q1 q2 q3 (rad), dq1 dq2 dq3 (rad/s), F (N), T (deg C), P (W); with [[actuator]] tables
+  /// also F_<name>, T_<name>, P_<name> (that actuator's; plain F, T, P are the first one's)
+  std::string name;
+  int actuator = 0;     ///< F, T, P: the actuator they are of (0: the first)
   std::string column;   ///< the CSV column it was read from
   std::string unit;     ///< its unit in the file ("deg", "rad", "deg/s", "N", "W", "deg C")
   double to_si = 1.0;   ///< file unit -> SI / rad factor (pi/180 for degrees)
   double weight = 1.0;  ///< residual weight, 1 / (SI unit of the signal)
   std::vector<double> measured;  ///< one value per sample, SI / rad / deg C
 };
+
+/// 'F', 'T' or 'P' for a muscle signal's name (F, T, P, F_<actuator>, T_<actuator>,
+/// P_<actuator>), 0 for any other.
+char MuscleSignalQuantity(std::string_view name);
 
 /// One measured experiment: its own input (and overrides) on the shared model.
 struct FitExperiment {
