@@ -440,7 +440,11 @@ void SimulateInto(const FingerSystem& system, const State& x0, const SimulationO
   out.t.reserve(times.size());
   out.x.reserve(times.size());
   RunContext run;
-  Recorder rec(system, out, system.hard_stops() || system.controlled() ? &run.mode : nullptr);
+  const bool modes = system.hard_stops() || system.controlled();
+  // the modes too: grown sample by sample, their vector (about 100 bytes a sample) was moved
+  // and its new memory faulted in at every doubling, which doubled a run with hard stops
+  if (modes) out.modes.reserve(times.size());
+  Recorder rec(system, out, modes ? &run.mode : nullptr);
   std::unique_ptr<Stepper> stepper;
   switch (options.solver) {
     case Solver::kRk45:
