@@ -615,6 +615,30 @@ TEST(FitCli, ActuatorSignals) {
   const FitResult r = analysis::Fit(pb);
   ASSERT_TRUE(r.converged) << r.termination;
   EXPECT_LT(Rel(r.values[0], truth), 1e-5) << r.values[0] << " vs " << truth;
+  // one [[actuator]] table: its columns are unsuffixed (T, F), and so are its signals
+  {
+    const std::string one = Replace(kPair, "[[actuator]]\nname = \"extensor\"", "[removed]");
+    const std::string single =
+        one.substr(0, one.find("[removed]")) + "[simulation]\nduration = 4.0\n";
+    testing::WriteFile(dir / "single.toml", single);
+    const auto s1 =
+        testing::RunCli(fmt::format("simulate '{}' -o '{}'", (dir / "single.toml").string(),
+                                    (dir / "single.csv").string()),
+                        dir);
+    ASSERT_EQ(s1.exit_code, 0) << s1.err;
+    const std::string fit_single =
+        single +
+        "[fit]\nparameters = [ { name = \"actuator[0].muscle.heat_loss\", min = 1e-3, max = 0.1 } "
+        "]\n"
+        "[[fit.experiment]]\nfile = \"single.csv\"\nsignals = [\"q1\", \"T\", \"F\"]\n";
+    testing::WriteFile(dir / "single_fit.toml", fit_single);
+    const FitProblem ps = analysis::LoadFitProblem(dir / "single_fit.toml");
+    ASSERT_EQ(ps.experiments[0].signals.size(), 3u);
+    EXPECT_EQ(ps.experiments[0].signals[1].actuator, 0);
+    testing::WriteFile(dir / "single_bad.toml",
+                       Replace(fit_single, "\"T\", \"F\"", "\"T_flexor\""));
+    EXPECT_THROW((void)analysis::LoadFitProblem(dir / "single_bad.toml"), InputError);
+  }
   // an actuator the config does not have: exit code 2, the signals listed
   for (const auto& [signals, weights] : std::vector<std::pair<std::string, std::string>>{
            {"[\"F_nobody\"]", ""}, {"[\"q1\"]", "weights = { P_nobody = 1.0 }\n"}}) {

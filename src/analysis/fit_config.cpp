@@ -33,10 +33,11 @@ const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3"
 bool IsAngle(const std::string& s) { return AngleColumnIndex(s) >= 0 && AngleColumnIndex(s) < 3; }
 bool IsRate(const std::string& s) { return AngleColumnIndex(s) >= 3; }
 
-// the actuators' names of a config in the [[actuator]] form (none otherwise)
+// the actuators' names when the output columns carry them (F_<name>, T_<name>, ...: with
+// several actuators, docs/output.md), else none
 std::vector<std::string> ActuatorNames(const Config& c) {
   std::vector<std::string> names;
-  if (!c.actuator_form()) return names;
+  if (c.more_actuators.empty()) return names;
   names.push_back(c.actuator_name);
   for (const ActuatorParams& a : c.more_actuators) names.push_back(a.name);
   return names;
@@ -315,6 +316,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     }
     // the signals a run of this experiment has (T: a muscle temperature, P: an electric input)
     const std::vector<ColumnSpec> run_columns = OutputColumns(FingerSystem(e.config));
+    const std::vector<std::string> actuators = ActuatorNames(e.config);
     auto has_column = [&](const std::string& name) {
       return std::any_of(run_columns.begin(), run_columns.end(),
                          [&](const ColumnSpec& c) { return c.name == name; });
@@ -333,16 +335,12 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
                            s.name, s.column, e.file, have()));
       s.actuator = SignalActuator(s.name, e.config);
       const char quantity = MuscleSignalQuantity(s.name);
-      // the run's own column of it: with [[actuator]] tables every actuator's is suffixed
-      const std::vector<std::string> actuators = ActuatorNames(e.config);
+      // the run's own column of it: with several actuators each one's is suffixed
+      const std::string actuator =
+          actuators.empty() ? "" : actuators[static_cast<std::size_t>(s.actuator)];
       const std::string run_column =
-          actuators.empty()
-              ? std::string(1, quantity)
-              : fmt::format("{}_{}", quantity, actuators[static_cast<std::size_t>(s.actuator)]);
-      const std::string whose =
-          actuators.empty()
-              ? ""
-              : fmt::format(" of actuator '{}'", actuators[static_cast<std::size_t>(s.actuator)]);
+          actuator.empty() ? std::string(1, quantity) : fmt::format("{}_{}", quantity, actuator);
+      const std::string whose = actuator.empty() ? "" : fmt::format(" of actuator '{}'", actuator);
       if (quantity == 'T' && !has_column(run_column))
         r.Fail(at, at_key,
                fmt::format("signal '{}' needs a muscle temperature{}: a thermal muscle model or a "

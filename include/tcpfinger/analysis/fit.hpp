@@ -33,7 +33,7 @@ namespace tcpfinger::analysis {
 
 /// One measured signal of an experiment.
 struct FitSignal {
-  /// q1 q2 q3 (rad), dq1 dq2 dq3 (rad/s), F (N), T (deg C), P (W); with [[actuator]] tables
+  /// q1 q2 q3 (rad), dq1 dq2 dq3 (rad/s), F (N), T (deg C), P (W); with several actuators
   /// also F_<name>, T_<name>, P_<name> (that actuator's; plain F, T, P are the first one's)
   std::string name;
   int actuator = 0;     ///< F, T, P: the actuator they are of (0: the first)
