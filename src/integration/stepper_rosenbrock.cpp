@@ -110,6 +110,8 @@ class Rosenbrock final : public Stepper {
     }
     solver_.CalcDenseOutput(t, x.data(), ode_.permutation());  // the first size() states
   }
+  // Interpolate's two cases written out again: through a shared helper the 10 s runs took 3-10 %
+  // longer (the thermal one 632 -> 653-703 us)
   void InterpolateMany(const double* t, std::size_t count, const State& fill, State* out) override {
     const int n = ode_.size();
     for (std::size_t i = 0; i < count; ++i) {

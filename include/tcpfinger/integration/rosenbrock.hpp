@@ -725,7 +725,7 @@ class Solver {
   PivotedLu<MaxN, FixedNc> lu_;
   bool have_jacobian_ = false, reject_ = false, have_acc_ = false, accepted_since_init_ = false;
   bool after_reset_ = false;  // no step accepted since the last Reset (not Initialize)
-  double h_restart_ = 0.0;    // the first step accepted after the last Reset (0: none yet)
+  double h_restart_ = 0.0;    // the step proposed after the last restart's first (0: none yet)
   double h_acc_ = 0.0, err_acc_ = 1e-2;
   int consecutive_rejections_ = 0;
   Stats stats_;
