@@ -287,6 +287,42 @@ TEST(Sweep, ShardsMergedEqualTheWholeRun) {
   }
 }
 
+// A shard is read as a run table (every field checked), and the merge is written as one: a
+// merged CSV merges again to itself. Before, merge-shards copied header and rows as text: a
+// quoted header name holding a comma (a fuzz finding) came out as several columns, one
+// without a name, and the merge could not be read again; a row's bad number went through.
+TEST(Sweep, MergeChecksFieldsAndMergesAgainToItself) {
+  const auto dir = TempDir("sweep_merge_fields");
+  const std::string meta = "# tcpfinger sweep: total_runs=2 parameters=1 outputs=1 plan=x\n";
+  WriteFile(dir / "a.csv", meta + "run,p,o,status\n1,0.5,2,ok\n");
+  WriteFile(dir / "b.csv", meta + "run,p,o,status\n0,0.25,nan,failed\n");
+  const std::string merged = MergeShards({dir / "a.csv", dir / "b.csv"});
+  EXPECT_EQ(merged, meta + "run,p,o,status\n0,0.25,nan,failed\n1,0.5,2,ok\n");
+  WriteFile(dir / "merged.csv", merged);
+  EXPECT_EQ(MergeShards({dir / "merged.csv"}), merged);
+
+  const auto refused = [&](const std::string& text, const std::string& expected) {
+    WriteFile(dir / "bad.csv", text);
+    try {
+      MergeShards({dir / "bad.csv", dir / "a.csv"});
+      ADD_FAILURE() << "merged: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  // the fuzz finding's shape: a quote that is not closed makes the header one name with commas
+  refused("# tcpfinger sweep: total_runs=0 parameters=2 outputs=2 method=grid\n\",0.02,0.3,x\n",
+          "bad.csv:2: header: expected run, 2 parameters, 2 outputs and status");
+  refused(meta + "run,\"p,q\",o,status\n", "bad.csv:2: header: column 2 ('p,q'): expected a name");
+  refused(meta + "run,p,o,status\n0,zero,2,ok\n",
+          "bad.csv:3: column 'p': expected a number, got 'zero'");
+  refused(meta + "run,p,o,status\n0,1,2,fine\n", "bad.csv:3: status: expected ok | stopped");
+  refused(meta + "run;p;o;status\n0;1;2;ok\n", "bad.csv:2: header: expected comma-separated");
+  refused("# tcpfinger sweep: total_runs=2 parameters=1 outputs=1 plan=y\nrun,p,o,status\n",
+          "different plan");
+  refused(meta + "run,p,other,status\n0,1,2,ok\n", "header differs from");
+}
+
 TEST(Sweep, ShardRangesCoverEveryRunOnce) {
   for (long total : {0L, 1L, 7L, 10000L}) {
     for (long n : {1L, 2L, 3L, 8L, 13L}) {

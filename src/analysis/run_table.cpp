@@ -154,12 +154,13 @@ std::string RowText(const std::vector<std::string>& fields) {
 
 }  // namespace
 
-RunTable ReadRunTable(const std::filesystem::path& path) {
-  const CsvTable csv = CsvTable::Read(path);
-  const std::string src = path.string();
-  const Meta meta = ReadMeta(csv,
-                             "not a tcpfinger run table: expected a first line "
-                             "'# tcpfinger <kind>: total_runs=... parameters=... outputs=...'");
+namespace {
+
+// a run table or shard read from its CSV, every field checked; `expected` says what the first
+// line should be
+RunTable ParseRunTable(const CsvTable& csv, const char* expected) {
+  const std::string& src = csv.source();
+  const Meta meta = ReadMeta(csv, expected);
   RunTable t;
   t.kind = meta.kind;
   t.total_runs = meta.total;
@@ -174,6 +175,17 @@ RunTable ReadRunTable(const std::filesystem::path& path) {
     throw InputError(
         fmt::format("{}:{}: header: expected run, {} parameters, {} outputs and status", src,
                     csv.header_line(), np, no));
+  // the writer joins the names with commas and does not quote: a quoted name holding one
+  // (never written by tcpfinger) would come back as two columns
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i].find(',') != std::string::npos)
+      throw InputError(fmt::format("{}:{}: header: column {} ({}): expected a name without a comma",
+                                   src, csv.header_line(), i + 1, QuoteValue(header[i])));
+  if (csv.delimiter() != ',')
+    throw InputError(
+        fmt::format("{}:{}: header: expected comma-separated columns, as tcpfinger "
+                    "writes run tables",
+                    src, csv.header_line()));
   t.parameter_names.assign(header.begin() + 1, header.begin() + 1 + static_cast<long>(np));
   t.output_names.assign(header.begin() + 1 + static_cast<long>(np), header.end() - 1);
   for (std::size_t r = 0; r < csv.rows(); ++r) {
@@ -213,53 +225,63 @@ RunTable ReadRunTable(const std::filesystem::path& path) {
   return t;
 }
 
+}  // namespace
+
+RunTable ReadRunTable(const std::filesystem::path& path) {
+  return ParseRunTable(CsvTable::Read(path),
+                       "not a tcpfinger run table: expected a first line "
+                       "'# tcpfinger <kind>: total_runs=... parameters=... outputs=...'");
+}
+
 std::string MergeShards(const std::vector<std::filesystem::path>& shards) {
   if (shards.empty()) throw InputError("merge-shards: expected at least one shard CSV");
-  std::string meta_line, header_line, first_src;
-  long total = -1;
-  struct Row {
-    long run;
-    std::string text;
-  };
-  std::vector<Row> rows;
+  RunTable merged;
+  std::string meta_line, first_src;
   std::map<long, std::string> where;  // run -> "file:line"
   for (const auto& path : shards) {
     const CsvTable csv = CsvTable::Read(path);
     const std::string src = path.string();
-    const Meta meta = ReadMeta(csv,
-                               "not a tcpfinger shard: expected a first line "
-                               "'# tcpfinger <kind>: total_runs=...' as sweep --shard writes");
+    // every field checked as ReadRunTable does: what is merged reads back and merges again
+    RunTable shard = ParseRunTable(csv,
+                                   "not a tcpfinger shard: expected a first line "
+                                   "'# tcpfinger <kind>: total_runs=...' as sweep --shard writes");
     const std::string& line = csv.comments().front();
     if (meta_line.empty()) {
       meta_line = line;
       first_src = src;
-      total = meta.total;
-    } else if (line != meta_line) {
+      merged.kind = shard.kind;
+      merged.metadata = shard.metadata;
+      merged.total_runs = shard.total_runs;
+      merged.parameter_names = shard.parameter_names;
+      merged.output_names = shard.output_names;
+    } else if (shard.kind != merged.kind || shard.metadata != merged.metadata ||
+               shard.total_runs != merged.total_runs ||
+               shard.parameter_names.size() != merged.parameter_names.size() ||
+               shard.output_names.size() != merged.output_names.size()) {
       throw InputError(
           fmt::format("{}:1: this shard is from a different plan: '{}' but {} has '{}'", src, line,
                       first_src, meta_line));
+    } else if (shard.parameter_names != merged.parameter_names ||
+               shard.output_names != merged.output_names) {
+      throw InputError(
+          fmt::format("{}:{}: header differs from {}: '{}' vs '{}'", src, csv.header_line(),
+                      first_src, RowText(csv.header()),
+                      fmt::format("run,{},{},status", fmt::join(merged.parameter_names, ","),
+                                  fmt::join(merged.output_names, ","))));
     }
-    const std::string header = RowText(csv.header());
-    if (header_line.empty()) {
-      header_line = header;
-    } else if (header != header_line) {
-      throw InputError(fmt::format("{}:{}: header differs from {}: '{}' vs '{}'", src,
-                                   csv.header_line(), first_src, header, header_line));
-    }
-    for (std::size_t r = 0; r < csv.rows(); ++r) {
+    for (std::size_t r = 0; r < shard.rows(); ++r) {
       const std::string at = fmt::format("{}:{}", src, csv.LineOf(r));
-      const std::vector<std::string>& f = csv.Row(r);
-      long run = 0;
-      if (!ParseLong(f[0], run) || run < 0 || run >= total)
-        throw InputError(fmt::format("{}: run: expected an index in [0, {}), got {}", at, total,
-                                     QuoteValue(f[0])));
-      auto [it, fresh] = where.emplace(run, at);
+      auto [it, fresh] = where.emplace(shard.run[r], at);
       if (!fresh)
-        throw InputError(fmt::format("{}: run {} appears twice (also at {})", at, run, it->second));
-      rows.push_back({run, RowText(f)});
+        throw InputError(
+            fmt::format("{}: run {} appears twice (also at {})", at, shard.run[r], it->second));
+      merged.run.push_back(shard.run[r]);
+      merged.parameters.push_back(std::move(shard.parameters[r]));
+      merged.outcomes.push_back(std::move(shard.outcomes[r]));
     }
   }
-  if (static_cast<long>(rows.size()) != total) {
+  const long total = merged.total_runs;
+  if (static_cast<long>(merged.rows()) != total) {
     std::vector<std::string> missing;
     long n_missing = 0;
     for (long r = 0; r < total; ++r)
@@ -271,10 +293,15 @@ std::string MergeShards(const std::vector<std::filesystem::path>& shards) {
         "merge-shards: {} of {} runs missing (runs {}{}): is a shard missing or incomplete?",
         n_missing, total, fmt::join(missing, ", "), n_missing > 10 ? ", ..." : ""));
   }
-  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.run < b.run; });
-  std::string out = meta_line + "\n" + header_line + "\n";
-  for (const auto& r : rows) out += r.text + "\n";
-  return out;
+  // every index 0 .. T-1 once: row r of the merge is the run r
+  RunTable out = merged;
+  for (std::size_t r = 0; r < merged.rows(); ++r) {
+    const auto k = static_cast<std::size_t>(merged.run[r]);
+    out.run[k] = merged.run[r];
+    out.parameters[k] = std::move(merged.parameters[r]);
+    out.outcomes[k] = std::move(merged.outcomes[r]);
+  }
+  return RunTableCsv(out);
 }
 
 }  // namespace tcpfinger::analysis

@@ -58,10 +58,11 @@ std::string RunTableCsv(const RunTable& table);
 /// Reads a run-table CSV back (a whole run or a merge); throws InputError naming file and line.
 RunTable ReadRunTable(const std::filesystem::path& path);
 
-/// Joins shard CSVs: checks the first comment line (kind, total runs, plan) and the header are
-/// the same in every file, that no run index appears twice and none of 0 .. T-1 is missing,
-/// and returns the merged CSV (rows sorted by run index, no shard line). Throws InputError
-/// naming the file and line of the problem.
+/// Joins shard CSVs: reads each as ReadRunTable does (every field checked), checks that the
+/// first comment line (kind, total runs, plan) and the header are the same in every file, that
+/// no run index appears twice and none of 0 .. T-1 is missing, and returns the merged table as
+/// RunTableCsv writes it (rows sorted by run index, no shard line), so a merge merges again to
+/// itself. Throws InputError naming the file and line of the problem.
 std::string MergeShards(const std::vector<std::filesystem::path>& shards);
 
 }  // namespace tcpfinger::analysis
