@@ -302,22 +302,37 @@ TEST(Convergence, Rk45IsFifthOrderInSteps) {
   EXPECT_LT(-slope, 6.5);
 }
 
-// BDF: error proportional to the tolerance (slope ~1 in log-log) and within 100x of it.
+// BDF: error proportional to the tolerance (slope ~1 in log-log) and within 100x of it. CVODE's
+// global error is not exactly proportional to the tolerance and jumps about from one tolerance
+// to the next (on this problem 9.8e-8 at rtol 1e-6 but 3.3e-7 at 3e-7): the slope is the
+// least-squares one over nine tolerances (measured 0.69), not the one through two of them
+// (0.59), which a change in the last bits of the sines (glibc's vector sin, tried and not kept:
+// docs/benchmarks.md) moved to 0.41.
 TEST(Convergence, BdfErrorFollowsTolerance) {
   const Eigen::Vector3d ref = ReferenceFinalQ();
-  std::vector<double> errs;
-  const std::vector<double> tols = {1e-6, 1e-8, 1e-10};
+  std::vector<double> logt, loge;
+  const std::vector<double> tols = {1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10};
   for (double tol : tols) {
     Config c = SmoothProblem();
     c.simulation.solver = Solver::kBdf;
     c.simulation.rtol = tol;
     c.simulation.atol = tol * 1e-2;
-    errs.push_back((FinalQ(c) - ref).norm());
+    const double err = (FinalQ(c) - ref).norm();
+    EXPECT_LT(err, 100 * tol * ref.norm()) << "rtol " << tol;
+    RecordProperty("err_" + std::to_string(loge.size()), fmt::format("{:.3e}", err));
+    logt.push_back(std::log(tol));
+    loge.push_back(std::log(err));
   }
-  for (std::size_t i = 0; i < tols.size(); ++i) EXPECT_LT(errs[i], 100 * tols[i] * ref.norm());
-  const double slope = std::log(errs.front() / errs.back()) / std::log(tols.front() / tols.back());
-  // CVODE's global error is not exactly proportional to the tolerance (measured slope 0.59
-  // on this problem); tolerance proportionality within [0.5, 1.5] is what we ask of it.
+  const double n = static_cast<double>(logt.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < logt.size(); ++i) {
+    sx += logt[i];
+    sy += loge[i];
+    sxx += logt[i] * logt[i];
+    sxy += logt[i] * loge[i];
+  }
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  RecordProperty("slope", std::to_string(slope));
   EXPECT_GT(slope, 0.5);
   EXPECT_LT(slope, 1.5);
 }
