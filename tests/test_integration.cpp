@@ -236,6 +236,19 @@ Config SmoothProblem() {
   return c;
 }
 
+// the least-squares slope b of y = a + b x
+double LeastSquaresSlope(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sx += x[i];
+    sy += y[i];
+    sxx += x[i] * x[i];
+    sxy += x[i] * y[i];
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
 Eigen::Vector3d FinalQ(Config c) { return Simulate(FingerSystem(c), c).x.back().segment<3>(0); }
 
 Eigen::Vector3d ReferenceFinalQ() {
@@ -288,16 +301,7 @@ TEST(Convergence, Rk45IsFifthOrderInSteps) {
     logn.push_back(std::log(static_cast<double>(r.stats.steps)));
     loge.push_back(std::log((r.x.back().segment<3>(0) - ref).norm()));
   }
-  // least-squares slope of log error against log steps
-  const double n = static_cast<double>(logn.size());
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < logn.size(); ++i) {
-    sx += logn[i];
-    sy += loge[i];
-    sxx += logn[i] * logn[i];
-    sxy += logn[i] * loge[i];
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  const double slope = LeastSquaresSlope(logn, loge);  // log error against log steps
   EXPECT_GT(-slope, 4.0);
   EXPECT_LT(-slope, 6.5);
 }
@@ -323,15 +327,7 @@ TEST(Convergence, BdfErrorFollowsTolerance) {
     logt.push_back(std::log(tol));
     loge.push_back(std::log(err));
   }
-  const double n = static_cast<double>(logt.size());
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < logt.size(); ++i) {
-    sx += logt[i];
-    sy += loge[i];
-    sxx += logt[i] * logt[i];
-    sxy += logt[i] * loge[i];
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  const double slope = LeastSquaresSlope(logt, loge);
   RecordProperty("slope", std::to_string(slope));
   EXPECT_GT(slope, 0.5);
   EXPECT_LT(slope, 1.5);
@@ -353,15 +349,7 @@ TEST(Convergence, RosenbrockIsFifthOrderInSteps) {
     logn.push_back(std::log(static_cast<double>(r.stats.steps)));
     loge.push_back(std::log(err));
   }
-  const double n = static_cast<double>(logn.size());
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < logn.size(); ++i) {
-    sx += logn[i];
-    sy += loge[i];
-    sxx += logn[i] * logn[i];
-    sxy += logn[i] * loge[i];
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  const double slope = LeastSquaresSlope(logn, loge);
   RecordProperty("slope", std::to_string(slope));
   EXPECT_GT(-slope, 4.0);
   EXPECT_LT(-slope, 6.5);
