@@ -7,6 +7,7 @@
 #include <charconv>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include "tcpfinger/errors.hpp"
@@ -293,15 +294,18 @@ std::string MergeShards(const std::vector<std::filesystem::path>& shards) {
         "merge-shards: {} of {} runs missing (runs {}{}): is a shard missing or incomplete?",
         n_missing, total, fmt::join(missing, ", "), n_missing > 10 ? ", ..." : ""));
   }
-  // every index 0 .. T-1 once: row r of the merge is the run r
-  RunTable out = merged;
+  // every index 0 .. T-1 once: row k of the merge is run k
+  std::vector<std::vector<double>> parameters(merged.rows());
+  std::vector<RunOutcome> outcomes(merged.rows());
   for (std::size_t r = 0; r < merged.rows(); ++r) {
     const auto k = static_cast<std::size_t>(merged.run[r]);
-    out.run[k] = merged.run[r];
-    out.parameters[k] = std::move(merged.parameters[r]);
-    out.outcomes[k] = std::move(merged.outcomes[r]);
+    parameters[k] = std::move(merged.parameters[r]);
+    outcomes[k] = std::move(merged.outcomes[r]);
   }
-  return RunTableCsv(out);
+  merged.parameters = std::move(parameters);
+  merged.outcomes = std::move(outcomes);
+  std::iota(merged.run.begin(), merged.run.end(), 0L);
+  return RunTableCsv(merged);
 }
 
 }  // namespace tcpfinger::analysis
