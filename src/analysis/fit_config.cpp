@@ -315,8 +315,8 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
                            FormatNumber(e.times.back()), v->key, v->message));
     }
     // the signals a run of this experiment has (T: a muscle temperature, P: an electric input)
-    const std::vector<ColumnSpec> run_columns = OutputColumns(FingerSystem(e.config));
-    const std::vector<std::string> actuators = ActuatorNames(e.config);
+    const FingerSystem run_system(e.config);
+    const std::vector<ColumnSpec> run_columns = OutputColumns(run_system);
     auto has_column = [&](const std::string& name) {
       return std::any_of(run_columns.begin(), run_columns.end(),
                          [&](const ColumnSpec& c) { return c.name == name; });
@@ -335,12 +335,13 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
                            s.name, s.column, e.file, have()));
       s.actuator = SignalActuator(s.name, e.config);
       const char quantity = MuscleSignalQuantity(s.name);
-      // the run's own column of it: with several actuators each one's is suffixed
-      const std::string actuator =
-          actuators.empty() ? "" : actuators[static_cast<std::size_t>(s.actuator)];
+      // the run's own column of it (with several actuators each one's carries its name)
       const std::string run_column =
-          actuator.empty() ? std::string(1, quantity) : fmt::format("{}_{}", quantity, actuator);
-      const std::string whose = actuator.empty() ? "" : fmt::format(" of actuator '{}'", actuator);
+          ActuatorColumn(run_system, std::string(1, quantity), s.actuator);
+      const std::string whose =
+          run_system.num_actuators() == 1
+              ? ""
+              : fmt::format(" of actuator '{}'", run_system.actuator(s.actuator).name);
       if (quantity == 'T' && !has_column(run_column))
         r.Fail(at, at_key,
                fmt::format("signal '{}' needs a muscle temperature{}: a thermal muscle model or a "

@@ -28,12 +28,14 @@ State ActuatorView(const State& x, int base, int states) {
 
 }  // namespace
 
+std::string ActuatorColumn(const FingerSystem& system, const std::string& name, int a) {
+  return system.num_actuators() == 1 ? name : name + "_" + system.actuator(a).name;
+}
+
 std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
   const int n_act = system.num_actuators();
   // with several actuators each one's columns carry its name: F_flexor, T_flexor, ...
-  auto suffixed = [&](const std::string& name, int a) {
-    return n_act == 1 ? name : name + "_" + system.actuator(a).name;
-  };
+  auto suffixed = [&](const std::string& name, int a) { return ActuatorColumn(system, name, a); };
   auto whose = [&](int a) {
     return n_act == 1 ? std::string() : " (actuator " + system.actuator(a).name + ")";
   };

@@ -36,6 +36,9 @@ struct ColumnSpec {
 
 /// Every column a run of `system` writes, in CSV order.
 std::vector<ColumnSpec> OutputColumns(const FingerSystem& system);
+/// The column of actuator a's quantity `name` (F, T, P, ...): `name` itself with one actuator,
+/// `name`_<actuator's name> with several (F_flexor, T_flexor, ...).
+std::string ActuatorColumn(const FingerSystem& system, const std::string& name, int a);
 
 /// The sample at (t, x): the pipeline's signals, the joint positions and the energies.
 /// `signals` receives the signals and must outlive the sample.
