@@ -10,6 +10,8 @@ function(tcpfinger_add_benchmark name)
 endfunction()
 
 tcpfinger_add_benchmark(bench_dynamics bench_dynamics.cpp)
+# planar chains of 1 to 6 links (issue 28): forward dynamics and Jacobians, ratios to N = 3
+tcpfinger_add_benchmark(bench_planar_chain bench_planar_chain.cpp)
 tcpfinger_add_benchmark(bench_simulate bench_simulate.cpp)
 tcpfinger_add_benchmark(bench_fit bench_fit.cpp)
 tcpfinger_add_benchmark(bench_sweep bench_sweep.cpp)

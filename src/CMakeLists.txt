@@ -12,6 +12,7 @@ add_library(tcpfinger_core
   model/kinematics.cpp
   model/dynamics.cpp
   model/dynamics_jacobian.cpp
+  model/planar_chain.cpp
   model/input_signal.cpp
   model/muscle.cpp
   model/muscle_geometry.cpp

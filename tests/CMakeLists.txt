@@ -24,6 +24,8 @@ endfunction()
 tcpfinger_add_test(test_kinematics test_kinematics.cpp)
 tcpfinger_add_test(test_dynamics test_dynamics.cpp)
 tcpfinger_add_test(test_rnea test_rnea.cpp)
+# planar chains of 1 to 6 links (issue 28): closed forms, an independent Lagrangian, ABA vs CRBA
+tcpfinger_add_test(test_planar_chain test_planar_chain.cpp)
 # exact Jacobians (forward dynamics, muscle partials, the whole right-hand side) vs numeric
 tcpfinger_add_test(test_jacobian test_jacobian.cpp)
 # MuJoCo cross-check (Debian libmujoco-dev 2.2.2). Its CMake package names a missing qhull include
@@ -34,7 +36,9 @@ if(TCPFINGER_MUJOCO_LIBRARY AND TCPFINGER_MUJOCO_INCLUDE_DIR)
   tcpfinger_add_test(test_mujoco test_mujoco.cpp)
   # tcpfinger export-mjcf: the exported file in MuJoCo against tcpfinger's own runs
   tcpfinger_add_test(test_mjcf_export test_mjcf_export.cpp)
-  foreach(t test_mujoco test_mjcf_export)
+  # planar chains of 1, 2, 4, 5 and 6 links against MuJoCo (issue 28)
+  tcpfinger_add_test(test_planar_chain_mujoco test_planar_chain_mujoco.cpp)
+  foreach(t test_mujoco test_mjcf_export test_planar_chain_mujoco)
     target_include_directories(${t} SYSTEM PRIVATE ${TCPFINGER_MUJOCO_INCLUDE_DIR})
     target_link_libraries(${t} PRIVATE ${TCPFINGER_MUJOCO_LIBRARY})
   endforeach()
@@ -55,6 +59,8 @@ tcpfinger_add_test(test_contact test_contact.cpp)
 # (docs/robustness.md)
 if(NOT TCPFINGER_SANITIZE)
   tcpfinger_add_test(test_allocation test_allocation.cpp)
+  # nor does any evaluation of a planar chain (issue 28)
+  tcpfinger_add_test(test_planar_chain_allocation test_planar_chain_allocation.cpp)
 endif()
 # config and CLI: bad inputs
 tcpfinger_add_test(test_cli test_cli.cpp)
