@@ -83,6 +83,9 @@ tcpfinger_add_test(test_sweep test_sweep.cpp)
 tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
 # file safety: no output overwrites an input, devices and symlinks, bounded reads, stale temporaries
 tcpfinger_add_test(test_file_safety test_file_safety.cpp)
+# MAT and CSV outputs on a full file system, the outputs of a command as a set (signals, a failed
+# rename), two processes writing the same outputs
+tcpfinger_add_test(test_output_sets test_output_sets.cpp)
 # the CSV reader: lab dialects, short messages
 tcpfinger_add_test(test_csv test_csv.cpp)
 # SHA-256 (FIPS 180-4 vectors) and the CSV's hash in its run record

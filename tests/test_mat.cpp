@@ -99,8 +99,7 @@ TEST_P(MatFormats, EveryKindOfVariableReadsBack) {
   const auto path = dir / "k.mat";
   Eigen::MatrixXd m(2, 3);
   m << 1, 2, 3, 4, 5, 6;
-  {
-    MatWriter w(path, GetParam());
+  WriteMatFile(path, GetParam(), [&](MatWriter& w) {
     w.Vector("v", std::vector<double>{1.5, -2.25, 1e-300});
     w.Vector("empty", std::vector<double>{});
     w.Matrix("m", m);
@@ -108,11 +107,10 @@ TEST_P(MatFormats, EveryKindOfVariableReadsBack) {
     w.String("text",
              "T in \xc2\xb0"
              "C\nline 2");  // UTF-8 in
+    w.String("no_text", "");
     w.Strings("cells", {"finger.stiffness[0]", "", "x"});
-    EXPECT_THROW(w.Scalar("s", 1.0), std::invalid_argument);  // twice
-    EXPECT_THROW(w.Scalar("not valid", 1.0), std::invalid_argument);
-    w.Commit();
-  }
+    w.Strings("no_cells", {});
+  });
   const MatPtr f = Open(path);
   ASSERT_TRUE(f);
   EXPECT_EQ(Mat_GetVersion(f.get()), GetParam() == MatFormat::kV5 ? MAT_FT_MAT5 : MAT_FT_MAT73);
@@ -125,19 +123,47 @@ TEST_P(MatFormats, EveryKindOfVariableReadsBack) {
   EXPECT_EQ(ReadVector(f.get(), "m"), (std::vector<double>{1, 4, 2, 5, 3, 6}));  // column-major
   EXPECT_EQ(ReadVector(f.get(), "s"), std::vector<double>{42.0});
   EXPECT_EQ(ReadString(f.get(), "text"), u"T in \u00b0C\nline 2");
+  EXPECT_EQ(ReadString(f.get(), "no_text"), u"");
   EXPECT_EQ(ReadStrings(f.get(), "cells"),
             (std::vector<std::u16string>{u"finger.stiffness[0]", u"", u"x"}));
+  EXPECT_TRUE(ReadStrings(f.get(), "no_cells").empty());
 }
 
-TEST_P(MatFormats, AnUncommittedFileLeavesNothing) {
+// a bad variable name is a bug of the caller (std::invalid_argument, from the child process of a
+// 7.3 file too); nothing is left behind
+TEST_P(MatFormats, ABadNameIsRefusedAndLeavesNothing) {
+  const auto dir = TempDir(std::string("mat_names_") + MatFormatName(GetParam()));
+  EXPECT_THROW(WriteMatFile(dir / "a.mat", GetParam(),
+                            [](MatWriter& w) {
+                              w.Scalar("s", 42.0);
+                              w.Scalar("s", 1.0);  // twice
+                            }),
+               std::invalid_argument);
+  EXPECT_THROW(
+      WriteMatFile(dir / "a.mat", GetParam(), [](MatWriter& w) { w.Scalar("not valid", 1.0); }),
+      std::invalid_argument);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+TEST_P(MatFormats, AnUnfinishedFileLeavesNothing) {
   const auto dir = TempDir(std::string("mat_abort_") + MatFormatName(GetParam()));
+  try {
+    WriteMatFile(dir / "a.mat", GetParam(), [](MatWriter& w) {
+      w.Scalar("x", 1.0);
+      throw std::runtime_error("stopped half way");
+    });
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "stopped half way");
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
   {
-    MatWriter w(dir / "a.mat", GetParam());
-    w.Scalar("x", 1.0);
+    OutputSet outputs;  // written, never committed
+    WriteMatFile(outputs, dir / "a.mat", GetParam(), [](MatWriter& w) { w.Scalar("x", 1.0); });
   }
   EXPECT_TRUE(std::filesystem::is_empty(dir));
   try {
-    MatWriter w(dir / "missing" / "a.mat", GetParam());
+    WriteMatFile(dir / "missing" / "a.mat", GetParam(), [](MatWriter& w) { w.Scalar("x", 1.0); });
     FAIL();
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()).rfind(

@@ -206,8 +206,10 @@ void AddCompare(CLI::App& app, Action& action) {
       const Comparison c = Compare(sim, meas, o);
       WarnMeasured(c.warnings, a->strict);
       WriteStdout(ComparisonText(c));
-      if (!a->out.empty()) WriteFileAtomic(a->out, ComparisonCsv(c));
-      if (!a->json.empty()) WriteFileAtomic(a->json, ComparisonJson(c));
+      OutputSet outputs;  // -o and --json: both new or both as they were
+      if (!a->out.empty()) outputs.Add(a->out, ComparisonCsv(c));
+      if (!a->json.empty()) outputs.Add(a->json, ComparisonJson(c));
+      outputs.Commit();
       return 0;
     };
   });
@@ -257,6 +259,7 @@ void AddSensitivity(CLI::App& app, Action& action) {
         percent = 0.0;
       }
       RunTable runs;
+      OutputSet outputs;  // --runs-output, -o and --json: all new or all as they were
       if (spec.exact) {
       } else if (!o->from_runs.empty()) {
         CheckInputFile(o->from_runs, "run table (CSV)");
@@ -274,18 +277,22 @@ void AddSensitivity(CLI::App& app, Action& action) {
                                ResolveThreads(options.threads), [&](const ParallelOptions& opt) {
                                  return RunSensitivityPlan(base, spec, opt, args->path);
                                });
-        if (!o->runs_out.empty()) WriteFileAtomic(o->runs_out, RunTableCsv(runs));
-        if (!options.shard.whole()) return 0;
+        if (!o->runs_out.empty()) outputs.Add(o->runs_out, RunTableCsv(runs));
+        if (!options.shard.whole()) {
+          outputs.Commit();
+          return 0;
+        }
       }
       if (!spec.exact) s = Sensitivities(base, spec, runs);
       WriteStdout(SensitivityText(s, percent));
       if (!o->out.empty()) {
         if (IsMatPath(o->out))
-          WriteSensitivityMat(o->out, s, percent, mat_format);
+          WriteSensitivityMat(outputs, o->out, s, percent, mat_format);
         else
-          WriteFileAtomic(o->out, SensitivityCsv(s, percent));
+          outputs.Add(o->out, SensitivityCsv(s, percent));
       }
-      if (!o->json.empty()) WriteFileAtomic(o->json, SensitivityJson(s, percent));
+      if (!o->json.empty()) outputs.Add(o->json, SensitivityJson(s, percent));
+      outputs.Commit();
       return 0;
     };
   });
@@ -412,7 +419,8 @@ int TuneByRule(const ConfigArgs& args, const Config& config, const std::string& 
       "# written by tcpfinger {}: controller gains from `tcpfinger tune --method {}`\n"
       "# command: {}\n# source config: {}\n",
       kVersion, method, EscapeControl(CommandLine()), EscapeControl(args.path));
-  WriteFileAtomic(out, toml + Commented(s.summary) + "\n" + ToToml(tuned));
+  OutputSet outputs;  // -o and --report: both new or both as they were
+  outputs.Add(out, toml + Commented(s.summary) + "\n" + ToToml(tuned));
   if (!report.empty()) {
     const analysis::StepModel& m = s.model;
     std::string j = "{\n";
@@ -431,8 +439,9 @@ int TuneByRule(const ConfigArgs& args, const Config& config, const std::string& 
     j += "  \"before\": " + MetricsJsonField(before);
     j += ",\n  \"after\": " + MetricsJsonField(after);
     j += "\n}\n";
-    WriteFileAtomic(report, j);
+    outputs.Add(report, j);
   }
+  outputs.Commit();
   return 0;
 }
 
@@ -494,7 +503,8 @@ int TuneByOptimiser(const ConfigArgs& args, const analysis::TuneSpec& spec, cons
       "# written by tcpfinger {}: controller gains from `tcpfinger tune` (the [tune] table of "
       "the source, which is not copied here)\n# command: {}\n# source config: {}\n",
       kVersion, EscapeControl(CommandLine()), EscapeControl(args.path));
-  WriteFileAtomic(out, toml + Commented(text) + "\n" + ToToml(r.tuned));
+  OutputSet outputs;  // -o and --report: both new or both as they were
+  outputs.Add(out, toml + Commented(text) + "\n" + ToToml(r.tuned));
   if (!report.empty()) {
     std::string j = "{\n";
     j += fmt::format(
@@ -530,8 +540,9 @@ int TuneByOptimiser(const ConfigArgs& args, const analysis::TuneSpec& spec, cons
     for (std::size_t i = 0; i < r.history.size(); ++i)
       j += (i ? ", " : "") + JsonNumber(r.history[i]);
     j += "]\n}\n";
-    WriteFileAtomic(report, j);
+    outputs.Add(report, j);
   }
+  outputs.Commit();
   return 0;
 }
 

@@ -111,16 +111,19 @@ void AddFit(CLI::App& app, Action& action) {
       const analysis::FitResult result = analysis::Fit(problem, progress);
       if (tty) std::fprintf(stderr, "\n");
       const std::string command = CommandLine();
+      // -o, --report and --residuals: all new or all as they were (docs/output.md)
+      OutputSet outputs;
       if (!a->output.empty())
-        WriteFileAtomic(a->output, analysis::FittedConfigToml(problem, result, command));
+        outputs.Add(a->output, analysis::FittedConfigToml(problem, result, command));
       if (!a->report.empty()) {
         if (IsMatPath(a->report))
-          analysis::WriteFitReportMat(a->report, problem, result, command, mat_format);
+          analysis::WriteFitReportMat(outputs, a->report, problem, result, command, mat_format);
         else
-          WriteFileAtomic(a->report, analysis::FitReportJson(problem, result, command));
+          outputs.Add(a->report, analysis::FitReportJson(problem, result, command));
       }
       if (!a->residuals.empty())
-        WriteFileAtomic(a->residuals, analysis::FitResidualsCsv(problem, result));
+        outputs.Add(a->residuals, analysis::FitResidualsCsv(problem, result));
+      outputs.Commit();
       if (!a->quiet) WriteStdout(analysis::FitSummary(problem, result));
       for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
       return 0;

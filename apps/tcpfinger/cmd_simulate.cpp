@@ -49,9 +49,10 @@ void Report(const std::string& what, const SimulationResult& r, bool stats) {
 }
 
 // writes OUT (a CSV, or a MAT-file when it ends in .mat) and OUT's run record (OUT with
-// .config.toml); a device or FIFO (/dev/null, a pipe) gets no run record beside it. The record of
-// OUT.csv holds the CSV's SHA-256 (docs/output.md): a SIGKILL between the two renames leaves a
-// pair that `simulate OUT.config.toml` tells apart (CheckRecordCsv)
+// .config.toml) as one set: both new or both as they were (io/files.hpp OutputSet); a device or
+// FIFO (/dev/null, a pipe) gets no run record beside it. The record of OUT.csv holds the CSV's
+// SHA-256 (docs/output.md): a SIGKILL between the two renames leaves a pair that `simulate
+// OUT.config.toml` tells apart (CheckRecordCsv)
 void WriteOutputs(const std::filesystem::path& out, const Config& config, const RunOutput& r,
                   MatFormat mat_format = MatFormat::kV5) {
   const bool in_place = IsInPlaceOutput(out);
@@ -59,11 +60,13 @@ void WriteOutputs(const std::filesystem::path& out, const Config& config, const 
   const std::string record = RunRecord(
       config, CommandLine(), csv_beside ? std::optional<std::string_view>(r.csv) : std::nullopt,
       r.result.warnings);
+  OutputSet outputs;
   if (IsMatPath(out))
-    WriteMatTable(out, r.table, record, mat_format);
+    WriteMatTable(outputs, out, r.table, record, mat_format);
   else
-    WriteFileAtomic(out, r.csv);
-  if (!in_place) WriteFileAtomic(RunRecordPath(out), record);
+    outputs.Add(out, r.csv);
+  if (!in_place) outputs.Add(RunRecordPath(out), record);
+  outputs.Commit();
 }
 
 // -o OUT and its run record

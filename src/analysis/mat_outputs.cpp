@@ -22,7 +22,8 @@ std::span<const double> Span(const Eigen::VectorXd& v) {
 
 }  // namespace
 
-void WriteRunTableMat(const std::filesystem::path& path, const RunTable& t, MatFormat format) {
+void WriteRunTableMat(OutputSet& outputs, const std::filesystem::path& path, const RunTable& t,
+                      MatFormat format) {
   static const std::vector<std::string> kOwn = {
       "run",          "status",           "message", "parameter_names", "parameter_variables",
       "output_names", "output_variables", "kind",    "metadata",        "shard",
@@ -34,35 +35,35 @@ void WriteRunTableMat(const std::filesystem::path& path, const RunTable& t, MatF
   const std::size_t n = t.rows();
   std::vector<double> column(n);
   std::vector<std::string> status(n), message(n);
-  MatWriter w(path, format);
-  for (std::size_t r = 0; r < n; ++r) column[r] = static_cast<double>(t.run[r]);
-  w.Vector("run", column);
-  for (std::size_t j = 0; j < pvars.size(); ++j) {
-    for (std::size_t r = 0; r < n; ++r) column[r] = t.parameters[r][j];
-    w.Vector(pvars[j], column);
-  }
-  for (std::size_t j = 0; j < ovars.size(); ++j) {
-    for (std::size_t r = 0; r < n; ++r) column[r] = t.outcomes[r].values[j];
-    w.Vector(ovars[j], column);
-  }
-  for (std::size_t r = 0; r < n; ++r) {
-    status[r] = RunStatusName(t.outcomes[r].status);
-    message[r] = t.outcomes[r].message;
-  }
-  w.Strings("status", status);
-  w.Strings("message", message);
-  w.Strings("parameter_names", t.parameter_names);
-  w.Strings("parameter_variables", pvars);
-  w.Strings("output_names", t.output_names);
-  w.Strings("output_variables", ovars);
-  w.String("kind", t.kind);
-  w.String("metadata", t.metadata);
-  w.String("shard", fmt::format("{}/{}", t.shard.k, t.shard.n));
-  w.Scalar("total_runs", static_cast<double>(t.total_runs));
-  w.Commit();
+  WriteMatFile(outputs, path, format, [&](MatWriter& w) {
+    for (std::size_t r = 0; r < n; ++r) column[r] = static_cast<double>(t.run[r]);
+    w.Vector("run", column);
+    for (std::size_t j = 0; j < pvars.size(); ++j) {
+      for (std::size_t r = 0; r < n; ++r) column[r] = t.parameters[r][j];
+      w.Vector(pvars[j], column);
+    }
+    for (std::size_t j = 0; j < ovars.size(); ++j) {
+      for (std::size_t r = 0; r < n; ++r) column[r] = t.outcomes[r].values[j];
+      w.Vector(ovars[j], column);
+    }
+    for (std::size_t r = 0; r < n; ++r) {
+      status[r] = RunStatusName(t.outcomes[r].status);
+      message[r] = t.outcomes[r].message;
+    }
+    w.Strings("status", status);
+    w.Strings("message", message);
+    w.Strings("parameter_names", t.parameter_names);
+    w.Strings("parameter_variables", pvars);
+    w.Strings("output_names", t.output_names);
+    w.Strings("output_variables", ovars);
+    w.String("kind", t.kind);
+    w.String("metadata", t.metadata);
+    w.String("shard", fmt::format("{}/{}", t.shard.k, t.shard.n));
+    w.Scalar("total_runs", static_cast<double>(t.total_runs));
+  });
 }
 
-void WriteSensitivityMat(const std::filesystem::path& path,
+void WriteSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
                          const std::vector<SensitivityEntry>& entries, double percent,
                          MatFormat format) {
   const std::size_t n = entries.size();
@@ -80,22 +81,22 @@ void WriteSensitivityMat(const std::filesystem::path& path,
     dydp[i] = e.dy_dp;
     s[i] = e.s;
   }
-  MatWriter w(path, format);
-  w.Strings("output", output);
-  w.Vector("rank", rank);
-  w.Strings("parameter", parameter);
-  w.Scalar("percent", percent);
-  w.Vector("nominal", nominal);
-  w.Vector("y_nominal", y0);
-  w.Vector("y_minus", ym);
-  w.Vector("y_plus", yp);
-  w.Vector("dy_dp", dydp);
-  w.Vector("sensitivity", s);
-  w.Commit();
+  WriteMatFile(outputs, path, format, [&](MatWriter& w) {
+    w.Strings("output", output);
+    w.Vector("rank", rank);
+    w.Strings("parameter", parameter);
+    w.Scalar("percent", percent);
+    w.Vector("nominal", nominal);
+    w.Vector("y_nominal", y0);
+    w.Vector("y_minus", ym);
+    w.Vector("y_plus", yp);
+    w.Vector("dy_dp", dydp);
+    w.Vector("sensitivity", s);
+  });
 }
 
-void WriteFitReportMat(const std::filesystem::path& path, const FitProblem& pb, const FitResult& r,
-                       const std::string& command, MatFormat format) {
+void WriteFitReportMat(OutputSet& outputs, const std::filesystem::path& path, const FitProblem& pb,
+                       const FitResult& r, const std::string& command, MatFormat format) {
   const std::size_t n = r.names.size();
   std::vector<std::string> scale(n);
   Eigen::VectorXd lo(static_cast<Eigen::Index>(n)), hi(static_cast<Eigen::Index>(n));
@@ -111,44 +112,65 @@ void WriteFitReportMat(const std::filesystem::path& path, const FitProblem& pb, 
     experiment_names.push_back(pb.experiments[e].name);
     experiment_cost.push_back(e < r.experiments.size() ? r.experiments[e].cost : std::nan(""));
   }
-  MatWriter w(path, format);
-  w.String("tcpfinger_version", kVersion);
-  w.String("command", command);
-  w.String("config", pb.source.string());
-  w.Strings("parameter_names", r.names);
-  w.Strings("scale", scale);
-  w.Vector("start", Span(r.start));
-  w.Vector("value", Span(r.values));
-  w.Vector("standard_error", Span(r.standard_errors));
-  w.Vector("interval_lower", Span(r.lower));
-  w.Vector("interval_upper", Span(r.upper));
-  w.Vector("bound_min", Span(lo));
-  w.Vector("bound_max", Span(hi));
   const Eigen::VectorXd at_bound = Flags(r.at_bound), identifiable = Flags(r.identifiable);
-  w.Vector("at_bound", Span(at_bound));
-  w.Vector("identifiable", Span(identifiable));
-  w.Vector("start_sensitivity", Span(r.start_sensitivity));
-  w.Matrix("covariance", r.covariance);
-  w.Matrix("correlation", r.correlation);
-  w.Scalar("confidence", r.confidence);
-  w.Scalar("quantile", r.quantile);
-  w.Scalar("degrees_of_freedom", static_cast<double>(r.dof));
-  w.Scalar("num_residuals", static_cast<double>(r.num_residuals));
-  w.Scalar("initial_cost", r.initial_cost);
-  w.Scalar("final_cost", r.final_cost);
-  w.Scalar("residual_variance", r.residual_variance);
-  w.Scalar("iterations", r.iterations);
-  w.Scalar("converged", r.converged ? 1.0 : 0.0);
-  w.Scalar("best_start", r.best_start);
-  w.Scalar("condition_number", r.condition_number);
-  w.Scalar("simulations", static_cast<double>(r.simulations));
-  w.Scalar("seconds", r.seconds);
-  w.String("termination", r.termination);
-  w.Strings("warnings", r.warnings);
-  w.Strings("experiment_names", experiment_names);
-  w.Vector("experiment_cost", experiment_cost);
-  w.String("report_json", FitReportJson(pb, r, command));
-  w.Commit();
+  WriteMatFile(outputs, path, format, [&](MatWriter& w) {
+    w.String("tcpfinger_version", kVersion);
+    w.String("command", command);
+    w.String("config", pb.source.string());
+    w.Strings("parameter_names", r.names);
+    w.Strings("scale", scale);
+    w.Vector("start", Span(r.start));
+    w.Vector("value", Span(r.values));
+    w.Vector("standard_error", Span(r.standard_errors));
+    w.Vector("interval_lower", Span(r.lower));
+    w.Vector("interval_upper", Span(r.upper));
+    w.Vector("bound_min", Span(lo));
+    w.Vector("bound_max", Span(hi));
+    w.Vector("at_bound", Span(at_bound));
+    w.Vector("identifiable", Span(identifiable));
+    w.Vector("start_sensitivity", Span(r.start_sensitivity));
+    w.Matrix("covariance", r.covariance);
+    w.Matrix("correlation", r.correlation);
+    w.Scalar("confidence", r.confidence);
+    w.Scalar("quantile", r.quantile);
+    w.Scalar("degrees_of_freedom", static_cast<double>(r.dof));
+    w.Scalar("num_residuals", static_cast<double>(r.num_residuals));
+    w.Scalar("initial_cost", r.initial_cost);
+    w.Scalar("final_cost", r.final_cost);
+    w.Scalar("residual_variance", r.residual_variance);
+    w.Scalar("iterations", r.iterations);
+    w.Scalar("converged", r.converged ? 1.0 : 0.0);
+    w.Scalar("best_start", r.best_start);
+    w.Scalar("condition_number", r.condition_number);
+    w.Scalar("simulations", static_cast<double>(r.simulations));
+    w.Scalar("seconds", r.seconds);
+    w.String("termination", r.termination);
+    w.Strings("warnings", r.warnings);
+    w.Strings("experiment_names", experiment_names);
+    w.Vector("experiment_cost", experiment_cost);
+    w.String("report_json", FitReportJson(pb, r, command));
+  });
+}
+
+void WriteRunTableMat(const std::filesystem::path& path, const RunTable& table, MatFormat format) {
+  OutputSet outputs;
+  WriteRunTableMat(outputs, path, table, format);
+  outputs.Commit();
+}
+
+void WriteSensitivityMat(const std::filesystem::path& path,
+                         const std::vector<SensitivityEntry>& entries, double percent,
+                         MatFormat format) {
+  OutputSet outputs;
+  WriteSensitivityMat(outputs, path, entries, percent, format);
+  outputs.Commit();
+}
+
+void WriteFitReportMat(const std::filesystem::path& path, const FitProblem& problem,
+                       const FitResult& result, const std::string& command, MatFormat format) {
+  OutputSet outputs;
+  WriteFitReportMat(outputs, path, problem, result, command, format);
+  outputs.Commit();
 }
 
 }  // namespace tcpfinger::analysis

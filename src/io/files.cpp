@@ -4,10 +4,13 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <set>
@@ -281,18 +284,122 @@ void WriteInPlace(const OutputTarget& t, const char* data, std::size_t size) {
 
 }  // namespace
 
-void WriteFileAtomic(const fs::path& path, const std::string& content) {
-  const OutputTarget t = ResolveOutput(path);
+namespace {
+
+// names of this process's temporaries in use (two threads writing the same output get two)
+std::mutex g_temp_names_mu;
+std::set<std::string> g_temp_names;
+
+// a temporary ".NAME.tmp.PID" (".NAME.K.tmp.PID" when this process uses that name already)
+// beside `target`, released when it goes
+class TempName {
+ public:
+  TempName(const fs::path& target, const std::string& tag = "") {
+    const fs::path dir = FolderOf(target);
+    const std::string name = target.filename().string() + tag;
+    const std::lock_guard<std::mutex> lock(g_temp_names_mu);
+    for (int k = 0;; ++k) {
+      path_ = dir / (k == 0 ? fmt::format(".{}.tmp.{}", name, Pid())
+                            : fmt::format(".{}.{}.tmp.{}", name, k, Pid()));
+      std::error_code ec;
+      key_ = fs::absolute(path_, ec).lexically_normal().string();
+      if (g_temp_names.insert(key_).second) break;
+    }
+  }
+  ~TempName() {
+    const std::lock_guard<std::mutex> lock(g_temp_names_mu);
+    g_temp_names.erase(key_);
+  }
+  TempName(const TempName&) = delete;
+  TempName& operator=(const TempName&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  std::string key_;
+};
+
+// flocks on the folders of a set's outputs, taken in (device, inode) order so that two sets
+// sharing folders cannot wait for each other; released when this goes. Where a folder cannot
+// be opened or locked (NFS without flock on folders), it is not locked.
+class FolderLocks {
+ public:
+  explicit FolderLocks(const std::vector<fs::path>& folders) {
+    struct Held {
+      dev_t dev;
+      ino_t ino;
+      int fd;
+    };
+    std::vector<Held> held;
+    for (const fs::path& f : folders) {
+      const int fd = ::open(f.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+      if (fd < 0) continue;
+      struct stat st {};
+      if (::fstat(fd, &st) != 0 || std::any_of(held.begin(), held.end(), [&](const Held& h) {
+            return h.dev == st.st_dev && h.ino == st.st_ino;
+          })) {
+        ::close(fd);
+        continue;
+      }
+      held.push_back({st.st_dev, st.st_ino, fd});
+    }
+    std::sort(held.begin(), held.end(), [](const Held& a, const Held& b) {
+      return a.dev != b.dev ? a.dev < b.dev : a.ino < b.ino;
+    });
+    for (const Held& h : held) {
+      fds_.push_back(h.fd);
+      if (::flock(h.fd, LOCK_EX | LOCK_NB) == 0 || errno != EWOULDBLOCK) continue;
+      TestPause("lock-busy");
+      while (::flock(h.fd, LOCK_EX) != 0 && errno == EINTR) {
+      }
+    }
+  }
+  ~FolderLocks() {
+    for (const int fd : fds_) ::close(fd);  // closing releases the lock
+  }
+  FolderLocks(const FolderLocks&) = delete;
+  FolderLocks& operator=(const FolderLocks&) = delete;
+
+ private:
+  std::vector<int> fds_;
+};
+
+bool SameName(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  return fs::absolute(a, ec).lexically_normal() == fs::absolute(b, ec).lexically_normal();
+}
+
+}  // namespace
+
+struct OutputSet::Entry {
+  OutputTarget target;
+  std::unique_ptr<TempName> name;
+  std::unique_ptr<ScratchFile> temp_folder;  // a reserved device or FIFO output's
+  std::unique_ptr<ScratchFile> temp;         // removed on an error or a signal
+  bool reserved = false;
+  bool complete = false;  // the temporary is whole (or a device already written)
+};
+
+OutputSet::OutputSet() = default;
+OutputSet::~OutputSet() = default;
+
+void OutputSet::Add(const fs::path& path, std::string_view content) {
+  auto e = std::make_unique<Entry>();
+  e->target = ResolveOutput(path);
+  const OutputTarget& t = e->target;
   if (t.in_place()) {
     WriteInPlace(t, content.data(), content.size());
+    e->complete = true;
+    entries_.push_back(std::move(e));
     return;
   }
-  const fs::path dir = FolderOf(t.target);
-  RemoveStaleTemporaries(dir);
+  RemoveStaleTemporaries(FolderOf(t.target));
+  e->name = std::make_unique<TempName>(t.target);
   // removed on an error and on SIGINT/SIGTERM/SIGHUP; after the rename it names nothing
-  ScratchFile tmp(dir / fmt::format(".{}.tmp.{}", t.target.filename().string(), Pid()));
-  ::unlink(tmp.path().c_str());  // a leftover of a dead process that had this pid
-  Fd f(::open(tmp.path().c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0666));
+  e->temp = std::make_unique<ScratchFile>(e->name->path());
+  const fs::path& tmp = e->temp->path();
+  ::unlink(tmp.c_str());  // a leftover of a dead process that had this pid
+  Fd f(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0666));
   if (f.fd < 0)
     throw InputError(fmt::format("{}: cannot write output file: {}", path.string(), Reason(errno)));
   LockWhole(f.fd);
@@ -302,9 +409,122 @@ void WriteFileAtomic(const fs::path& path, const std::string& content) {
     (void)::fchmod(f.fd, t.mode);  // the replaced file's permissions
   if (!f.Close())
     throw InputError(fmt::format("{}: write failed ({})", path.string(), Reason(errno)));
-  if (::rename(tmp.path().c_str(), t.target.c_str()) != 0)
-    throw InputError(fmt::format("{}: cannot write output file: {}", path.string(), Reason(errno)));
-  tmp.Keep();
+  e->complete = true;
+  entries_.push_back(std::move(e));
+}
+
+fs::path OutputSet::Reserve(const fs::path& path) {
+  auto e = std::make_unique<Entry>();
+  e->target = ResolveOutput(path);
+  e->reserved = true;
+  const OutputTarget& t = e->target;
+  if (t.in_place()) {
+    std::string folder = (fs::temp_directory_path() / "tcpfinger_out_XXXXXX").string();
+    if (!::mkdtemp(folder.data()))
+      throw InputError(fmt::format("{}: cannot create a temporary folder for it: {}", path.string(),
+                                   Reason(errno)));
+    e->temp_folder = std::make_unique<ScratchFile>(folder);
+    e->temp = std::make_unique<ScratchFile>(fs::path(folder) / t.target.filename());
+  } else {
+    RemoveStaleTemporaries(FolderOf(t.target));
+    e->name = std::make_unique<TempName>(t.target);
+    e->temp = std::make_unique<ScratchFile>(e->name->path());
+    ::unlink(e->temp->path().c_str());  // a leftover of a dead process that had this pid
+  }
+  entries_.push_back(std::move(e));
+  return entries_.back()->temp->path();
+}
+
+void OutputSet::Written(const fs::path& scratch) {
+  for (auto& e : entries_)
+    if (e->reserved && SameName(e->temp->path(), scratch)) e->complete = true;
+}
+
+void OutputSet::Commit() {
+  for (const auto& e : entries_)
+    if (!e->complete)
+      throw InputError(
+          fmt::format("{}: write failed (the output was not completed)", e->target.path.string()));
+  TestPause("before-commit");
+  // a reserved device or FIFO output: its bytes copied in (before the folders are locked: a
+  // FIFO waits for its reader)
+  std::vector<Entry*> files;
+  for (auto& e : entries_) {
+    if (!e->target.in_place()) {
+      files.push_back(e.get());
+      continue;
+    }
+    if (!e->reserved) continue;  // written in place by Add
+    const std::string bytes = ReadInputFile(e->temp->path(), "temporary output file");
+    WriteInPlace(e->target, bytes.data(), bytes.size());
+  }
+  if (files.empty()) return;
+  std::vector<fs::path> folders;
+  for (const Entry* e : files) folders.push_back(FolderOf(e->target.target));
+  const FolderLocks locks(folders);
+  const CleanupSignalsBlocked hold;
+  // the old files of a set of several, hard-linked aside: a rename that fails puts the ones
+  // before it back (a file that was not there goes again)
+  std::vector<std::unique_ptr<TempName>> backup_names(files.size());
+  std::vector<std::unique_ptr<ScratchFile>> backups(files.size());
+  if (files.size() > 1)
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      const fs::path& target = files[i]->target.target;
+      struct stat st {};
+      if (::lstat(target.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+      backup_names[i] = std::make_unique<TempName>(target, ".old");
+      const fs::path& b = backup_names[i]->path();
+      ::unlink(b.c_str());
+      if (::link(target.c_str(), b.c_str()) == 0) backups[i] = std::make_unique<ScratchFile>(b);
+    }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    Entry& e = *files[i];
+    if (e.reserved && e.target.kind == OutputTarget::Kind::kRegular)
+      (void)::chmod(e.temp->path().c_str(), e.target.mode);
+    if (::rename(e.temp->path().c_str(), e.target.target.c_str()) != 0) {
+      const int err = errno;
+      for (std::size_t j = i; j-- > 0;) {
+        const fs::path& target = files[j]->target.target;
+        if (backups[j]) {
+          if (::rename(backups[j]->path().c_str(), target.c_str()) == 0) backups[j]->Keep();
+        } else if (!backup_names[j]) {
+          ::unlink(target.c_str());  // it was not there before this set
+        }
+      }
+      throw InputError(
+          fmt::format("{}: cannot write output file: {}", e.target.path.string(), Reason(err)));
+    }
+    e.temp->Keep();  // in place now: nothing to remove any more
+    if (i == 0 && files.size() > 1) TestPause("mid-commit");
+  }
+}
+
+void WriteFileAtomic(const fs::path& path, std::string_view content) {
+  OutputSet set;
+  set.Add(path, content);
+  set.Commit();
+}
+
+void TestPause(const char* point) {
+  static const std::string spec = [] {
+    const char* v = std::getenv("TCPFINGER_TEST_PAUSE");
+    return v ? std::string(v) : std::string();
+  }();
+  const auto colon = spec.find(':');
+  if (colon == std::string::npos || spec.compare(0, colon, point) != 0) return;
+  const std::string fifo = spec.substr(colon + 1);
+  const std::string said = fmt::format("{} {}\n", point, Pid());
+  {
+    Fd f(::open(fifo.c_str(), O_WRONLY | O_CLOEXEC));
+    if (f.fd < 0 || !WriteAllFd(f.fd, said.data(), said.size())) return;
+  }
+  Fd f(::open(fifo.c_str(), O_RDONLY | O_CLOEXEC));
+  if (f.fd < 0) return;
+  char buf[256];
+  for (;;) {
+    const ssize_t n = ::read(f.fd, buf, sizeof buf);
+    if (n == 0 || (n < 0 && errno != EINTR)) break;
+  }
 }
 
 OutputFile::OutputFile(const fs::path& path, const std::string& suffix)

@@ -1,7 +1,9 @@
 #pragma once
 /// @file mat_outputs.hpp
 /// The analysis outputs as MATLAB MAT-files (results/mat.hpp): `sweep -o SWEEP.mat`,
-/// `sensitivity -o S.mat` and `fit --report FIT.mat`. docs/output.md lists the variables.
+/// `sensitivity -o S.mat` and `fit --report FIT.mat`. docs/output.md lists the variables. Each
+/// is written as WriteMatFile writes: whole or not at all, alone or as one of `outputs` (put in
+/// place by its Commit, with the other outputs of the command).
 
 #include <filesystem>
 #include <string>
@@ -20,11 +22,16 @@ namespace tcpfinger::analysis {
 /// names as in the CSV header and their MAT names), `kind`, `metadata`, `shard` ("K/N") and
 /// `total_runs`.
 void WriteRunTableMat(const std::filesystem::path& path, const RunTable& table, MatFormat format);
+void WriteRunTableMat(OutputSet& outputs, const std::filesystem::path& path, const RunTable& table,
+                      MatFormat format);
 
 /// The ranked sensitivities, one row per entry as in SensitivityCsv: `output`, `parameter`
 /// (cells), `rank`, `nominal`, `y_nominal`, `y_minus`, `y_plus`, `dy_dp`, `sensitivity`
 /// (vectors) and `percent`.
 void WriteSensitivityMat(const std::filesystem::path& path,
+                         const std::vector<SensitivityEntry>& entries, double percent,
+                         MatFormat format);
+void WriteSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
                          const std::vector<SensitivityEntry>& entries, double percent,
                          MatFormat format);
 
@@ -38,5 +45,8 @@ void WriteSensitivityMat(const std::filesystem::path& path,
 /// `experiment_names` (cells), `experiment_cost`; and `report_json`, the whole JSON report.
 void WriteFitReportMat(const std::filesystem::path& path, const FitProblem& problem,
                        const FitResult& result, const std::string& command, MatFormat format);
+void WriteFitReportMat(OutputSet& outputs, const std::filesystem::path& path,
+                       const FitProblem& problem, const FitResult& result,
+                       const std::string& command, MatFormat format);
 
 }  // namespace tcpfinger::analysis

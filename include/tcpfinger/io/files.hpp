@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace tcpfinger {
@@ -82,8 +83,55 @@ bool IsInPlaceOutput(const std::filesystem::path& path);
 /// `.NAME.tmp.PID` beside the target (locked while it is written, removed on an error or a
 /// signal), then renamed onto it; a device or FIFO is written in place. Stale temporaries of
 /// dead processes in that folder are removed first. Throws InputError naming the path: "cannot
-/// write output file: <reason>" or "write failed (No space left on device)".
-void WriteFileAtomic(const std::filesystem::path& path, const std::string& content);
+/// write output file: <reason>" or "write failed (No space left on device)". An OutputSet of
+/// one file.
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view content);
+
+/// The outputs of one command (a CSV and its run record; a fit's config, report and
+/// residuals), put in place as a set (docs/output.md, "File safety"):
+/// - Add() writes an output's content at once into its temporary `.NAME.tmp.PID` beside the
+///   target (every write and the close checked, the replaced file's permissions kept); a
+///   device or FIFO is written in place at once (it has no old content to keep);
+/// - Commit() renames every temporary onto its target, in the order added, with SIGINT,
+///   SIGTERM and SIGHUP held back, and with every folder of the set locked (flock on the
+///   folder) against another tcpfinger committing into it at the same time; a rename that
+///   fails puts the files renamed before it back (hard-linked backups) and throws.
+/// So a failed write, a signal, or a second tcpfinger writing the same outputs leaves either
+/// every old file or every new one of the set. Without Commit() (an error, a signal) every
+/// temporary goes and the targets stay as they were. Only SIGKILL or a power cut during the
+/// renames (microseconds) can leave a mix; the run record's csv_sha256 detects that for a CSV.
+class OutputSet {
+ public:
+  OutputSet();
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  /// Writes `content` into the temporary of `path` now (see above). Throws InputError naming
+  /// `path`, as WriteFileAtomic.
+  void Add(const std::filesystem::path& path, std::string_view content);
+  /// For an output that another writer makes by its name (a MAT-file): the name of a
+  /// temporary file (not yet there) to write instead of `path`, put in place by Commit() (a
+  /// rename; for a device or FIFO, its bytes copied into it). Call Written() once that file is
+  /// complete; an entry never written is an error at Commit.
+  std::filesystem::path Reserve(const std::filesystem::path& path);
+  void Written(const std::filesystem::path& scratch);
+  /// Puts every output in place (see above). Throws InputError naming the output that failed.
+  void Commit();
+
+  struct Entry;
+
+ private:
+  std::vector<std::unique_ptr<Entry>> entries_;
+};
+
+/// Test seam (docs/robustness.md): with TCPFINGER_TEST_PAUSE=<point>:<fifo> in the
+/// environment, a process reaching <point> ("before-commit": every temporary of an OutputSet
+/// complete, nothing renamed; "mid-commit": the first file of a set of two or more renamed,
+/// the folders locked and the signals held; "lock-busy": another process holds a folder's
+/// lock, before waiting for it) opens <fifo> for writing and writes "<point> <pid>\n", then
+/// opens it for reading and waits for its end (the test opening and closing it for writing).
+/// Without the variable: nothing.
+void TestPause(const char* point);
 
 /// An output that another program writes (ffmpeg's video): it writes scratch(), then Commit()
 /// puts that file at the output (a rename onto the target; a copy into a device or FIFO).

@@ -12,11 +12,13 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger {
@@ -46,14 +48,12 @@ std::string MatVariableName(const std::string& name);
 std::vector<std::string> MatVariableNames(const std::vector<std::string>& names,
                                           const std::vector<std::string>& taken = {});
 
-/// Writes one MAT-file whole or not at all: the variables go into a temporary file beside
-/// `path`, which Commit() renames into place (removed if the writer is destroyed before, or on
-/// SIGINT/SIGTERM/SIGHUP). Every method throws InputError naming the path if the file cannot
-/// be written, and std::invalid_argument for a name that is not a valid MATLAB identifier or
-/// is used twice (a bug in the caller, not bad input).
+/// The variables of one MAT-file being written (WriteMatFile makes it and hands it to the
+/// caller's `fill`). Every method throws InputError naming the output if matio refuses the
+/// variable, and std::invalid_argument for a name that is not a valid MATLAB identifier or is
+/// used twice (a bug in the caller, not bad input).
 class MatWriter {
  public:
-  MatWriter(std::filesystem::path path, MatFormat format);
   ~MatWriter();
   MatWriter(const MatWriter&) = delete;
   MatWriter& operator=(const MatWriter&) = delete;
@@ -68,19 +68,41 @@ class MatWriter {
   void String(const std::string& name, const std::string& text);
   /// An n x 1 cell array of char row vectors.
   void Strings(const std::string& name, const std::vector<std::string>& texts);
-  /// Closes the file and renames it into place.
-  void Commit();
+
+  struct Impl;
 
  private:
-  struct Impl;
+  explicit MatWriter(std::unique_ptr<Impl> impl);
+  friend struct MatFileWriting;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Writes the MAT-file `path` whole or not at all, as every output (io/files.hpp): `fill`
+/// writes its variables; the file is closed (checked), read back with matio and compared with
+/// what was written (names, classes, sizes and a SHA-256 of every variable's values), and only
+/// then goes into `outputs` (put in place by its Commit, with the other outputs of the command;
+/// the overload without `outputs` commits it alone). matio reports no failed write of a
+/// version 5 file, so that is written into memory (a memfd) and copied out with every write and
+/// the close checked; HDF5 (version 7.3) needs a file by name and cannot be relied on after a
+/// failed write (it may crash, or report "infinite loop closing library" at exit), so a 7.3
+/// file is written and read back in a child process, into the temporary beside the output.
+/// Throws InputError "<path>: write failed (<reason>)"; an exception of `fill` comes out as it
+/// was thrown (InputError, std::invalid_argument, other std::exception as std::runtime_error).
+/// `hdf5_in_child = false` writes a 7.3 file in this process (for the fuzz target, whose
+/// coverage a child would not report; only where the disk cannot fill up).
+void WriteMatFile(OutputSet& outputs, const std::filesystem::path& path, MatFormat format,
+                  const std::function<void(MatWriter&)>& fill, bool hdf5_in_child = true);
+void WriteMatFile(const std::filesystem::path& path, MatFormat format,
+                  const std::function<void(MatWriter&)>& fill);
 
 /// A run as a MAT-file: every output column as an n x 1 vector named by MatVariableName (the
 /// CSV names are valid MATLAB names already), `column_names` and `column_units` (cells, in CSV
 /// order, with the CSV names), `variable_names` (the MAT names in the same order) and
 /// `run_record` (the run record text, as OUT.config.toml holds it).
 void WriteMatTable(const std::filesystem::path& path, const Table& table,
+                   const std::string& run_record, MatFormat format);
+/// The same, as one of `outputs` (put in place by its Commit).
+void WriteMatTable(OutputSet& outputs, const std::filesystem::path& path, const Table& table,
                    const std::string& run_record, MatFormat format);
 
 }  // namespace tcpfinger
