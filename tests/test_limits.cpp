@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -432,6 +433,229 @@ TEST(HardStops, BadLimitsAreRefusedNamingTheKey) {
   EXPECT_NE(BadLimit("[[0, 1], [0, 1], [0, 1]]", "restitution = 1.5\n").find("finger.restitution"),
             std::string::npos);
   EXPECT_EQ(BadLimit("[[-0.1, 1], [-0.1, 1], [-0.1, 1]]"), "accepted");
+}
+
+// --- issue 26: stops that never chatter, stall or create energy -----------------------------
+
+// the issue's reproducer, as given (every other key at its default)
+std::string StopsToml(const std::string& input, const std::string& duration,
+                      const std::string& extra_finger = "") {
+  return "[finger]\njoint_limits = [[-0.5, 0.2], [0.0, 1.5], [0.0, 1.5]]\n" + extra_finger +
+         "[input]\nquantity = \"force\"\n" + input + "[simulation]\nduration = " + duration +
+         "\noutput_dt = 0.01\n";
+}
+const std::vector<Eigen::Vector2d> kIssueLimits = {{-0.5, 0.2}, {0.0, 1.5}, {0.0, 1.5}};
+
+TEST(HardStops, TenNewtonsRestOnThreeStopsAtFullStepForEverySolver) {
+  // 0.1 s took more than 40 s (rk45: 3.4e6 steps, 99.9 % rejected): the MCP and the DIP knocked
+  // each other off their stops ever more weakly, for ever. Now a few impacts, then the three
+  // joints locked, for 1 s too (which exited 3, too stiff, after 4.5 min)
+  for (const std::string duration : {"0.1", "1"})
+    for (Solver s : kSolvers) {
+      SCOPED_TRACE(std::string(SolverName(s)) + " " + duration + " s");
+      Config c = ParseConfig(StopsToml("type = \"constant\"\nvalue = 10.0\n", duration), "c.toml");
+      c.simulation.solver = s;
+      const FingerSystem sys(c);
+      const SimulationResult r = Simulate(sys, c);
+      EXPECT_LE(WorstPenetration(r, kIssueLimits), 1e-12);
+      EXPECT_LE(r.stats.events, 40);
+      EXPECT_LE(r.stats.steps, s == Solver::kRk4 ? 10100 : 1000);
+      EXPECT_LE(r.stats.rejected, 100);
+      // every joint locked on its upper stop, exactly, at the end
+      const State& x = r.x.back();
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_EQ(r.modes.back().stop[static_cast<std::size_t>(j)], 1) << j;
+        EXPECT_EQ(x[idx::kQ + j], kIssueLimits[static_cast<std::size_t>(j)][1]) << j;
+        EXPECT_EQ(x[idx::kQd + j], 0.0) << j;
+      }
+      // the reaction torques against the static balance lambda = phi(q) - F r, computed here
+      // from the model's potential and the moment arms
+      const Table t = MakeTable(sys, r);
+      const std::size_t n = r.t.size() - 1;
+      const Eigen::Vector3d q(0.2, 1.5, 1.5);
+      const Eigen::Vector3d expected =
+          CalcPotentialGradient(sys.finger(), q) - 10.0 * sys.finger().moment_arms();
+      for (int j = 0; j < 3; ++j)
+        EXPECT_NEAR(Column(t, fmt::format("stop_tau{}", j + 1), n), expected[j],
+                    1e-12 * std::abs(expected[j]))
+            << j;
+      const double audit = Column(t, "W_tendon", n) - Column(t, "E_damp", n) -
+                           Column(t, "E_impact", n) -
+                           (Column(t, "E_mech", n) - Column(t, "E_mech", 0));
+      EXPECT_LT(std::abs(audit), 1e-6 * Column(t, "W_tendon", n)) << audit;
+      RecordProperty(std::string("steps_") + SolverName(s) + "_" + duration,
+                     static_cast<int>(r.stats.steps));
+      RecordProperty(std::string("events_") + SolverName(s) + "_" + duration,
+                     static_cast<int>(r.stats.events));
+    }
+}
+
+TEST(HardStops, WeakerForcesTakeTheStopsInBoundedSteps) {
+  // 2 N took 346,625 steps (344,382 rejected), 5 N 22 s; restitution 0 to 0.9 alike
+  for (double force : {2.0, 5.0})
+    for (double e : {0.0, 0.5, 0.9})
+      for (Solver s : {Solver::kRosenbrock, Solver::kBdf, Solver::kRk45}) {
+        SCOPED_TRACE(fmt::format("{} N, e = {}, {}", force, e, SolverName(s)));
+        Config c = ParseConfig(StopsToml(fmt::format("type = \"constant\"\nvalue = {}\n", force),
+                                         "0.1", fmt::format("restitution = {}\n", e)),
+                               "c.toml");
+        c.simulation.solver = s;
+        const FingerSystem sys(c);
+        const SimulationResult r = Simulate(sys, c);
+        EXPECT_LE(WorstPenetration(r, kIssueLimits), 1e-12);
+        EXPECT_LE(r.stats.events, 600);
+        EXPECT_LE(r.stats.steps, 15000);
+        double last = 0.0;
+        for (const Mode& m : r.modes) {
+          EXPECT_GE(m.impact_energy, last);
+          last = m.impact_energy;
+        }
+      }
+}
+
+TEST(HardStops, ElasticStopsCreateNoEnergyAndTheAuditCloses) {
+  // restitution 1 with a ramp to 10 N (and 1000 N): E_impact was -1.3e-5 J (-0.027 J) and the
+  // audit residual about 1000 times its tolerance. The impact law with one restitution for every
+  // stop of an impact loses (1 - e)/(2 (1 + e)) p^T A p >= 0, exactly 0 when elastic
+  // (at 1000 N the elastic finger rattles in the corner of its stops, tens of thousands of
+  // impacts a second until its damping has taken the energy: rosenbrock only, to keep it quick)
+  for (double force : {10.0, 1000.0})
+    for (Solver s : {Solver::kRosenbrock, Solver::kBdf, Solver::kRk45}) {
+      if (force > 10.0 && s != Solver::kRosenbrock) continue;
+      SCOPED_TRACE(fmt::format("{} N, {}", force, SolverName(s)));
+      Config c = ParseConfig(
+          StopsToml(fmt::format("type = \"table\"\npoints = [[0, 0], [0.01, {}]]\n", force), "1",
+                    "restitution = 1.0\n"),
+          "c.toml");
+      c.simulation.solver = s;
+      const FingerSystem sys(c);
+      const SimulationResult r = Simulate(sys, c);
+      EXPECT_LE(WorstPenetration(r, kIssueLimits), 1e-12);
+      double last = 0.0;
+      for (const Mode& m : r.modes) {
+        EXPECT_GE(m.impact_energy, last);
+        last = m.impact_energy;
+      }
+      const Table t = MakeTable(sys, r);
+      const std::size_t n = r.t.size() - 1;
+      const double w = Column(t, "W_tendon", n);
+      const double audit = w - Column(t, "E_damp", n) - Column(t, "E_impact", n) -
+                           (Column(t, "E_mech", n) - Column(t, "E_mech", 0));
+      EXPECT_LT(std::abs(audit), 2e-6 * w) << audit;
+      EXPECT_LE(r.stats.events, force > 10.0 ? 100000 : 20000);
+      RecordProperty(fmt::format("events_{}_{}N", SolverName(s), force),
+                     static_cast<int>(r.stats.events));
+      RecordProperty(fmt::format("audit_{}_{}N", SolverName(s), force), testing::Sci(audit / w));
+    }
+}
+
+// the impact law against the conditions it must meet, on random inertias, velocities and stops:
+// p >= 0 on the free rows, w = -(v+ + e v-) >= 0 at every other stop, p_j w_j = 0; the held rows
+// v+ = -e v-; the momentum of D (dq+ - dq-) = -G^T p; the kinetic energy never grows and the
+// reported loss is the kinetic energy's change
+TEST(HardStops, ImpactLawSolvesTheComplementarityProblemAndNeverCreatesEnergy) {
+  std::srand(26);
+  auto uniform = [](double a, double b) {
+    return a + (b - a) * static_cast<double>(std::rand()) / RAND_MAX;
+  };
+  int cases = 0, grew = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j <= i; ++j) L(i, j) = i == j ? uniform(0.2, 2.0) : uniform(-1.5, 1.5);
+    const Eigen::Matrix3d D = 1e-6 * L * L.transpose();
+    Eigen::Vector3d dq(uniform(-3, 3), uniform(-3, 3), uniform(-3, 3));
+    std::array<int, 3> side{};
+    std::array<bool, 3> held{};
+    bool any = false;
+    for (std::size_t j = 0; j < 3; ++j) {
+      side[j] = static_cast<int>(std::rand() % 3) - 1;
+      if (side[j] != 0 && std::rand() % 4 == 0) {
+        held[j] = true;
+        dq[static_cast<int>(j)] = 0.0;  // held joints were at rest
+      }
+      any = any || (side[j] != 0 && side[j] * dq[static_cast<int>(j)] > 0.0);
+    }
+    if (!any) continue;
+    const double e = std::vector<double>{0.0, 0.3, 1.0}[static_cast<std::size_t>(trial % 3)];
+    const StopImpact imp = CalcStopImpact(D, dq, side, held, e);
+    ++cases;
+    const double ke0 = 0.5 * dq.dot(D * dq), ke1 = 0.5 * imp.dq.dot(D * imp.dq);
+    if (ke1 > ke0 * (1 + 1e-12)) ++grew;
+    EXPECT_NEAR(imp.energy_lost, ke0 - ke1, 1e-10 * ke0) << trial;
+    EXPECT_GE(imp.energy_lost, 0.0);
+    if (e == 1.0) {
+      EXPECT_NEAR(ke1, ke0, 1e-12 * ke0);
+    }
+    Eigen::Vector3d gp = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; ++j) gp[j] = side[static_cast<std::size_t>(j)] * imp.impulse[j];
+    EXPECT_LT((D * (imp.dq - dq) + gp).norm(), 1e-12 * (D * dq).norm() + 1e-18) << trial;
+    const double v_scale = 1e-9 * (1.0 + dq.cwiseAbs().maxCoeff());
+    for (int j = 0; j < 3; ++j) {
+      const std::size_t sj = static_cast<std::size_t>(j);
+      if (side[sj] == 0) {
+        EXPECT_EQ(imp.impulse[j], 0.0);
+        continue;
+      }
+      const double vm = side[sj] * dq[j], vp = side[sj] * imp.dq[j], w = -(vp + e * vm);
+      if (held[sj]) {
+        EXPECT_NEAR(w, 0.0, v_scale) << trial;
+        continue;
+      }
+      EXPECT_GE(imp.impulse[j], -1e-9 * (1e-300 + imp.impulse.cwiseAbs().maxCoeff())) << trial;
+      EXPECT_GE(w, -v_scale) << trial;
+      EXPECT_LT(std::abs(imp.impulse[j] * w), 1e-9 * (1.0 + imp.impulse.cwiseAbs().maxCoeff()))
+          << trial;
+    }
+  }
+  EXPECT_GT(cases, 1000);
+  EXPECT_EQ(grew, 0);
+}
+
+TEST(HardStops, ZenoBouncesEndInABoundedNumberOfImpacts) {
+  // the DIP pressed onto its stop by 2 N with restitution 0.8: a bouncing ball's geometric
+  // series of bounces, ended where a bounce would be lower than the rest height (atol + rtol
+  // |limit|): the heights fall by e^2 a bounce, so at most log(h0 / h_rest) / log(1 / e^2) + a few
+  for (Solver s : kSolvers) {
+    SCOPED_TRACE(SolverName(s));
+    Config c = Limited(s, 0.2, 2.0);
+    c.finger.restitution = 0.8;
+    c.finger.joint_limits = {{-3.0, 3.0}, {-3.0, 3.0}, kLimits[2]};
+    c.initial.q = {0.0, 0.0, 0.3};
+    c.initial.dq = {0.0, 0.0, 20.0};
+    c.simulation.step = 1e-5;
+    const FingerSystem sys(c);
+    const SimulationResult r = Simulate(sys, c);
+    EXPECT_LE(WorstPenetration(r, c.finger.joint_limits), 1e-12);
+    // the first approach is at about 20 rad/s, the DIP's acceleration into its stop about
+    // 1e4 rad/s^2 or more: h0 < 400 / 2e4 = 0.02 rad; the rest height 1e-10 + 1e-8 0.7
+    const double bound = std::log(0.02 / 7e-9) / std::log(1.0 / 0.64) + 5.0;
+    EXPECT_LE(r.stats.events, static_cast<long>(bound)) << bound;
+    EXPECT_GE(r.stats.events, 10);
+    EXPECT_EQ(r.modes.back().stop[2], 1);
+    EXPECT_EQ(r.x.back()[idx::kQ + 2], kLimits[2][1]);
+    RecordProperty(std::string("events_") + SolverName(s), static_cast<int>(r.stats.events));
+  }
+}
+
+TEST(HardStops, NarrowLimitsArePassedByNoMoreThanAThousandthOfTheirWidth) {
+  // joint_limits of +-1e-12 rad were passed by 1e-12 rad (the contact tolerance was absolute)
+  for (const std::string input :
+       {"type = \"constant\"\nvalue = 10.0\n", "type = \"table\"\npoints = [[0, 0], [0.01, 10]]\n"})
+    for (Solver s : kSolvers) {
+      SCOPED_TRACE(SolverName(s));
+      std::string toml = StopsToml(input, "0.1");
+      toml.replace(toml.find("[[-0.5, 0.2], [0.0, 1.5], [0.0, 1.5]]"), 37,
+                   "[[-1e-12, 1e-12], [-1e-12, 1e-12], [-1e-12, 1e-12]]");
+      Config c = ParseConfig(toml, "c.toml");
+      c.simulation.solver = s;
+      c.simulation.output_dt = 1e-3;
+      const std::vector<Eigen::Vector2d> lim(3, Eigen::Vector2d(-1e-12, 1e-12));
+      const FingerSystem sys(c);
+      const SimulationResult r = Simulate(sys, c);
+      EXPECT_LE(WorstPenetration(r, lim), 2e-15);
+      EXPECT_LE(r.stats.events, 400);
+    }
 }
 
 }  // namespace

@@ -218,6 +218,59 @@ Piece PieceOf(const FingerSystem& sys, double a, double b) {
   return sys.SegmentPiece(0.5 * (a + b));
 }
 
+// A falling event with a rate (Event::Rate) whose g stays positive at the samples of
+// [from, tc] (BracketSignChange found no sign change) but dips to zero or below between two of
+// them: where the rate turns from negative to positive between samples, its root (Illinois) is
+// a minimum of g; if g <= 0 there, the bracket of the fall before it. `g_rate(t, g, rate)` gives
+// both from one dense-output state; false if it has no rate. Returns true with the bracket.
+template <class G, class GR>
+bool BracketDip(double from, double tc, G&& g, GR&& g_rate, const rosenbrock::EventOptions& o,
+                double& before, double& after, double& g_after) {
+  if (!(tc > from)) return false;
+  const int n = std::max(1, o.samples);
+  double ta = from, ga = 0.0, ra = 0.0;
+  if (!g_rate(ta, ga, ra)) return false;
+  for (int k = 1; k <= n; ++k) {
+    const double tb =
+        k == n ? tc : from + (tc - from) * static_cast<double>(k) / static_cast<double>(n);
+    double gb = 0.0, rb = 0.0;
+    g_rate(tb, gb, rb);
+    if (ga > 0.0 && gb > 0.0 && ra < 0.0 && rb > 0.0) {
+      // the rate's root in (ta, tb): Illinois on the rate
+      double t0 = ta, t1 = tb, f0 = ra, f1 = rb, gm = ga;
+      int side = 0;
+      const double tol = o.rel_tol * std::max({std::abs(from), std::abs(tc), tc - from});
+      double tm = ta;
+      for (int it = 0; it < o.max_iterations && t1 - t0 > tol; ++it) {
+        tm = t1 - f1 * (t1 - t0) / (f1 - f0);
+        if (!(tm > t0 && tm < t1) || it % 8 == 7) tm = 0.5 * (t0 + t1);
+        if (!(tm > t0 && tm < t1)) break;
+        double rm = 0.0;
+        g_rate(tm, gm, rm);
+        if (gm <= 0.0) break;  // below zero already: the fall is before tm
+        if (rm < 0.0) {
+          t0 = tm;
+          f0 = rm;
+          if (side == -1) f1 *= 0.5;
+          side = -1;
+        } else {
+          t1 = tm;
+          f1 = rm;
+          if (side == +1) f0 *= 0.5;
+          side = +1;
+        }
+      }
+      if (gm <= 0.0 && tm > ta)
+        return rosenbrock::BracketSignChange(ta, tm, g, rosenbrock::EventDirection::kFalling, o,
+                                             before, after, g_after);
+    }
+    ta = tb;
+    ga = gb;
+    ra = rb;
+  }
+  return false;
+}
+
 // The events of a run: the model's own (FingerSystem::MakeEvents) and the caller's.
 struct RunEvents {
   std::vector<std::unique_ptr<Event>> owned;
@@ -310,6 +363,14 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
                                                            : rosenbrock::EventDirection::kEither;
           found[e] =
               rosenbrock::BracketSignChange(from, tc, g, dir, locate, before[e], after[e], g_after);
+          if (!found[e] && dir == rosenbrock::EventDirection::kFalling && ev.has_rate()) {
+            auto g_rate = [&](double t, double& gv, double& rv) {
+              stepper.Interpolate(t, xe);
+              gv = ev.Value(t, xe);
+              return ev.Rate(t, xe, rv);
+            };
+            found[e] = BracketDip(from, tc, g, g_rate, locate, before[e], after[e], g_after);
+          }
           if (found[e] && (!any || after[e] < t_hit)) t_hit = after[e];
           any = any || found[e];
         }

@@ -237,11 +237,11 @@ Group<FingerParams> FingerGroup() {
           .In(Interval(0.0, 1.0, false, false, "a restitution in [0, 1]"))
           .RefusedWhen(hard_only)
           .Applies("stop = hard")
-          .Means("e of the impact law dq+ = dq- - (1 + e) D^-1 J^T (J D^-1 J^T)^-1 J dq-: 0 "
-                 "plastic (the "
-                 "joint stays on its stop), 1 elastic; an impact slower than 1e-3 rad/s, or a "
-                 "bounce lower than 1e-9 rad, "
-                 "is plastic (docs/equations.md, \"Joint limits\")"),
+          .Means("e of the impact law (Newton's restitution through the full inertia, one e for "
+                 "every stop of an impact, so no impact creates energy): 0 plastic (the joint "
+                 "stays on its stop), 1 elastic; a bounce lower than the rest height atol + rtol "
+                 "|limit| (the solver's tolerance on the angle) is a rest (docs/equations.md, "
+                 "\"Joint limits\")"),
       Member("stop_stiffness", KeyType::kNumber, &F::stop_stiffness)
           .Unit("N m/rad")
           .Source("est")

@@ -42,6 +42,10 @@ struct EventOutcome {
 struct RunContext {
   Mode mode;
   Piece piece;
+  /// The run's error tolerances (simulation.rtol, atol; the driver sets them): a hard stop's
+  /// rest height, below which a bounce is a rest (model/limits.hpp, StopRestHeight).
+  double rtol = 1e-8;
+  double atol = 1e-10;
 };
 
 /// One event of one run. An object may keep state between its calls (a mode, a count): the
@@ -60,6 +64,13 @@ class Event {
   /// (a sampled controller): the driver then never calls Value or Apply.
   virtual bool located() const { return true; }
   virtual EventDirection direction() const { return EventDirection::kEither; }
+  /// dg/dt at (t, x), if the event can give it (true; a free joint's distance to its stop:
+  /// -+q'). A falling event with a rate is also found where g dips to zero or below and back
+  /// within one step, between two samples (a minimum of g where the rate turns from negative to
+  /// positive): a joint that touches its stop and is knocked off it again within a step.
+  virtual bool Rate(double /*t*/, const State& /*x*/, double& /*rate*/) const { return false; }
+  /// Whether Rate gives a rate now (checked once per step, before any dense-output state).
+  virtual bool has_rate() const { return false; }
   /// At the located event: t is the first time found at or past the sign change (within
   /// 1e-13 max(|t|, step) of it), x the dense-output state there. A kRestart may change x; the
   /// samples at or after t then come from the restarted solver. Throws SimulationError to fail
