@@ -271,6 +271,26 @@ bool BracketDip(double from, double tc, G&& g, GR&& g_rate, const rosenbrock::Ev
   return false;
 }
 
+// The dense-output states of the last few times asked for within one step: the events of a
+// run sample the same times (BracketSignChange's equal sub-intervals), so each is interpolated
+// once. Reset (n = 0) whenever the step or the window changes.
+struct SampleCache {
+  static constexpr int kSize = 8;
+  int n = 0;
+  double t[kSize] = {};
+  State x[kSize];
+  // the state at t: a cached one, or interpolated into `scratch` (and cached while there is room)
+  const State& At(double time, Stepper& stepper, State& scratch) {
+    for (int i = 0; i < n; ++i)
+      if (t[i] == time) return x[i];
+    stepper.Interpolate(time, scratch);
+    if (n == kSize) return scratch;
+    t[n] = time;
+    x[n] = scratch;
+    return x[n++];
+  }
+};
+
 // The events of a run: the model's own (FingerSystem::MakeEvents) and the caller's.
 struct RunEvents {
   std::vector<std::unique_ptr<Event>> owned;
@@ -294,6 +314,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   const long budget = StepBudget(o);
   const rosenbrock::EventOptions locate{};  // 4 samples per step, then Illinois to 1e-13
   State x = x0, xe = x0;
+  SampleCache samples;
   std::vector<char> found(events.size(), 0);
   std::vector<double> before(events.size(), 0.0), after(events.size(), 0.0);
   double g_after = 0.0;
@@ -344,6 +365,9 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
       double from = stepper.previous_time();
       bool restarted = false;
       while (!events.empty()) {
+        // the dense-output states at the sample times of (from, tc], shared by every event (each
+        // samples the same times; a run with three stops interpolated each state three times)
+        samples.n = 0;
         // each event's bracket of its first sign change in (from, tc]; the earliest right end
         double t_hit = 0.0;
         bool any = false;
@@ -353,10 +377,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
             found[e] = 0;
             continue;
           }
-          auto g = [&](double t) {
-            stepper.Interpolate(t, xe);
-            return ev.Value(t, xe);
-          };
+          auto g = [&](double t) { return ev.Value(t, samples.At(t, stepper, xe)); };
           const auto dir =
               ev.direction() == EventDirection::kRising    ? rosenbrock::EventDirection::kRising
               : ev.direction() == EventDirection::kFalling ? rosenbrock::EventDirection::kFalling
@@ -365,9 +386,9 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
               rosenbrock::BracketSignChange(from, tc, g, dir, locate, before[e], after[e], g_after);
           if (!found[e] && dir == rosenbrock::EventDirection::kFalling && ev.has_rate()) {
             auto g_rate = [&](double t, double& gv, double& rv) {
-              stepper.Interpolate(t, xe);
-              gv = ev.Value(t, xe);
-              return ev.Rate(t, xe, rv);
+              const State& xs = samples.At(t, stepper, xe);
+              gv = ev.Value(t, xs);
+              return ev.Rate(t, xs, rv);
             };
             found[e] = BracketDip(from, tc, g, g_rate, locate, before[e], after[e], g_after);
           }
