@@ -80,23 +80,31 @@ void BM_ChainForwardDynamicsAba(benchmark::State& state) {
 BENCHMARK(BM_ChainForwardDynamicsAba)->DenseRange(1, 6);
 
 // the same pieces as CalcForwardDynamicsCrba, solved by Eigen's LLT instead of the hand LDL^T
+template <int N>
+ChainVector EigenLltForward(const PlanarChain& chain, const ChainVector& qv, const ChainVector& qdv,
+                            const ChainVector& tauv) {
+  const detail::Vn<double, N> q(qv), qd(qdv), tau(tauv);
+  const detail::JointTrig<double, N> t(q);
+  detail::Composites<double, N> cb;
+  detail::CompositeInertias(chain, t, cb);
+  detail::Mn<double, N> D;
+  detail::Crba(chain, t, cb, D, true);  // Eigen's LLT copies the whole matrix
+  detail::Vn<double, N> rhs = detail::Rnea<double, N>(chain, t, &qd, nullptr, true);
+  for (int i = 0; i < N; ++i)
+    rhs[i] = tau[i] - chain.stiffness()[i] * (q[i] - chain.rest_angles()[i]) -
+             chain.damping()[i] * qd[i] - rhs[i];
+  return Eigen::LLT<detail::Mn<double, N>, Eigen::Lower>(D).solve(rhs);
+}
+
 void BM_ChainForwardDynamicsEigenLlt(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const PlanarChain chain = Chain(n);
   const Inputs in(n);
   std::size_t i = 0;
   for (auto _ : state) {
-    const ChainVector& q = in.q[i];
-    const ChainVector& qd = in.qd[i];
-    const detail::JointTrig<double> t(q, n);
-    detail::Composites<double> cb;
-    detail::CompositeInertias(chain, t, cb);
-    ChainMatrix D;
-    detail::Crba(chain, t, cb, D, false);
-    const ChainVector rhs = in.tau[i] - chain.stiffness().cwiseProduct(q - chain.rest_angles()) -
-                            chain.damping().cwiseProduct(qd) -
-                            detail::Rnea<double>(chain, t, &qd, nullptr, true);
-    benchmark::DoNotOptimize(Eigen::LLT<ChainMatrix, Eigen::Lower>(D).solve(rhs).eval());
+    benchmark::DoNotOptimize(detail::WithLinks(n, [&](auto links) {
+      return EigenLltForward<decltype(links)::value>(chain, in.q[i], in.qd[i], in.tau[i]);
+    }));
     i = (i + 1) & 63;
   }
 }

@@ -24,7 +24,10 @@ namespace {
 using detail::CompositeInertias;
 using detail::Composites;
 using detail::JointTrig;
+using detail::Mn;
 using detail::Spatial;
+using detail::Vn;
+using detail::WithLinks;
 
 // ---- validation -------------------------------------------------------------------------------
 
@@ -103,22 +106,21 @@ void CheckSize(const PlanarChain& chain, const ChainVector& v, const char* what,
 }
 
 // T^T X T for the map th = T q (T lower triangular ones): suffix sums over rows, then columns
-void JointFromLink(ChainMatrix& x) {
-  const Eigen::Index n = x.rows();
-  for (Eigen::Index i = n - 2; i >= 0; --i) x.row(i) += x.row(i + 1);
-  for (Eigen::Index j = n - 2; j >= 0; --j) x.col(j) += x.col(j + 1);
+template <int N>
+void JointFromLink(Mn<double, N>& x) {
+  for (int i = N - 2; i >= 0; --i) x.row(i) += x.row(i + 1);
+  for (int j = N - 2; j >= 0; --j) x.col(j) += x.col(j + 1);
 }
 
 // cos and sin of th_j - th_i for j > i (the rotation by q_{i+1} + ... + q_j) in the upper
 // triangles of cc and ss, by products of the joints' rotations
-void RelativeTrig(const JointTrig<double>& t, int n, ChainMatrix& cc, ChainMatrix& ss) {
-  cc.resize(n, n);
-  ss.resize(n, n);
-  for (int i = 0; i < n; ++i) {
+template <int N>
+void RelativeTrig(const JointTrig<double, N>& t, Mn<double, N>& cc, Mn<double, N>& ss) {
+  for (int i = 0; i < N; ++i) {
     double c = 1.0, s = 0.0;
     cc(i, i) = 1.0;
     ss(i, i) = 0.0;
-    for (int j = i + 1; j < n; ++j) {
+    for (int j = i + 1; j < N; ++j) {
       const double c2 = c * t.C(j) - s * t.S(j);
       s = s * t.C(j) + c * t.S(j);
       c = c2;
@@ -129,11 +131,10 @@ void RelativeTrig(const JointTrig<double>& t, int n, ChainMatrix& cc, ChainMatri
 }
 
 // cos and sin of the absolute link angles, by products of the joints' rotations
-void AbsoluteTrig(const JointTrig<double>& t, int n, ChainVector& ct, ChainVector& st) {
-  ct.resize(n);
-  st.resize(n);
+template <int N>
+void AbsoluteTrig(const JointTrig<double, N>& t, Vn<double, N>& ct, Vn<double, N>& st) {
   double c = 1.0, s = 0.0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const double c2 = c * t.C(i) - s * t.S(i);
     s = s * t.C(i) + c * t.S(i);
     c = c2;
@@ -147,13 +148,13 @@ ChainForwardDynamicsJacobian AutoDiffJacobian(const PlanarChain& chain, ModelKin
                                               const ChainVector& q, const ChainVector& qd,
                                               const ChainVector& tau) {
   using Jet = ceres::Jet<double, 3 * N>;
-  detail::CVec<Jet> qj(N), qdj(N), tauj(N);
+  Vn<Jet, N> qj, qdj, tauj;
   for (int i = 0; i < N; ++i) {
     qj[i] = Jet(q[i], i);
     qdj[i] = Jet(qd[i], N + i);
     tauj[i] = Jet(tau[i], 2 * N + i);
   }
-  const detail::CVec<Jet> qdd = detail::ForwardDynamicsCrba<Jet>(chain, kind, qj, qdj, tauj);
+  const Vn<Jet, N> qdd = detail::ForwardDynamicsCrba<Jet, N>(chain, kind, qj, qdj, tauj);
   ChainForwardDynamicsJacobian out;
   out.qdd.resize(N);
   out.d_q.resize(N, N);
@@ -302,46 +303,73 @@ ChainPointJacobian CalcFingertipJacobian(const PlanarChain& chain, const ChainVe
 }
 
 // ---- dynamics ---------------------------------------------------------------------------------
+// Each function dispatches once on N (WithLinks) to code whose loops have compile-time lengths.
 
 ChainMatrix CalcMassMatrix(const PlanarChain& chain, const ChainVector& q) {
   CheckSize(chain, q, "q", "CalcMassMatrix");
-  const JointTrig<double> t(q, chain.links());
-  Composites<double> cb;
-  CompositeInertias(chain, t, cb);
-  ChainMatrix D;
-  detail::Crba(chain, t, cb, D, true);
-  return D;
+  return WithLinks(chain.links(), [&](auto links) -> ChainMatrix {
+    constexpr int N = decltype(links)::value;
+    const JointTrig<double, N> t{Vn<double, N>(q)};
+    Composites<double, N> cb;
+    CompositeInertias(chain, t, cb);
+    Mn<double, N> D;
+    detail::Crba(chain, t, cb, D, true);
+    return D;
+  });
 }
 
 ChainVector CalcMassMatrixDiagonal(const PlanarChain& chain, const ChainVector& q) {
   CheckSize(chain, q, "q", "CalcMassMatrixDiagonal");
-  const JointTrig<double> t(q, chain.links());
-  Composites<double> cb;
-  CompositeInertias(chain, t, cb);
-  ChainVector d(chain.links());
-  for (int i = 0; i < chain.links(); ++i) d[i] = cb.J[static_cast<std::size_t>(i)];
-  return d;
+  return WithLinks(chain.links(), [&](auto links) -> ChainVector {
+    constexpr int N = decltype(links)::value;
+    const JointTrig<double, N> t{Vn<double, N>(q)};
+    Composites<double, N> cb;
+    CompositeInertias(chain, t, cb);
+    Vn<double, N> d;
+    for (int i = 0; i < N; ++i) d[i] = cb.J[static_cast<std::size_t>(i)];
+    return d;
+  });
 }
+
+namespace {
+
+// the RNEA for (q, q' or none, q'' or none, gravity or not)
+ChainVector RneaOf(const PlanarChain& chain, const ChainVector& q, const ChainVector* qd,
+                   const ChainVector* qdd, bool gravity) {
+  return WithLinks(chain.links(), [&](auto links) -> ChainVector {
+    constexpr int N = decltype(links)::value;
+    const Vn<double, N> qn(q);
+    const Vn<double, N> qdn = qd ? Vn<double, N>(*qd) : Vn<double, N>::Zero();
+    const Vn<double, N> qddn = qdd ? Vn<double, N>(*qdd) : Vn<double, N>::Zero();
+    return detail::Rnea<double, N>(chain, JointTrig<double, N>(qn), qd ? &qdn : nullptr,
+                                   qdd ? &qddn : nullptr, gravity);
+  });
+}
+
+}  // namespace
 
 ChainVector CalcBiasTorques(const PlanarChain& chain, const ChainVector& q, const ChainVector& qd) {
   CheckSize(chain, q, "q", "CalcBiasTorques");
   CheckSize(chain, qd, "qd", "CalcBiasTorques");
-  return detail::Rnea<double>(chain, JointTrig<double>(q, chain.links()), &qd, nullptr, true);
+  return RneaOf(chain, q, &qd, nullptr, true);
 }
 
 ChainVector CalcCoriolisTorques(const PlanarChain& chain, const ChainVector& q,
                                 const ChainVector& qd) {
   CheckSize(chain, q, "q", "CalcCoriolisTorques");
   CheckSize(chain, qd, "qd", "CalcCoriolisTorques");
-  return detail::Rnea<double>(chain, JointTrig<double>(q, chain.links()), &qd, nullptr, false);
+  return RneaOf(chain, q, &qd, nullptr, false);
 }
 
 ChainVector CalcGravityTorques(const PlanarChain& chain, const ChainVector& q) {
   CheckSize(chain, q, "q", "CalcGravityTorques");
-  const JointTrig<double> t(q, chain.links());
-  Composites<double> cb;
-  CompositeInertias(chain, t, cb);
-  return detail::CompositeGravity(chain, t, cb);
+  return WithLinks(chain.links(), [&](auto links) -> ChainVector {
+    constexpr int N = decltype(links)::value;
+    const JointTrig<double, N> t{Vn<double, N>(q)};
+    Composites<double, N> cb;
+    CompositeInertias(chain, t, cb);
+    return detail::CompositeGravity(chain, t, cb);
+  });
 }
 
 ChainVector CalcSpringTorques(const PlanarChain& chain, const ChainVector& q) {
@@ -359,8 +387,7 @@ ChainVector CalcInverseDynamics(const PlanarChain& chain, const ChainVector& q,
   CheckSize(chain, q, "q", "CalcInverseDynamics");
   CheckSize(chain, qd, "qd", "CalcInverseDynamics");
   CheckSize(chain, qdd, "qdd", "CalcInverseDynamics");
-  const ChainVector rigid =
-      detail::Rnea<double>(chain, JointTrig<double>(q, chain.links()), &qd, &qdd, true);
+  const ChainVector rigid = RneaOf(chain, q, &qd, &qdd, true);
   return rigid + chain.stiffness().cwiseProduct(q - chain.rest_angles()) +
          chain.damping().cwiseProduct(qd);
 }
@@ -369,15 +396,18 @@ double CalcKineticEnergy(const PlanarChain& chain, const ChainVector& q, const C
   CheckSize(chain, q, "q", "CalcKineticEnergy");
   CheckSize(chain, qd, "qd", "CalcKineticEnergy");
   // 1/2 sum_i v_i^T I_i v_i with the links' spatial velocities (the RNEA's outward pass)
-  const JointTrig<double> t(q, chain.links());
-  Spatial<double> v = Spatial<double>::Zero();
-  double k = 0.0;
-  for (int i = 0; i < chain.links(); ++i) {
-    v = detail::XMotion(t.C(i), t.S(i), i == 0 ? 0.0 : chain.lengths()[i - 1], v);
-    v[0] += qd[i];
-    k += v.dot(detail::InertiaTimes(chain, i, v));
-  }
-  return 0.5 * k;
+  return WithLinks(chain.links(), [&](auto links) -> double {
+    constexpr int N = decltype(links)::value;
+    const JointTrig<double, N> t{Vn<double, N>(q)};
+    Spatial<double> v = Spatial<double>::Zero();
+    double k = 0.0;
+    for (int i = 0; i < N; ++i) {
+      v = detail::XMotion(t.C(i), t.S(i), i == 0 ? 0.0 : chain.lengths()[i - 1], v);
+      v[0] += qd[i];
+      k += v.dot(detail::InertiaTimes(chain, i, v));
+    }
+    return 0.5 * k;
+  });
 }
 
 double CalcPotentialEnergy(const PlanarChain& chain, const ChainVector& q) {
@@ -393,7 +423,11 @@ ChainVector CalcForwardDynamicsCrba(const PlanarChain& chain, ModelKind kind, co
   CheckSize(chain, q, "q", "CalcForwardDynamics");
   CheckSize(chain, qd, "qd", "CalcForwardDynamics");
   CheckSize(chain, tau, "tau", "CalcForwardDynamics");
-  return detail::ForwardDynamicsCrba<double>(chain, kind, q, qd, tau);
+  return WithLinks(chain.links(), [&](auto links) -> ChainVector {
+    constexpr int N = decltype(links)::value;
+    return detail::ForwardDynamicsCrba<double, N>(chain, kind, Vn<double, N>(q), Vn<double, N>(qd),
+                                                  Vn<double, N>(tau));
+  });
 }
 
 ChainVector CalcForwardDynamics(const PlanarChain& chain, ModelKind kind, const ChainVector& q,
@@ -406,21 +440,20 @@ ChainVector CalcForwardDynamics(const PlanarChain& chain, const ChainVector& q,
   return CalcForwardDynamicsCrba(chain, chain.kind(), q, qd, tau);
 }
 
-ChainVector CalcForwardDynamicsAba(const PlanarChain& chain, const ChainVector& q,
-                                   const ChainVector& qd, const ChainVector& tau) {
-  CheckSize(chain, q, "q", "CalcForwardDynamicsAba");
-  CheckSize(chain, qd, "qd", "CalcForwardDynamicsAba");
-  CheckSize(chain, tau, "tau", "CalcForwardDynamicsAba");
+namespace {
+
+template <int N>
+ChainVector Aba(const PlanarChain& chain, const Vn<double, N>& q, const Vn<double, N>& qd,
+                const Vn<double, N>& tau) {
   using M3 = Eigen::Matrix3d;
   using V3 = Eigen::Vector3d;
-  const int n = chain.links();
-  const JointTrig<double> t(q, n);
-  std::array<M3, kMaxChainLinks> IA;           // articulated inertias, frame i
-  std::array<V3, kMaxChainLinks> pA, c, U;     // bias forces, velocity products, IA S
-  std::array<double, kMaxChainLinks> dinv, u;  // 1 / (S^T IA S), tau - S^T pA
+  const JointTrig<double, N> t(q);
+  std::array<M3, N> IA;           // articulated inertias, frame i
+  std::array<V3, N> pA, c, U;     // bias forces, velocity products, IA S
+  std::array<double, N> dinv, u;  // 1 / (S^T IA S), tau - S^T pA
   // outward: velocities, velocity-product accelerations, the links' own inertias and bias forces
   V3 v = V3::Zero();
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const std::size_t s = static_cast<std::size_t>(i);
     v = detail::XMotion(t.C(i), t.S(i), i == 0 ? 0.0 : chain.lengths()[i - 1], v);
     v[0] += qd[i];
@@ -430,7 +463,7 @@ ChainVector CalcForwardDynamicsAba(const PlanarChain& chain, const ChainVector& 
     pA[s] = detail::CrossForce(v, detail::InertiaTimes(chain, i, v));
   }
   // inward: articulated inertias and bias forces
-  for (int i = n - 1; i >= 0; --i) {
+  for (int i = N - 1; i >= 0; --i) {
     const std::size_t s = static_cast<std::size_t>(i);
     U[s] = IA[s].col(0);
     dinv[s] = 1.0 / U[s][0];
@@ -446,9 +479,9 @@ ChainVector CalcForwardDynamicsAba(const PlanarChain& chain, const ChainVector& 
     pA[s - 1] += detail::XForceT(cq, sq, l, Spatial<double>(pa));
   }
   // outward: accelerations
-  ChainVector qdd(n);
+  Vn<double, N> qdd;
   V3 a(0.0, -chain.gravity()[0], -chain.gravity()[1]);
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const std::size_t s = static_cast<std::size_t>(i);
     a = detail::XMotion(t.C(i), t.S(i), i == 0 ? 0.0 : chain.lengths()[i - 1], a) + c[s];
     qdd[i] = (u[s] - U[s].dot(a)) * dinv[s];
@@ -457,71 +490,88 @@ ChainVector CalcForwardDynamicsAba(const PlanarChain& chain, const ChainVector& 
   return qdd;
 }
 
+}  // namespace
+
+ChainVector CalcForwardDynamicsAba(const PlanarChain& chain, const ChainVector& q,
+                                   const ChainVector& qd, const ChainVector& tau) {
+  CheckSize(chain, q, "q", "CalcForwardDynamicsAba");
+  CheckSize(chain, qd, "qd", "CalcForwardDynamicsAba");
+  CheckSize(chain, tau, "tau", "CalcForwardDynamicsAba");
+  return WithLinks(chain.links(), [&](auto links) -> ChainVector {
+    constexpr int N = decltype(links)::value;
+    return Aba<N>(chain, Vn<double, N>(q), Vn<double, N>(qd), Vn<double, N>(tau));
+  });
+}
+
 // ---- the Jacobian -----------------------------------------------------------------------------
 
-ChainForwardDynamicsJacobian CalcForwardDynamicsJacobian(const PlanarChain& chain, ModelKind kind,
-                                                         const ChainVector& q,
-                                                         const ChainVector& qd,
-                                                         const ChainVector& tau) {
-  CheckSize(chain, q, "q", "CalcForwardDynamicsJacobian");
-  CheckSize(chain, qd, "qd", "CalcForwardDynamicsJacobian");
-  CheckSize(chain, tau, "tau", "CalcForwardDynamicsJacobian");
-  const int n = chain.links();
+namespace {
+
+template <int N>
+ChainForwardDynamicsJacobian ClosedFormJacobian(const PlanarChain& chain, ModelKind kind,
+                                                const Vn<double, N>& q, const Vn<double, N>& qd,
+                                                const Vn<double, N>& tau) {
   const ChainMatrix& A = chain.link_inertia_coefficients();
   const Eigen::Vector2d& g = chain.gravity();
   const ChainVector& w = chain.gravity_weights();
+  Mn<double, N> factor;
+  Vn<double, N> diag;
+  const Vn<double, N> qdd =
+      detail::ForwardDynamicsCrba<double, N>(chain, kind, q, qd, tau, &factor, &diag);
   ChainForwardDynamicsJacobian out;
-  ChainMatrix factor;
-  ChainVector diag;
-  out.qdd = detail::ForwardDynamicsCrba<double>(chain, kind, q, qd, tau, &factor, &diag);
+  out.qdd = qdd;
 
-  const JointTrig<double> t(q, n);
-  ChainMatrix cc, ss;  // cos, sin (th_j - th_i), j > i
-  RelativeTrig(t, n, cc, ss);
-  ChainVector ct, st;  // cos, sin th_i
-  AbsoluteTrig(t, n, ct, st);
+  const JointTrig<double, N> t(q);
+  Mn<double, N> cc, ss;  // cos, sin (th_j - th_i), j > i
+  RelativeTrig(t, cc, ss);
+  Vn<double, N> ct, st;  // cos, sin th_i
+  AbsoluteTrig(t, ct, st);
   // dg_i/dth_i of the gravity torques in link angles, g_i = -w_i g . n(th_i)
-  ChainVector dg(n);
-  for (int i = 0; i < n; ++i) dg[i] = w[i] * (g[0] * ct[i] + g[1] * st[i]);
+  Vn<double, N> dg;
+  for (int i = 0; i < N; ++i) dg[i] = w[i] * (g[0] * ct[i] + g[1] * st[i]);
 
   if (kind == ModelKind::kPaper) {
     // q''_i = rhs_i / d_ii: dq''_i = (drhs_i - q''_i dd_ii) / d_ii, with
     // dd_ii/dq_k = -2 sum_{a=i}^{k-1} sum_{b=k}^{N-1} a_ab sin(th_b - th_a) for k > i, else 0
-    ChainMatrix drhs = ChainMatrix::Zero(n, n);
+    Mn<double, N> drhs = Mn<double, N>::Zero();
     drhs.diagonal() = -dg;
-    JointFromLink(drhs);
-    drhs.diagonal() -= chain.stiffness();
-    out.d_q.resize(n, n);
-    for (int i = 0; i < n; ++i) {
+    JointFromLink<N>(drhs);
+    for (int i = 0; i < N; ++i) drhs(i, i) -= chain.stiffness()[i];
+    Mn<double, N> dq;
+    for (int i = 0; i < N; ++i) {
       const double inv = 1.0 / diag[i];
-      for (int k = 0; k < n; ++k) {
+      for (int k = 0; k < N; ++k) {
         double dd = 0.0;
         for (int a = i; a < k; ++a)
-          for (int b = k; b < n; ++b) dd -= 2.0 * A(a, b) * ss(a, b);
-        out.d_q(i, k) = (drhs(i, k) - out.qdd[i] * dd) * inv;
+          for (int b = k; b < N; ++b) dd -= 2.0 * A(a, b) * ss(a, b);
+        dq(i, k) = (drhs(i, k) - qdd[i] * dd) * inv;
       }
     }
-    const ChainVector inv_d = diag.cwiseInverse();
-    out.d_qd = (-chain.damping().cwiseProduct(inv_d)).asDiagonal();
-    out.d_tau = inv_d.asDiagonal();
+    out.d_q = dq;
+    out.d_qd = ChainMatrix::Zero(N, N);
+    out.d_tau = ChainMatrix::Zero(N, N);
+    for (int i = 0; i < N; ++i) {
+      out.d_qd(i, i) = -chain.damping()[i] / diag[i];
+      out.d_tau(i, i) = 1.0 / diag[i];
+    }
     return out;
   }
 
   // link rates w = T q', link accelerations al = T q''
-  ChainVector lw(n), la(n);
+  Vn<double, N> lw, la;
   double sw = 0.0, sa = 0.0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     lw[i] = sw += qd[i];
-    la[i] = sa += out.qdd[i];
+    la[i] = sa += qdd[i];
   }
   // K = d(M al + b + g)/dth and B = db/dw in link angles, with Cc_ik = a_ik cos(th_k - th_i)
   // (symmetric) and S_ik = a_ik sin(th_k - th_i) (antisymmetric):
   //   K_ik = -S_ik al_k - Cc_ik w_k^2 (k != i),  K_ii = sum_{j != i} (S_ij al_j + Cc_ij w_j^2) +
   //   dg_i B_ik = -2 S_ik w_k (k != i),  B_ii = 0
-  ChainMatrix K(n, n), B(n, n);
-  for (int i = 0; i < n; ++i) {
+  Mn<double, N> K, B;
+  for (int i = 0; i < N; ++i) {
     double kii = dg[i];
-    for (int k = 0; k < n; ++k) {
+    for (int k = 0; k < N; ++k) {
       if (k == i) continue;
       const double cik = A(i, k) * (k > i ? cc(i, k) : cc(k, i));
       const double sik = A(i, k) * (k > i ? ss(i, k) : -ss(k, i));
@@ -533,19 +583,38 @@ ChainForwardDynamicsJacobian CalcForwardDynamicsJacobian(const PlanarChain& chai
     K(i, i) = kii;
     B(i, i) = 0.0;
   }
-  JointFromLink(K);
-  JointFromLink(B);
-  K.diagonal() += chain.stiffness();
-  B.diagonal() += chain.damping();
-  // D^-1 from the factor of the forward dynamics
-  out.d_tau = ChainMatrix::Identity(n, n);
-  for (int j = 0; j < n; ++j) {
-    auto col = out.d_tau.col(j);
-    detail::LdltSolve(factor, col);
+  JointFromLink<N>(K);
+  JointFromLink<N>(B);
+  for (int i = 0; i < N; ++i) {
+    K(i, i) += chain.stiffness()[i];
+    B(i, i) += chain.damping()[i];
   }
-  out.d_q.noalias() = -out.d_tau * K;
-  out.d_qd.noalias() = -out.d_tau * B;
+  // D^-1 from the factor of the forward dynamics
+  Mn<double, N> dinv = Mn<double, N>::Identity();
+  for (int j = 0; j < N; ++j) {
+    auto col = dinv.col(j);
+    detail::LdltSolve<double, N>(factor, col);
+  }
+  out.d_tau = dinv;
+  out.d_q = -dinv * K;
+  out.d_qd = -dinv * B;
   return out;
+}
+
+}  // namespace
+
+ChainForwardDynamicsJacobian CalcForwardDynamicsJacobian(const PlanarChain& chain, ModelKind kind,
+                                                         const ChainVector& q,
+                                                         const ChainVector& qd,
+                                                         const ChainVector& tau) {
+  CheckSize(chain, q, "q", "CalcForwardDynamicsJacobian");
+  CheckSize(chain, qd, "qd", "CalcForwardDynamicsJacobian");
+  CheckSize(chain, tau, "tau", "CalcForwardDynamicsJacobian");
+  return WithLinks(chain.links(), [&](auto links) -> ChainForwardDynamicsJacobian {
+    constexpr int N = decltype(links)::value;
+    return ClosedFormJacobian<N>(chain, kind, Vn<double, N>(q), Vn<double, N>(qd),
+                                 Vn<double, N>(tau));
+  });
 }
 
 ChainForwardDynamicsJacobian CalcForwardDynamicsJacobianAutoDiff(const PlanarChain& chain,
@@ -556,20 +625,10 @@ ChainForwardDynamicsJacobian CalcForwardDynamicsJacobianAutoDiff(const PlanarCha
   CheckSize(chain, q, "q", "CalcForwardDynamicsJacobianAutoDiff");
   CheckSize(chain, qd, "qd", "CalcForwardDynamicsJacobianAutoDiff");
   CheckSize(chain, tau, "tau", "CalcForwardDynamicsJacobianAutoDiff");
-  switch (chain.links()) {
-    case 1:
-      return AutoDiffJacobian<1>(chain, kind, q, qd, tau);
-    case 2:
-      return AutoDiffJacobian<2>(chain, kind, q, qd, tau);
-    case 3:
-      return AutoDiffJacobian<3>(chain, kind, q, qd, tau);
-    case 4:
-      return AutoDiffJacobian<4>(chain, kind, q, qd, tau);
-    case 5:
-      return AutoDiffJacobian<5>(chain, kind, q, qd, tau);
-    default:
-      return AutoDiffJacobian<6>(chain, kind, q, qd, tau);
-  }
+  return WithLinks(chain.links(), [&](auto links) -> ChainForwardDynamicsJacobian {
+    constexpr int N = decltype(links)::value;
+    return AutoDiffJacobian<N>(chain, kind, q, qd, tau);
+  });
 }
 
 }  // namespace tcpfinger

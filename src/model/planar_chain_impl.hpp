@@ -1,7 +1,9 @@
 #pragma once
 // Private to the library: the algorithms of planar_chain.hpp as templates on the scalar of the
-// state and torques, so that the same code runs on doubles and on forward-mode dual numbers
-// (ceres::Jet: the automatic-differentiation Jacobian). The chain's constants stay doubles.
+// state and torques and on the number of links N, so that the same code runs on doubles and on
+// forward-mode dual numbers (ceres::Jet: the automatic-differentiation Jacobian), and every loop
+// has a compile-time length (the public functions dispatch once on the chain's N). The chain's
+// constants stay doubles.
 //
 // Planar spatial vectors (docs/equations.md, "Chains of N links"): a motion vector is
 // (w, vx, vy), the angular rate and the velocity of the point at the frame's origin; a force
@@ -17,26 +19,46 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "tcpfinger/model/planar_chain.hpp"
 
 namespace tcpfinger::detail {
 
-template <class T>
-using CVec = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxChainLinks, 1>;
-template <class T>
-using CMat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxChainLinks, kMaxChainLinks>;
+template <class T, int N>
+using Vn = Eigen::Matrix<T, N, 1>;
+template <class T, int N>
+using Mn = Eigen::Matrix<T, N, N>;
 template <class T>
 using Spatial = Eigen::Matrix<T, 3, 1>;
 
+/// Calls f(std::integral_constant<int, N>) for the chain's N: one dispatch per evaluation.
+template <class F>
+decltype(auto) WithLinks(int n, F&& f) {
+  switch (n) {
+    case 1:
+      return f(std::integral_constant<int, 1>{});
+    case 2:
+      return f(std::integral_constant<int, 2>{});
+    case 3:
+      return f(std::integral_constant<int, 3>{});
+    case 4:
+      return f(std::integral_constant<int, 4>{});
+    case 5:
+      return f(std::integral_constant<int, 5>{});
+    default:
+      return f(std::integral_constant<int, 6>{});
+  }
+}
+
 /// cos q_i and sin q_i of every joint: the only transcendental functions of the dynamics.
-template <class T>
+template <class T, int N>
 struct JointTrig {
-  std::array<T, kMaxChainLinks> c{}, s{};  // zeroed beyond N (GCC's flow analysis wants it)
-  JointTrig(const CVec<T>& q, int n) {
+  std::array<T, N> c, s;
+  explicit JointTrig(const Vn<T, N>& q) {
     using std::cos;
     using std::sin;
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < N; ++i) {
       c[static_cast<std::size_t>(i)] = cos(q[i]);
       s[static_cast<std::size_t>(i)] = sin(q[i]);
     }
@@ -75,14 +97,13 @@ inline Spatial<T> CrossForce(const Spatial<T>& v, const Spatial<T>& f) {
 /// The recursive Newton-Euler algorithm: the joint torques of the rigid chain (no springs, no
 /// dampers) for q' (zero when null), q'' (zero when null), with or without gravity (as the
 /// base's acceleration -g).
-template <class T>
-CVec<T> Rnea(const PlanarChain& ch, const JointTrig<T>& t, const CVec<T>* qd, const CVec<T>* qdd,
-             bool gravity) {
-  const int n = ch.links();
-  std::array<Spatial<T>, kMaxChainLinks> f;
+template <class T, int N>
+Vn<T, N> Rnea(const PlanarChain& ch, const JointTrig<T, N>& t, const Vn<T, N>* qd,
+              const Vn<T, N>* qdd, bool gravity) {
+  std::array<Spatial<T>, N> f;
   Spatial<T> v(T(0.0), T(0.0), T(0.0));
   Spatial<T> a(T(0.0), T(gravity ? -ch.gravity()[0] : 0.0), T(gravity ? -ch.gravity()[1] : 0.0));
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const double lp = i == 0 ? 0.0 : ch.lengths()[i - 1];
     a = XMotion(t.C(i), t.S(i), lp, a);
     if (qd) {
@@ -97,8 +118,8 @@ CVec<T> Rnea(const PlanarChain& ch, const JointTrig<T>& t, const CVec<T>* qd, co
     if (qd) fi += CrossForce(v, InertiaTimes(ch, i, v));
     f[static_cast<std::size_t>(i)] = fi;
   }
-  CVec<T> tau(n);
-  for (int i = n - 1; i >= 0; --i) {
+  Vn<T, N> tau;
+  for (int i = N - 1; i >= 0; --i) {
     const Spatial<T>& fi = f[static_cast<std::size_t>(i)];
     tau[i] = fi[0];
     if (i > 0)
@@ -109,18 +130,17 @@ CVec<T> Rnea(const PlanarChain& ch, const JointTrig<T>& t, const CVec<T>* qd, co
 
 /// Composite rigid bodies: links i..N-1 about joint i in frame i, as (J, hx, hy, m): the
 /// rotational inertia about the joint, the first moment of mass and the mass.
-template <class T>
+template <class T, int N>
 struct Composites {
-  std::array<T, kMaxChainLinks> J{}, hx{}, hy{}, m{};
+  std::array<T, N> J, hx, hy, m;
 };
 
-template <class T>
-void CompositeInertias(const PlanarChain& ch, const JointTrig<T>& t, Composites<T>& cb) {
-  const int n = ch.links();
-  for (int i = n - 1; i >= 0; --i) {
+template <class T, int N>
+void CompositeInertias(const PlanarChain& ch, const JointTrig<T, N>& t, Composites<T, N>& cb) {
+  for (int i = N - 1; i >= 0; --i) {
     const std::size_t u = static_cast<std::size_t>(i);
     T J(ch.joint_inertias()[i]), hx(ch.masses()[i] * ch.com()[i]), hy(0.0), m(ch.masses()[i]);
-    if (i + 1 < n) {
+    if (i + 1 < N) {
       // add composite i+1, carried to frame i: h -> R h + m r, J -> J + 2 r . (R h) + m |r|^2,
       // r = (l_i, 0), R the rotation by q_{i+1}
       const std::size_t d = u + 1;
@@ -140,12 +160,10 @@ void CompositeInertias(const PlanarChain& ch, const JointTrig<T>& t, Composites<
 }
 
 /// The composite-rigid-body algorithm: D(q), lower triangle (and the upper one if `full`).
-template <class T>
-void Crba(const PlanarChain& ch, const JointTrig<T>& t, const Composites<T>& cb, CMat<T>& D,
+template <class T, int N>
+void Crba(const PlanarChain& ch, const JointTrig<T, N>& t, const Composites<T, N>& cb, Mn<T, N>& D,
           bool full) {
-  const int n = ch.links();
-  D.resize(n, n);
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const std::size_t u = static_cast<std::size_t>(i);
     D(i, i) = cb.J[u];
     Spatial<T> F(cb.J[u], -cb.hy[u], cb.hx[u]);  // composite inertia times S
@@ -159,12 +177,12 @@ void Crba(const PlanarChain& ch, const JointTrig<T>& t, const Composites<T>& cb,
 
 /// Gravity torques from the composites: g_i = -(h_i x g_i), h_i the composite's first moment
 /// about joint i and g_i gravity, both in frame i.
-template <class T>
-CVec<T> CompositeGravity(const PlanarChain& ch, const JointTrig<T>& t, const Composites<T>& cb) {
-  const int n = ch.links();
-  CVec<T> out(n);
+template <class T, int N>
+Vn<T, N> CompositeGravity(const PlanarChain& ch, const JointTrig<T, N>& t,
+                          const Composites<T, N>& cb) {
+  Vn<T, N> out;
   T gx(ch.gravity()[0]), gy(ch.gravity()[1]);
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < N; ++i) {
     const T x = t.C(i) * gx + t.S(i) * gy;  // R(q_i)^T g
     const T y = t.C(i) * gy - t.S(i) * gx;
     gx = x;
@@ -177,11 +195,10 @@ CVec<T> CompositeGravity(const PlanarChain& ch, const JointTrig<T>& t, const Com
 
 /// In-place LDL^T factorisation of the lower triangle of the symmetric positive definite A:
 /// afterwards A's strict lower triangle holds L (unit diagonal) and its diagonal holds 1 / D.
-template <class T>
-void LdltFactor(CMat<T>& A) {
-  const int n = static_cast<int>(A.rows());
-  std::array<T, kMaxChainLinks> d, v;  // D, and L_jk D_k of the row being factored
-  for (int j = 0; j < n; ++j) {
+template <class T, int N>
+void LdltFactor(Mn<T, N>& A) {
+  std::array<T, N> d, v;  // D, and L_jk D_k of the row being factored
+  for (int j = 0; j < N; ++j) {
     T dj = A(j, j);
     for (int k = 0; k < j; ++k) {
       const std::size_t uk = static_cast<std::size_t>(k);
@@ -191,7 +208,7 @@ void LdltFactor(CMat<T>& A) {
     d[static_cast<std::size_t>(j)] = dj;
     const T inv = 1.0 / dj;
     A(j, j) = inv;
-    for (int i = j + 1; i < n; ++i) {
+    for (int i = j + 1; i < N; ++i) {
       T x = A(i, j);
       for (int k = 0; k < j; ++k) x -= A(i, k) * v[static_cast<std::size_t>(k)];
       A(i, j) = x * inv;
@@ -200,41 +217,37 @@ void LdltFactor(CMat<T>& A) {
 }
 
 /// Solves (L D L^T) x = b in place with the factor of LdltFactor.
-template <class T, class Vec>
-void LdltSolve(const CMat<T>& F, Vec& b) {
-  const int n = static_cast<int>(F.rows());
-  for (int i = 1; i < n; ++i)
+template <class T, int N, class Vec>
+void LdltSolve(const Mn<T, N>& F, Vec& b) {
+  for (int i = 1; i < N; ++i)
     for (int k = 0; k < i; ++k) b[i] -= F(i, k) * b[k];
-  for (int i = 0; i < n; ++i) b[i] *= F(i, i);
-  for (int i = n - 2; i >= 0; --i)
-    for (int k = i + 1; k < n; ++k) b[i] -= F(k, i) * b[k];
+  for (int i = 0; i < N; ++i) b[i] *= F(i, i);
+  for (int i = N - 2; i >= 0; --i)
+    for (int k = i + 1; k < N; ++k) b[i] -= F(k, i) * b[k];
 }
 
 /// The forward dynamics of CalcForwardDynamicsCrba. With `factor` (full model) it also returns
 /// the LDL^T factor of D; with `diag` (paper model) the diagonal of D.
-template <class T>
-CVec<T> ForwardDynamicsCrba(const PlanarChain& ch, ModelKind kind, const CVec<T>& q,
-                            const CVec<T>& qd, const CVec<T>& tau, CMat<T>* factor = nullptr,
-                            CVec<T>* diag = nullptr) {
-  const int n = ch.links();
-  const JointTrig<T> t(q, n);
-  Composites<T> cb;
+template <class T, int N>
+Vn<T, N> ForwardDynamicsCrba(const PlanarChain& ch, ModelKind kind, const Vn<T, N>& q,
+                             const Vn<T, N>& qd, const Vn<T, N>& tau, Mn<T, N>* factor = nullptr,
+                             Vn<T, N>* diag = nullptr) {
+  const JointTrig<T, N> t(q);
+  Composites<T, N> cb;
   CompositeInertias(ch, t, cb);
-  CVec<T> rhs(n);
-  for (int i = 0; i < n; ++i)
+  Vn<T, N> rhs;
+  for (int i = 0; i < N; ++i)
     rhs[i] = tau[i] - ch.stiffness()[i] * (q[i] - ch.rest_angles()[i]) - ch.damping()[i] * qd[i];
   if (kind == ModelKind::kPaper) {
     rhs -= CompositeGravity(ch, t, cb);
-    for (int i = 0; i < n; ++i) rhs[i] /= cb.J[static_cast<std::size_t>(i)];
-    if (diag) {
-      diag->resize(n);
-      for (int i = 0; i < n; ++i) (*diag)[i] = cb.J[static_cast<std::size_t>(i)];
-    }
+    for (int i = 0; i < N; ++i) rhs[i] /= cb.J[static_cast<std::size_t>(i)];
+    if (diag)
+      for (int i = 0; i < N; ++i) (*diag)[i] = cb.J[static_cast<std::size_t>(i)];
     return rhs;
   }
-  rhs -= Rnea<T>(ch, t, &qd, nullptr, true);
-  CMat<T> local;
-  CMat<T>& D = factor ? *factor : local;
+  rhs -= Rnea<T, N>(ch, t, &qd, nullptr, true);
+  Mn<T, N> local;
+  Mn<T, N>& D = factor ? *factor : local;
   Crba(ch, t, cb, D, false);
   LdltFactor(D);
   LdltSolve(D, rhs);
