@@ -117,6 +117,11 @@ set_tests_properties(package_find_package PROPERTIES PASS_REGULAR_EXPRESSION "q1
 add_test(NAME golden_examples
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/check_examples.sh $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden_examples PROPERTIES PASS_REGULAR_EXPRESSION "example outputs bit-identical" TIMEOUT 600)
+# the golden diff report (tests/golden/golden_diff.py) names the rows, columns and differences of
+# copies of a golden output perturbed at known places
+add_test(NAME golden_diff_report
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/test_golden_diff.py $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
+set_tests_properties(golden_diff_report PROPERTIES PASS_REGULAR_EXPRESSION "golden diff report: 0 failed" TIMEOUT 300)
 
 # every command README.md and docs/ show in a block marked runnable (```sh runnable, ```console
 # runnable) exits 0 (tests/docs/run_docs.py)
