@@ -13,6 +13,7 @@
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/system.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -112,7 +113,7 @@ void BM_ForwardJacobianClosedForm(benchmark::State& state) {
     benchmark::DoNotOptimize(CalcForwardDynamicsJacobian(m, kind, in.q[i], in.qd[i], in.tau[i]));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_ForwardJacobianClosedForm)->Arg(0)->Arg(1);
 
@@ -127,7 +128,7 @@ void BM_ForwardJacobianJet(benchmark::State& state) {
         CalcForwardDynamicsJacobianAutoDiff(m, kind, in.q[i], in.qd[i], in.tau[i]));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_ForwardJacobianJet)->Arg(0)->Arg(1);
 
@@ -151,7 +152,7 @@ void BM_ForwardJacobianEigenAutoDiff(benchmark::State& state) {
     benchmark::DoNotOptimize(qdd[2].derivatives().data());
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_ForwardJacobianEigenAutoDiff)->Arg(0)->Arg(1);
 

@@ -20,6 +20,7 @@
 #include "finger_cases.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/params/config.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -168,7 +169,6 @@ void BM_EveryFingerCase(benchmark::State& state) {
       testing::FingerCases().at(static_cast<std::size_t>(state.range(0)));
   const FingerSystem sys(fc.config);
   const Solver solvers[] = {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock};
-  const char* names[] = {"rk45", "bdf", "rosenbrock"};
   Config ref_config = fc.config;
   ref_config.simulation.solver = Solver::kRk45;
   ref_config.simulation.rtol = 1e-12;
@@ -198,10 +198,11 @@ void BM_EveryFingerCase(benchmark::State& state) {
   for (int s = 0; s < 3; ++s) {
     std::sort(cpu[s].begin(), cpu[s].end());
     median[s] = cpu[s][cpu[s].size() / 2];
-    state.counters[std::string(names[s]) + "_ms"] = 1e3 * median[s];
-    state.counters[std::string(names[s]) + "_err"] = err[s];
-    state.counters[std::string(names[s]) + "_steps"] = static_cast<double>(steps[s]);
-    state.counters[std::string(names[s]) + "_rejected"] = static_cast<double>(rejected[s]);
+    state.counters[std::string(SolverName(solvers[s])) + "_ms"] = 1e3 * median[s];
+    state.counters[std::string(SolverName(solvers[s])) + "_err"] = err[s];
+    state.counters[std::string(SolverName(solvers[s])) + "_steps"] = static_cast<double>(steps[s]);
+    state.counters[std::string(SolverName(solvers[s])) + "_rejected"] =
+        static_cast<double>(rejected[s]);
   }
   state.counters["segments"] = static_cast<double>(segments);
   state.counters["rk45_over_rosenbrock"] = median[0] / median[2];

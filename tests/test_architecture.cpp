@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -15,6 +16,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "temp_dir.hpp"
 
 namespace {
 
@@ -193,6 +196,160 @@ TEST(Architecture, NoFileCitesTheNotesOutsideTheRepository) {
   }
   EXPECT_GT(files, 100u);
   EXPECT_TRUE(found.empty()) << found.size() << " citations, first: " << found.front();
+}
+
+// Enum names are spelled once, in include/tcpfinger/params/names.hpp (docs/architecture.md):
+// no other C++ file of the library, the CLI, the Python module, the fuzz targets or the
+// benchmarks holds a string literal that is a name of one of its tables, whole ("rk45") or
+// quoted ("\"rk45\""); code that needs a name asks names.hpp (SolverName, NameIn, ValueIn,
+// NamesOf). Not counted: comments; raw strings (docstrings); a literal that is a key or
+// argument name (Member("step", ...), py::arg("force"), .def("step", ...)); a name quoted
+// inside a longer message; the output room (it reads only CSVs and may not include params);
+// and the measure names (q1, tip_x, F, ...: they are the output columns' names, declared with
+// the columns in src/results/columns.cpp).
+struct NameUse {
+  std::string where;  // file:line
+  std::string name;
+};
+
+std::string ReadText(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// the names of names.hpp's tables (kMeasureNames left out, see above)
+std::set<std::string> EnumNames(const fs::path& names_hpp) {
+  const std::string text = ReadText(names_hpp);
+  static const std::regex table(R"re(NamedValue<\w+>\s+(k\w+Names)\[\]\s*=\s*\{([^;]*)\};)re");
+  static const std::regex entry(R"re(\{\s*\w+::k\w+\s*,\s*"([^"]+)"\s*\})re");
+  std::set<std::string> out;
+  for (std::sregex_iterator t(text.begin(), text.end(), table), end; t != end; ++t) {
+    if ((*t)[1] == "kMeasureNames") continue;
+    const std::string body = (*t)[2];
+    for (std::sregex_iterator e(body.begin(), body.end(), entry); e != end; ++e)
+      out.insert((*e)[1]);
+  }
+  return out;
+}
+
+// the string literals of a C++ file that spell a name of `names` (comments and raw strings
+// skipped), with the code before them on their line
+std::vector<NameUse> NameLiterals(const fs::path& root, const fs::path& file,
+                                  const std::set<std::string>& names) {
+  static const std::regex key_context(R"re((py::arg|\.def\w*|Member)\s*\(\s*$)re");
+  const std::string s = ReadText(file);
+  std::vector<NameUse> out;
+  std::size_t line = 1, line_start = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    } else if (c == '/' && i + 1 < s.size() && s[i + 1] == '/') {
+      i = s.find('\n', i);
+      if (i == std::string::npos) break;
+      --i;
+    } else if (c == '/' && i + 1 < s.size() && s[i + 1] == '*') {
+      const std::size_t e = s.find("*/", i + 2);
+      for (std::size_t k = i; k < std::min(e, s.size()); ++k)
+        if (s[k] == '\n') ++line, line_start = k + 1;
+      i = e == std::string::npos ? s.size() : e + 1;
+    } else if (c == 'R' && i + 1 < s.size() && s[i + 1] == '"' &&
+               (i == 0 ||
+                !(std::isalnum(static_cast<unsigned char>(s[i - 1])) || s[i - 1] == '_'))) {
+      const std::size_t open = s.find('(', i);
+      const std::string close = ")" + s.substr(i + 2, open - i - 2) + "\"";
+      const std::size_t e = s.find(close, open);
+      for (std::size_t k = i; k < std::min(e, s.size()); ++k)
+        if (s[k] == '\n') ++line, line_start = k + 1;
+      i = e == std::string::npos ? s.size() : e + close.size() - 1;
+    } else if (c == '\'') {
+      std::size_t k = i + 1;
+      while (k < s.size() && s[k] != '\'' && s[k] != '\n') k += s[k] == '\\' ? 2 : 1;
+      i = k;
+    } else if (c == '"') {
+      std::size_t k = i + 1;
+      while (k < s.size() && s[k] != '"' && s[k] != '\n') k += s[k] == '\\' ? 2 : 1;
+      std::string body = s.substr(i + 1, k - i - 1);
+      if (body.size() > 4 && body.rfind("\\\"", 0) == 0 &&
+          body.compare(body.size() - 2, 2, "\\\"") == 0)
+        body = body.substr(2, body.size() - 4);
+      const std::string before = s.substr(line_start, i - line_start);
+      if (names.count(body) && !std::regex_search(before, key_context))
+        out.push_back({fs::relative(file, root).string() + ":" + std::to_string(line), body});
+      i = k;
+    }
+  }
+  return out;
+}
+
+std::vector<NameUse> NamesSpelledOutsideNamesHpp(const fs::path& root) {
+  const fs::path names_hpp = root / "include" / "tcpfinger" / "params" / "names.hpp";
+  const std::set<std::string> names = EnumNames(names_hpp);
+  std::vector<NameUse> out;
+  for (const char* top : {"src", "include", "apps", "python/src", "fuzz", "bench"}) {
+    const fs::path start = root / top;
+    if (!fs::exists(start)) continue;
+    for (const auto& e : fs::recursive_directory_iterator(start)) {
+      const fs::path& f = e.path();
+      if (!e.is_regular_file() || (f.extension() != ".cpp" && f.extension() != ".hpp")) continue;
+      if (fs::equivalent(f, names_hpp)) continue;
+      const std::string rel = fs::relative(f, root).generic_string();
+      if (rel.rfind("src/output/", 0) == 0 || rel.rfind("include/tcpfinger/output/", 0) == 0)
+        continue;
+      for (NameUse& u : NameLiterals(root, f, names)) {
+        // "linear" in analysis: a fit parameter's scale and a sweep's spacing, enums of the
+        // analysis tables (log | linear) whose names are not names.hpp's
+        if (u.name == "linear" && rel.rfind("src/analysis/", 0) == 0) continue;
+        out.push_back(std::move(u));
+      }
+    }
+  }
+  return out;
+}
+
+TEST(Architecture, EnumNamesAreSpelledOnlyInNamesHpp) {
+  const std::set<std::string> names =
+      EnumNames(kRoot / "include" / "tcpfinger" / "params" / "names.hpp");
+  // the scan read the tables: every solver, muscle model and profile type
+  for (const char* n : {"rk45", "rosenbrock", "thermal", "transfer_function", "chirp", "circle"})
+    EXPECT_TRUE(names.count(n)) << n;
+  EXPECT_FALSE(names.count("tip_x"));  // a measure: a column's name
+  for (const NameUse& u : NamesSpelledOutsideNamesHpp(kRoot))
+    ADD_FAILURE() << u.where << ": \"" << u.name
+                  << "\" spelled outside include/tcpfinger/params/names.hpp (use its tables)";
+}
+
+// negative control: a small tree that spells names in code is caught, and the uses that are not
+// code spellings are not
+TEST(Architecture, TheNameCheckFindsANameSpelledInCode) {
+  const fs::path root = tcpfinger::testing::TempDir("names");
+  fs::create_directories(root / "include" / "tcpfinger" / "params");
+  fs::copy_file(kRoot / "include" / "tcpfinger" / "params" / "names.hpp",
+                root / "include" / "tcpfinger" / "params" / "names.hpp");
+  fs::create_directories(root / "src" / "integration");
+  fs::create_directories(root / "src" / "output");
+  fs::create_directories(root / "python" / "src");
+  std::ofstream(root / "src" / "integration" / "a.cpp")
+      << "// \"bdf\" in a comment\n"
+         "/* \"rk4\" in a block\n comment */\n"
+         "const char* name() const { return \"rk45\"; }\n"
+         "auto doc = R\"doc(\"rosenbrock\")doc\";\n"
+         "std::string m = \"finger.model = \\\"paper\\\" is the seed's\";\n"
+         "std::string q = \"\\\"transfer_function\\\"\";\n"
+         "char c = '\"'; const char* d = \"step x\";\n";
+  std::ofstream(root / "python" / "src" / "b.cpp")
+      << "m.def(\"step\", &Step, py::arg(\"force\"));\nMember(\"step\", 1);\n"
+         "if (solver == \"bdf\") {}\n";
+  std::ofstream(root / "src" / "output" / "c.cpp") << "label = \"force\";\n";
+  const std::vector<NameUse> v = NamesSpelledOutsideNamesHpp(root);
+  std::vector<std::string> got;
+  for (const NameUse& u : v) got.push_back(u.where + " " + u.name);
+  EXPECT_EQ(got, (std::vector<std::string>{"src/integration/a.cpp:4 rk45",
+                                           "src/integration/a.cpp:7 transfer_function",
+                                           "python/src/b.cpp:3 bdf"}));
 }
 
 }  // namespace

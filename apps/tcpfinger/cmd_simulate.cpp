@@ -197,8 +197,9 @@ void AddMuscle(CLI::App& app, Action& action) {
             "{}: {}muscle.model: expected a thermal muscle (tcpfinger muscle describes it), "
             "got {}",
             args->path, config.actuator_form() ? "actuator[0]." : "",
-            config.muscle.model == MuscleKind::kNone ? "no [muscle] table"
-                                                     : "\"transfer_function\""));
+            config.muscle.model == MuscleKind::kNone
+                ? std::string("no [muscle] table")
+                : fmt::format("\"{}\"", MuscleKindName(config.muscle.model))));
       WriteStdout(out);
       return 0;
     };

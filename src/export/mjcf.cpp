@@ -13,6 +13,7 @@
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/system.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "tcpfinger/version.hpp"
 
@@ -125,7 +126,7 @@ void Notes(const Config& config, const MjcfOptions& options, const State& x0,
         fmt::format("warning: muscle.model = \"{}\" is not carried: the motor is a plain force "
                     "actuator (ctrl = tendon "
                     "force, N); {}",
-                    muscle == MuscleKind::kThermal ? "thermal" : "transfer_function", replay));
+                    MuscleKindName(muscle), replay));
   const Quantity qty = config.input.quantity;
   if (qty != Quantity::kForce) {
     // (an electric or temperature input always comes with a muscle: the replay hint is above)

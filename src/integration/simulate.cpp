@@ -308,8 +308,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   SolverStats& st = out.stats;
   std::vector<double> bounds = integration::SegmentBounds(sys, times, o.duration);
   // rk4 integrates up to its last sample, which may sit a rounding error past the duration
-  if (stepper.name() == std::string_view("rk4"))
-    bounds.back() = std::max(bounds.back(), times.back());
+  if (o.solver == Solver::kRk4) bounds.back() = std::max(bounds.back(), times.back());
   if (!events.empty()) stepper.EnableInterpolation();
   const long budget = StepBudget(o);
   const rosenbrock::EventOptions locate{};  // 4 samples per step, then Illinois to 1e-13

@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "stepper.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::integration {
 
@@ -101,7 +102,7 @@ class Bdf final : public Stepper {
   Bdf(const Bdf&) = delete;
   Bdf& operator=(const Bdf&) = delete;
 
-  const char* name() const override { return "bdf"; }
+  const char* name() const override { return SolverName(Solver::kBdf); }
 
   void Start(const StartInfo& info, const State& x) override {
     data_.piece = info.piece;

@@ -7,6 +7,7 @@
 
 #include "stepper.hpp"
 #include "tcpfinger/integration/rosenbrock.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::integration {
 
@@ -81,7 +82,7 @@ class Rosenbrock final : public Stepper {
       : ode_(sys),
         solver_(rb::kRodas5P, ode_.size(), SolverOptions(o, ode_.n_coupled())),
         v_(Vec::Zero(ode_.size())) {}
-  const char* name() const override { return "rosenbrock"; }
+  const char* name() const override { return SolverName(Solver::kRosenbrock); }
 
   void Start(const StartInfo& info, const State& x) override {
     ode_.set_piece(info.piece, info.mode);

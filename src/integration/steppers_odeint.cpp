@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "stepper.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::integration {
 
@@ -89,7 +90,7 @@ class Rk45 final : public Stepper {
         o_(o),
         dt_(std::min(1e-4, o.duration)),
         max_dt_(o.max_step > 0 ? o.max_step : 0.0) {}
-  const char* name() const override { return "rk45"; }
+  const char* name() const override { return SolverName(Solver::kRk45); }
   void Start(const StartInfo& info, const State& x) override {
     piece_ = info.piece;
     mode_ = info.mode;
@@ -146,7 +147,7 @@ class Rk4 final : public Stepper {
  public:
   Rk4(const FingerSystem& sys, const SimulationOptions& o, const std::vector<double>& times)
       : sys_(sys), step_(o.step), times_(times) {}
-  const char* name() const override { return "rk4"; }
+  const char* name() const override { return SolverName(Solver::kRk4); }
   void EnableInterpolation() override { hermite_ = true; }
   void Start(const StartInfo& info, const State& x) override {
     piece_ = info.piece;
