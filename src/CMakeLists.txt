@@ -5,6 +5,7 @@ add_library(tcpfinger_core
   io/files.cpp
   io/scratch_file.cpp
   io/sha256.cpp
+  io/text.cpp
   params/config.cpp
   params/config_schema.cpp
   params/toml_reader.cpp

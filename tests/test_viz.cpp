@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/output/animate.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
@@ -259,6 +260,15 @@ void ExpectAxis(const std::array<double, 4>& r, double lo, double hi, bool padde
 
 // ---------------------------------------------------------------------------------------------
 // plot
+
+// the one XML escaping of the SVG figures, the animation, the report and the MJCF export: the
+// five characters XML reserves as their entities (XML 1.0, section 4.6), every other byte (UTF-8
+// too) as it is
+TEST(VizText, XmlEscapeWritesTheFiveReservedCharactersAsEntities) {
+  EXPECT_EQ(XmlEscape("a<b>&\"c'd \xc3\xa9\t"), "a&lt;b&gt;&amp;&quot;c&#39;d \xc3\xa9\t");
+  EXPECT_EQ(XmlEscape("&amp;"), "&amp;amp;");
+  EXPECT_EQ(XmlEscape(""), "");
+}
 
 TEST(VizPlot, FiguresAreWellFormedPngAndSvgOfTheDefaultSizeAndRecordTheirRun) {
   const fs::path dir = TempDir("viz_plot_default");

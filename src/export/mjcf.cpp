@@ -11,6 +11,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/names.hpp"
@@ -34,28 +35,7 @@ std::string Vec(std::initializer_list<double> v) {
 
 // An attribute value: user text (a file name, a command line) with its control characters shown
 // escaped (EscapeControl), then XML-escaped.
-std::string Attr(const std::string& s) {
-  std::string out;
-  for (char c : EscapeControl(s)) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+std::string Attr(const std::string& s) { return XmlEscape(EscapeControl(s)); }
 
 // A line of an XML comment: "--" may not occur in one (nor a final '-'), so "--" becomes "- -".
 std::string CommentLine(const std::string& s) {

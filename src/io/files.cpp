@@ -43,19 +43,6 @@ struct Fd {
   }
 };
 
-bool WriteAllFd(int fd, const char* p, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    p += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
-}
-
 // a write lock on the whole file: it tells RemoveStaleTemporaries (of this or another machine
 // sharing the folder) that the file is in use; where locks are not supported it is not taken
 bool LockWhole(int fd) {
@@ -138,6 +125,20 @@ std::string Describe(const FileUse& u) {
 }
 
 }  // namespace
+
+bool WriteAll(int fd, const void* data, std::size_t size) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t w = ::write(fd, p, size);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += w;
+    size -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
 
 std::string FileKindName(mode_t mode) {
   if (S_ISREG(mode)) return "a regular file";
@@ -278,7 +279,7 @@ void WriteInPlace(const OutputTarget& t, const char* data, std::size_t size) {
   if (f.fd < 0)
     throw InputError(
         fmt::format("{}: cannot write output file: {}", t.path.string(), Reason(errno)));
-  if (!WriteAllFd(f.fd, data, size) || !f.Close())
+  if (!WriteAll(f.fd, data, size) || !f.Close())
     throw InputError(fmt::format("{}: write failed ({})", t.path.string(), Reason(errno)));
 }
 
@@ -403,7 +404,7 @@ void OutputSet::Add(const fs::path& path, std::string_view content) {
   if (f.fd < 0)
     throw InputError(fmt::format("{}: cannot write output file: {}", path.string(), Reason(errno)));
   LockWhole(f.fd);
-  if (!WriteAllFd(f.fd, content.data(), content.size()))
+  if (!WriteAll(f.fd, content.data(), content.size()))
     throw InputError(fmt::format("{}: write failed ({})", path.string(), Reason(errno)));
   if (t.kind == OutputTarget::Kind::kRegular)
     (void)::fchmod(f.fd, t.mode);  // the replaced file's permissions
@@ -516,7 +517,7 @@ void TestPause(const char* point) {
   const std::string said = fmt::format("{} {}\n", point, Pid());
   {
     Fd f(::open(fifo.c_str(), O_WRONLY | O_CLOEXEC));
-    if (f.fd < 0 || !WriteAllFd(f.fd, said.data(), said.size())) return;
+    if (f.fd < 0 || !WriteAll(f.fd, said.data(), said.size())) return;
   }
   Fd f(::open(fifo.c_str(), O_RDONLY | O_CLOEXEC));
   if (f.fd < 0) return;
@@ -567,7 +568,7 @@ void OutputFile::Commit() {
         throw InputError(fmt::format("{}: cannot read {}: {}", target_.path.string(), from.string(),
                                      Reason(errno)));
       if (n == 0) break;
-      if (!WriteAllFd(out.fd, buf, static_cast<std::size_t>(n)))
+      if (!WriteAll(out.fd, buf, static_cast<std::size_t>(n)))
         throw InputError(
             fmt::format("{}: write failed ({})", target_.path.string(), Reason(errno)));
     }

@@ -15,6 +15,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/scratch_file.hpp"
+#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/output/tools.hpp"
 
 namespace tcpfinger {

@@ -120,33 +120,6 @@ void StampPng(const std::filesystem::path& png, const Provenance& p) {
   WriteFileAtomic(png, bytes);
 }
 
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 void StampSvg(const std::filesystem::path& svg, const Provenance& p) {
   std::string text = ReadTextFile(svg);
   const std::size_t open = text.find("<svg");

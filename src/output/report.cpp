@@ -12,6 +12,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/json.hpp"
 #include "tcpfinger/io/scratch_file.hpp"
+#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/output/animate.hpp"
 #include "tcpfinger/output/plot.hpp"
 

@@ -53,20 +53,6 @@ std::string OneLine(const std::string& messages, std::size_t max_chars) {
   return out;
 }
 
-bool WriteAll(int fd, const void* data, std::size_t size) {
-  const char* p = static_cast<const char*>(data);
-  while (size > 0) {
-    const ssize_t n = ::write(fd, p, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    p += n;
-    size -= static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
 namespace {
 
 // waits for the child to end and reaps it; it is forgotten by the signal cleanup in between (while

@@ -28,6 +28,10 @@ class ScratchFile;
 inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{2} << 30;
 inline constexpr std::size_t kMaxCsvLineBytes = std::size_t{1} << 20;
 
+/// Writes all of `data` to the file descriptor `fd` (again after EINTR and short writes); false
+/// (errno set) on an error, e.g. EPIPE when a pipe's reader has gone.
+bool WriteAll(int fd, const void* data, std::size_t size);
+
 /// "a character device", "a FIFO", "a folder", "a socket", "a block device" or "a regular file":
 /// the kind of file `mode` (st_mode) is, for messages.
 std::string FileKindName(mode_t mode);

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <string>
 
+#include "tcpfinger/io/text.hpp"
+
 namespace tcpfinger {
 
 struct Provenance {
@@ -39,8 +41,7 @@ void StampSvg(const std::filesystem::path& svg, const Provenance& p);
 /// Width and height from a PNG's IHDR chunk; throws InputError if it is not a PNG.
 std::pair<int, int> PngSize(const std::string& png_bytes);
 
-/// Small text helpers shared by the outputs.
-std::string XmlEscape(const std::string& s);
+/// Small text helpers shared by the outputs (XmlEscape: io/text.hpp).
 std::string Base64(const std::string& bytes);
 std::string ReadTextFile(const std::filesystem::path& p);
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "tcpfinger/io/files.hpp"  // WriteAll
+
 namespace tcpfinger {
 
 /// The full path of `program` on PATH. Throws ToolError "<program> not found on PATH: install
@@ -28,8 +30,5 @@ ToolRun RunTool(const std::vector<std::string>& argv, const std::filesystem::pat
 /// A tool's messages as one line for an error message: its lines trimmed and joined with " | ",
 /// empty ones dropped, at most `max_chars` characters (the rest cut with "...").
 std::string OneLine(const std::string& messages, std::size_t max_chars = 600);
-
-/// Writes all of `data` to fd; false if the reader has gone (EPIPE) or another error.
-bool WriteAll(int fd, const void* data, std::size_t size);
 
 }  // namespace tcpfinger
