@@ -37,7 +37,7 @@ void AddExportMjcf(CLI::App& app, Action& action) {
   auto out = std::make_shared<std::string>();
   auto ctrl_csv = std::make_shared<std::string>();
   auto timestep = std::make_shared<double>(0.0);
-  auto integrator = std::make_shared<std::string>("RK4");
+  auto integrator = std::make_shared<std::string>(MjcfIntegratorName(MjcfOptions().integrator));
   auto no_geoms = std::make_shared<bool>(false);
   args->Add(cmd);
   cmd->add_option("-o,--output", *out, "Output MJCF file (default: standard output)");
@@ -50,7 +50,7 @@ void AddExportMjcf(CLI::App& app, Action& action) {
                       "MuJoCo's timestep, s (default: simulation.step, 1e-4 s unless set)");
   cmd->add_option("--integrator", *integrator,
                   "MuJoCo's integrator (RK4 treats damping as tcpfinger does)")
-      ->check(CLI::IsMember({"RK4", "Euler", "implicit"}));
+      ->check(CLI::IsMember(NamesOf(kMjcfIntegratorNames)));
   cmd->add_flag("--no-geoms", *no_geoms, "Leave out the visual capsules and the fingertip site");
   cmd->callback([&action, args, out, ctrl_csv, timestep, timestep_opt, integrator, no_geoms]() {
     const bool timestep_given = timestep_opt->count() > 0;
@@ -79,9 +79,7 @@ void AddExportMjcf(CLI::App& app, Action& action) {
       });
       MjcfOptions options;
       options.timestep = *timestep;
-      options.integrator = *integrator == "Euler"      ? MjcfIntegrator::kEuler
-                           : *integrator == "implicit" ? MjcfIntegrator::kImplicit
-                                                       : MjcfIntegrator::kRk4;
+      options.integrator = *ValueIn(kMjcfIntegratorNames, *integrator);
       options.visual_geoms = !*no_geoms;
       options.command = CommandLine();
       options.ctrl_csv = *ctrl_csv;

@@ -156,15 +156,7 @@ void Notes(const Config& config, const MjcfOptions& options, const State& x0,
 }  // namespace
 
 const char* MjcfIntegratorName(MjcfIntegrator integrator) {
-  switch (integrator) {
-    case MjcfIntegrator::kEuler:
-      return "Euler";
-    case MjcfIntegrator::kImplicit:
-      return "implicit";
-    case MjcfIntegrator::kRk4:
-      break;
-  }
-  return "RK4";
+  return NameIn(kMjcfIntegratorNames, integrator);
 }
 
 std::string ExportMjcf(const Config& config, const MjcfOptions& options,

@@ -26,12 +26,18 @@
 #include <vector>
 
 #include "tcpfinger/params/config.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger {
 
 /// MuJoCo's integrator (`<option integrator>`). MuJoCo 2.2.2's RK4 treats joint damping
 /// explicitly, as tcpfinger does; its Euler and implicit integrators treat damping implicitly.
 enum class MjcfIntegrator { kRk4, kEuler, kImplicit };
+/// The integrators' names, as MuJoCo spells them (export-mjcf --integrator).
+inline constexpr NamedValue<MjcfIntegrator> kMjcfIntegratorNames[] = {
+    {MjcfIntegrator::kRk4, "RK4"},
+    {MjcfIntegrator::kEuler, "Euler"},
+    {MjcfIntegrator::kImplicit, "implicit"}};
 
 /// How to export. The defaults give a model that reproduces tcpfinger's trajectory.
 struct MjcfOptions {
