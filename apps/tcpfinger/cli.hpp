@@ -77,6 +77,10 @@ void AddTune(CLI::App& app, Action& action);
 /// '<value>'" (the value quoted shortened), never a clamp to the type's range.
 CLI::Validator IntegerIn(long long min, unsigned long long max, const std::string& meaning = "");
 
+/// --threads N (sensitivity, sweep, fit, tune): 0 to analysis::kMaxThreads, 0 every core (or
+/// OMP_NUM_THREADS); `key` names the config key it overrides ("fit.threads"), if any.
+CLI::Option* AddThreadsOption(CLI::App* cmd, int& threads, const std::string& key = "");
+
 /// A CLI11 check of a number option: a finite double, or NumberProblem's message ("expected a
 /// finite number, got '1e-400', which is below the smallest double ...").
 CLI::Validator FiniteNumber();

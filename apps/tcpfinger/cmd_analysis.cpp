@@ -50,9 +50,7 @@ struct RunArgs {
   void Add(CLI::App* cmd) {
     cmd->add_option("--mat-format", mat_format,
                     "MAT-file version of a .mat output: 5 (default) or 7.3 (HDF5)");
-    cmd->add_option("--threads", threads,
-                    "Worker threads, 1 to 4096; 0 (the default): every core, or OMP_NUM_THREADS")
-        ->check(IntegerIn(0, 4096, " (0: every core)"));
+    AddThreadsOption(cmd, threads);
     cmd->add_option(
         "--shard", shard,
         "Run only the K-th of N contiguous slices of the runs, e.g. 3/8 (1-based); join the "

@@ -71,11 +71,11 @@ void AddFit(CLI::App& app, Action& action) {
   cmd->add_option("--residuals", a->residuals,
                   "Write measured vs simulated signals as CSV "
                   "(experiment,signal,unit,t,measured,simulated,residual)");
-  cmd->add_option("--starts", a->starts, "Number of starts, 1 to 10000 (overrides fit.starts)")
-      ->check(IntegerIn(1, 10000));
-  cmd->add_option("--threads", a->threads,
-                  "Threads for the simulations, 0 = all (overrides fit.threads)")
-      ->check(IntegerIn(0, 4096, " (0: every core)"));
+  cmd->add_option(
+         "--starts", a->starts,
+         fmt::format("Number of starts, 1 to {} (overrides fit.starts)", analysis::kMaxStarts))
+      ->check(IntegerIn(1, analysis::kMaxStarts));
+  AddThreadsOption(cmd, a->threads, "fit.threads");
   cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");
   cmd->callback([&action, a]() {
     action = [a]() {

@@ -8,8 +8,10 @@
 #include <mutex>
 
 #include "cli.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/results/columns.hpp"
 
 namespace tcpfinger::cli {
 
@@ -114,6 +116,18 @@ CLI::Validator IntegerIn(long long min, unsigned long long max, const std::strin
         return ok ? std::string() : expected + ", got " + QuoteValue(value);
       },
       fmt::format("INT in [{}, {}]", min, max));
+}
+
+CLI::Option* AddThreadsOption(CLI::App* cmd, int& threads, const std::string& key) {
+  return cmd
+      ->add_option("--threads", threads,
+                   key.empty() ? fmt::format("Worker threads, 1 to {}; 0 (the default): every "
+                                             "core, or OMP_NUM_THREADS",
+                                             analysis::kMaxThreads)
+                               : fmt::format("Worker threads, 1 to {}; 0: every core, or "
+                                             "OMP_NUM_THREADS (overrides {})",
+                                             analysis::kMaxThreads, key))
+      ->check(IntegerIn(0, analysis::kMaxThreads, " (0: every core)"));
 }
 
 CLI::Validator FiniteNumber() {

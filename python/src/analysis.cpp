@@ -8,6 +8,7 @@
 #include "common.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/analysis/mat_outputs.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/analysis/sweep.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -35,14 +36,17 @@ auto Parse(const PyConfig& cfg, bool generated, F&& f) -> decltype(f()) {
   return WithoutPosition(cfg.name(), cfg.name(), f);
 }
 
+// threads= of a sweep, sensitivity or fit: 0 (every core) to kMaxThreads, as --threads
+int Threads(py::object threads) {
+  const long t = threads.cast<long>();
+  if (t < 0 || t > kMaxThreads)
+    throw InputError(fmt::format("threads {}: expected 0 (every core) to {}", t, kMaxThreads));
+  return static_cast<int>(t);
+}
+
 ParallelOptions Options(py::object threads, py::object shard) {
   ParallelOptions o;
-  if (!threads.is_none()) {
-    const long t = threads.cast<long>();
-    if (t < 0 || t > 4096)
-      throw InputError(fmt::format("threads {}: expected 0 (every core) to 4096", t));
-    o.threads = static_cast<int>(t);
-  }
+  if (!threads.is_none()) o.threads = Threads(threads);
   if (!shard.is_none()) o.shard = ParseShard(py::str(shard), "shard");
   return o;
 }
@@ -169,15 +173,11 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
   }
   if (!starts.is_none()) {
     const long n = starts.cast<long>();
-    if (n < 1 || n > 10000) throw InputError(fmt::format("starts {}: expected 1 to 10000", n));
+    if (n < 1 || n > kMaxStarts)
+      throw InputError(fmt::format("starts {}: expected 1 to {}", n, kMaxStarts));
     out->problem.options.starts = static_cast<int>(n);
   }
-  if (!threads.is_none()) {
-    const long n = threads.cast<long>();
-    if (n < 0 || n > 4096)
-      throw InputError(fmt::format("threads {}: expected 0 (every core) to 4096", n));
-    out->problem.options.threads = static_cast<int>(n);
-  }
+  if (!threads.is_none()) out->problem.options.threads = Threads(threads);
   // a Python callback is called with the GIL; an exception in it is raised after the fit
   std::optional<py::error_already_set> failure;
   FitCallback progress;

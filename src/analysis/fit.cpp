@@ -20,6 +20,7 @@
 #include <omp.h>
 #endif
 
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/sensitivities.hpp"
@@ -109,9 +110,8 @@ class Evaluator {
       m += static_cast<long>(e.times.size() * e.signals.size());
     }
     m_ = m;
-    threads_ = pb_.options.threads;
 #ifdef _OPENMP
-    if (threads_ <= 0) threads_ = omp_get_max_threads();
+    threads_ = ResolveThreads(pb_.options.threads);
 #else
     threads_ = 1;
 #endif

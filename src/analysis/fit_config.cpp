@@ -12,6 +12,7 @@
 #include "../params/toml_reader.hpp"
 #include "plan_reader.hpp"
 #include "tcpfinger/analysis/fit.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/measured.hpp"
@@ -397,11 +398,12 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
                     file));
   TableReader fit(*fit_node->as_table(), "fit", file);
   FitOptions& o = p.options;
-  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1, 10000, "a number of starts"));
+  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1, kMaxStarts, "a number of starts"));
   o.seed = static_cast<unsigned long>(fit.IntegerAtLeast("seed", static_cast<long>(o.seed), 0));
   o.max_iterations = static_cast<int>(
       fit.Integer("max_iterations", o.max_iterations, 1, 1000000, "a number of iterations"));
-  o.threads = static_cast<int>(fit.Integer("threads", o.threads, 0, 4096, "a number of threads"));
+  o.threads =
+      static_cast<int>(fit.Integer("threads", o.threads, 0, kMaxThreads, "a number of threads"));
   auto positive = [&](const std::string& key, double& v, const char* unit, double upper) {
     bool present = false;
     v = fit.Number(key, v, unit, &present);

@@ -46,9 +46,9 @@ double NominalStepBudget(const Config& base, double factor, const std::string& c
   }
 }
 
-// at most 4096 threads, whatever OMP_NUM_THREADS says (100000 crashed the OpenMP runtime)
+// at most kMaxThreads, whatever OMP_NUM_THREADS says (100000 crashed the OpenMP runtime)
 int ResolveThreads(int threads) {
-  return std::clamp(threads > 0 ? threads : omp_get_max_threads(), 1, 4096);
+  return std::clamp(threads > 0 ? threads : omp_get_max_threads(), 1, kMaxThreads);
 }
 
 RunTable RunPlan(const std::string& kind, const std::string& metadata, long total_runs,

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "../params/toml_reader.hpp"
+#include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 
@@ -242,7 +243,8 @@ TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base) {
   s.algorithm = r.Choice("algorithm", s.algorithm, kAlgorithms);
   s.max_evaluations = static_cast<int>(
       r.Integer("max_evaluations", s.max_evaluations, 2, 100000, "a number of evaluations"));
-  s.threads = static_cast<int>(r.Integer("threads", s.threads, 0, 4096, "a number of threads"));
+  s.threads =
+      static_cast<int>(r.Integer("threads", s.threads, 0, kMaxThreads, "a number of threads"));
   auto number = [&](const std::string& key, double& v, const char* unit, bool positive) {
     bool present = false;
     v = r.Number(key, v, unit, &present);
@@ -391,7 +393,7 @@ TuneEvaluation EvaluateTune(const TuneSpec& spec, const std::vector<double>& val
   ev.metrics.assign(spec.references.size(), ControlMetrics{});
   std::vector<std::string> failures(spec.references.size());
   std::vector<std::exception_ptr> errors(spec.references.size());
-  const int threads = spec.threads > 0 ? spec.threads : std::max(1, omp_get_num_procs());
+  const int threads = ResolveThreads(spec.threads);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads, n)))
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);

@@ -73,6 +73,9 @@ struct FitParameter {
   std::string origin;  ///< "file:line:col" of its entry in fit.parameters (messages)
 };
 
+/// The most starts a fit may be given (fit.starts, --starts, Python's starts=).
+inline constexpr int kMaxStarts = 10000;
+
 struct FitOptions {
   int starts = 1;            ///< 1 = the given start; more: seeded random starts within bounds
   unsigned long seed = 1;    ///< seed of the extra starts

@@ -21,8 +21,13 @@ namespace tcpfinger::analysis {
 /// last = floor(K T / N), so the N slices cover 0 .. T-1 exactly once.
 std::pair<long, long> ShardRange(long total, Shard shard);
 
+/// The most worker threads a sweep, sensitivity, fit or tune may be given (--threads,
+/// fit.threads, tune.threads, Python's threads=): OMP_NUM_THREADS=100000 crashed the OpenMP
+/// runtime, and ResolveThreads never gives more.
+inline constexpr int kMaxThreads = 4096;
+
 struct ParallelOptions {
-  int threads = 0;  ///< 0 = every core (omp_get_num_procs)
+  int threads = 0;  ///< 0 = every core (omp_get_num_procs); at most kMaxThreads
   Shard shard;
   std::function<void()> on_run;  ///< called after each run, from worker threads
 };
