@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
 
@@ -229,6 +230,43 @@ TEST(AnalysisCli, CompareSimulationWithItselfInDegrees) {
   for (double v : metrics.Numbers("r2")) EXPECT_NEAR(v, 1.0, 1e-12);
   for (double v : metrics.Numbers("t_peak_error")) EXPECT_EQ(v, 0.0);
   EXPECT_NE(ReadFile(dir / "m.json").find("\"unit\": \"deg\""), std::string::npos);
+}
+
+// compare reports each signal in the unit its column is declared with (results/columns.cpp): the
+// columns of the run the record beside the CSV describes (a controller's ref and u in the units
+// of its measure, q1, and of its output, power), else those of the usual runs (q1 in rad, T in
+// deg C, no unit for ref or u, whose unit depends on the run)
+TEST(AnalysisCli, CompareUnitsAreTheColumnsDeclaredUnits) {
+  const auto dir = TempDir("cli_compare_units");
+  const std::string example = std::string(TCPFINGER_SOURCE_DIR) + "/examples/control_step.toml";
+  auto r = RunCli("simulate '" + example + "' -o '" + (dir / "sim.csv").string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CsvTable sim = CsvTable::Read(dir / "sim.csv");
+  const auto t = sim.Numbers("t"), q1 = sim.Numbers("q1"), ref = sim.Numbers("ref"),
+             u = sim.Numbers("u"), temp = sim.Numbers("T");
+  std::string m = "t,q1,ref,u,T\n";
+  for (std::size_t i = 0; i < t.size(); i += 10)
+    m += fmt::format("{},{},{},{},{}\n", t[i], q1[i], ref[i], u[i], temp[i]);
+  WriteFile(dir / "meas.csv", m);
+  std::filesystem::copy_file(dir / "sim.csv", dir / "alone.csv");  // no run record beside it
+  auto units = [&](const std::string& csv) {
+    const auto out = dir / (csv + ".metrics.csv");
+    const auto run = RunCli("compare '" + (dir / csv).string() + "' '" +
+                                (dir / "meas.csv").string() + "' -o '" + out.string() + "'",
+                            dir);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    const CsvTable metrics = CsvTable::Read(out);
+    std::map<std::string, std::string> got;
+    const auto signal = static_cast<std::size_t>(metrics.Index("signal")),
+               unit = static_cast<std::size_t>(metrics.Index("unit"));
+    for (std::size_t i = 0; i < metrics.rows(); ++i)
+      got[metrics.Row(i).at(signal)] = metrics.Row(i).at(unit);
+    return got;
+  };
+  EXPECT_EQ(units("sim.csv"), (std::map<std::string, std::string>{
+                                  {"q1", "rad"}, {"ref", "rad"}, {"u", "W"}, {"T", "deg C"}}));
+  EXPECT_EQ(units("alone.csv"), (std::map<std::string, std::string>{
+                                    {"q1", "rad"}, {"ref", ""}, {"u", ""}, {"T", "deg C"}}));
 }
 
 TEST(AnalysisCli, ShardedSweepMergedEqualsWholeRun) {

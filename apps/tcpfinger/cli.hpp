@@ -6,6 +6,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -116,6 +117,11 @@ class Progress {
 /// read (a warning on stderr naming `command`).
 std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv,
                                                           const char* command);
+
+/// The declared units of the columns of the run whose run record is beside `csv`
+/// (results/columns.hpp: ColumnUnits), or {}: no record, or one that does not read (a warning on
+/// stderr naming `command`).
+std::map<std::string, std::string> RecordedColumnUnits(const std::string& csv, const char* command);
 
 /// Reconstructs the command line for run records.
 std::string CommandLine();

@@ -188,6 +188,7 @@ void AddCompare(CLI::App& app, Action& action) {
         o.measured_angle_unit = ParseAngleUnit(a->angle_unit, "--angle-unit");
       if (!(a->dt >= 0)) throw InputError(fmt::format("--dt {}: expected a step >= 0 s", a->dt));
       o.dt = a->dt;
+      o.units = RecordedColumnUnits(a->sim, "compare");
       for (const auto& m : a->columns) {
         const auto eq = m.find('=');
         if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())

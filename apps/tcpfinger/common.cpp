@@ -178,6 +178,21 @@ std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv
   return std::nullopt;
 }
 
+std::map<std::string, std::string> RecordedColumnUnits(const std::string& csv,
+                                                       const char* command) {
+  const std::filesystem::path record = RunRecordPath(csv);
+  if (!std::filesystem::is_regular_file(record)) return {};
+  try {
+    return ColumnUnits(FingerSystem(LoadConfig(record)));
+  } catch (const InputError& e) {
+    std::fprintf(stderr,
+                 "warning: %s: the run record cannot be read (%s): the units are those of the "
+                 "usual runs' columns\n",
+                 command, e.what());
+  }
+  return {};
+}
+
 void WriteStdout(const std::string& s) { std::fwrite(s.data(), 1, s.size(), stdout); }
 
 bool StderrIsTerminal() { return ::isatty(STDERR_FILENO) == 1; }

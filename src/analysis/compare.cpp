@@ -8,25 +8,23 @@
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/json.hpp"
+#include "tcpfinger/results/columns.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
 
-std::string KnownUnit(const std::string& c, AngleUnit au) {
-  const bool deg = au == AngleUnit::kDeg;
-  if (c.size() == 2 && c[0] == 'q') return deg ? "deg" : "rad";
-  if (c.size() == 3 && c[0] == 'd' && c[1] == 'q') return deg ? "deg/s" : "rad/s";
-  if (c == "F") return "N";
-  if (c == "T") return "deg C";
-  if (c == "P") return "W";
-  if (c == "V") return "V";
-  if (c == "I") return "A";
-  if (c == "R") return "ohm";
-  if (c == "s" || c.ends_with("_x") || c.ends_with("_y")) return "m";
-  if (c.rfind("tau", 0) == 0) return "N m";
-  if (c.rfind("E_", 0) == 0 || c.rfind("W_", 0) == 0) return "J";
-  return "";
+// the unit of simulated column c as its declaration gives it ("" for a column not declared);
+// with measured angles in degrees an angle column's values are compared in deg (deg/s)
+std::string UnitOf(const std::map<std::string, std::string>& units, const std::string& c,
+                   bool deg) {
+  const auto it = units.find(c);
+  if (it == units.end()) return "";
+  if (deg && IsAngleColumn(c)) {
+    if (it->second == "rad") return "deg";
+    if (it->second == "rad/s") return "deg/s";
+  }
+  return it->second;
 }
 
 std::string Columns(const CsvTable& t) {
@@ -111,6 +109,8 @@ Comparison Compare(const CsvTable& sim, const CsvTable& meas, const CompareOptio
   else
     c.warnings = DegreeWarnings(meas, o.columns, "--angle-unit deg");
   const bool deg = unit == AngleUnit::kDeg;
+  const std::map<std::string, std::string>& units =
+      o.units.empty() ? StandardColumnUnits() : o.units;
   for (const auto& name : signals) {
     std::vector<double> ys = sim.Numbers(name);
     const std::vector<double> ym = meas.Numbers(measured(name));
@@ -118,7 +118,7 @@ Comparison Compare(const CsvTable& sim, const CsvTable& meas, const CompareOptio
       for (double& v : ys) v *= 180.0 / std::numbers::pi;
     const std::vector<double> a = stats::Interpolate(ts, ys, grid);
     const std::vector<double> b = stats::Interpolate(tm, ym, grid);
-    c.signals.push_back({name, KnownUnit(name, unit), stats::ComputeMetrics(grid, a, b)});
+    c.signals.push_back({name, UnitOf(units, name, deg), stats::ComputeMetrics(grid, a, b)});
   }
   return c;
 }

@@ -3,10 +3,13 @@
 
 #include <fmt/format.h>
 
+#include <set>
+
 #include "tcpfinger/model/contact.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/kinematics.hpp"
 #include "tcpfinger/model/limits.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger {
 
@@ -158,6 +161,49 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
     }
   }
   return c;
+}
+
+std::map<std::string, std::string> ColumnUnits(const FingerSystem& system) {
+  std::map<std::string, std::string> units;
+  for (const ColumnSpec& c : OutputColumns(system)) units.emplace(c.name, c.unit);
+  return units;
+}
+
+const std::map<std::string, std::string>& StandardColumnUnits() {
+  static const std::map<std::string, std::string> units = [] {
+    const std::string run = "[simulation]\nduration = 0.01\n";
+    auto input = [](Quantity q) {
+      return fmt::format("[input]\nquantity = \"{}\"\ntype = \"{}\"\nvalue = 1\n",
+                         NameIn(kQuantityNames, q),
+                         NameIn(kProfileKindNames, ProfileKind::kConstant));
+    };
+    auto muscle = [&](MuscleKind m, Quantity q) {
+      const bool electric = q == Quantity::kVoltage || q == Quantity::kCurrent;
+      return fmt::format("[muscle]\nmodel = \"{}\"\n{}", MuscleKindName(m),
+                         electric ? "resistance = 25\n" : "") +
+             input(q);
+    };
+    const std::string force = run + input(Quantity::kForce);
+    const std::vector<std::string> runs = {
+        force + "[finger]\njoint_limits = [[-1, 1], [-1, 1], [-1, 1]]\n",
+        force + fmt::format("[[object]]\ntype = \"{}\"\ncenter = [0.08, 0.028]\nradius = 0.01\n",
+                            NameIn(kObjectKindNames, ObjectKind::kCircle)),
+        run + muscle(MuscleKind::kThermal, Quantity::kPower),
+        run + muscle(MuscleKind::kThermal, Quantity::kVoltage),
+        run + muscle(MuscleKind::kThermal, Quantity::kCurrent),
+        run + muscle(MuscleKind::kTransferFunction, Quantity::kPower)};
+    std::map<std::string, std::string> out;
+    std::set<std::string> ambiguous;
+    for (const std::string& text : runs) {
+      const FingerSystem system(ParseConfig(text, "<the standard runs' columns>"));
+      for (const auto& [name, unit] : ColumnUnits(system))
+        if (const auto [at, added] = out.emplace(name, unit); !added && at->second != unit)
+          ambiguous.insert(name);
+    }
+    for (const std::string& name : ambiguous) out.erase(name);
+    return out;
+  }();
+  return units;
 }
 
 Sample MakeSample(const FingerSystem& system, double t, const State& x, Signals& signals) {

@@ -32,11 +32,15 @@ struct CompareOptions {
   /// degrees.
   std::optional<AngleUnit> measured_angle_unit;
   double dt = 0.0;  ///< s; 0 = the grid is the measured times inside the overlap
+  /// The simulated columns' units as their declarations give them (results/columns.hpp:
+  /// ColumnUnits of the run that wrote the CSV); empty: StandardColumnUnits(). A column not in
+  /// it is reported without a unit.
+  std::map<std::string, std::string> units;
 };
 
 struct SignalComparison {
   std::string signal;
-  std::string unit;  ///< of the values and errors ("" if the column is not a known output)
+  std::string unit;  ///< of the values and errors, as the column declares it ("" if unknown)
   stats::Metrics metrics;
 };
 

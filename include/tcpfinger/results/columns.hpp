@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,15 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system);
 /// The column of actuator a's quantity `name` (F, T, P, ...): `name` itself with one actuator,
 /// `name`_<actuator's name> with several (F_flexor, T_flexor, ...).
 std::string ActuatorColumn(const FingerSystem& system, const std::string& name, int a);
+
+/// The declared unit of every column a run of `system` writes, by column name.
+std::map<std::string, std::string> ColumnUnits(const FingerSystem& system);
+
+/// The declared units of the columns of the usual one-actuator runs (a force input with joint
+/// limits, with an object; a thermal muscle on power, voltage or current; a transfer-function
+/// muscle), for the columns of a CSV whose own run is not known (no run record beside it). A name
+/// two of those runs declare with different units is left out.
+const std::map<std::string, std::string>& StandardColumnUnits();
 
 /// The sample at (t, x): the pipeline's signals, the joint positions and the energies.
 /// `signals` receives the signals and must outlive the sample.
