@@ -352,4 +352,51 @@ TEST(Architecture, TheNameCheckFindsANameSpelledInCode) {
                                            "python/src/b.cpp:3 bdf"}));
 }
 
+// one command, one file (docs/architecture.md, "A command"): every subcommand main.cpp registers
+// (cli::Add<Name>) is defined in apps/tcpfinger/cmd_<name>.cpp, which registers that command and
+// no other; what two commands share lives in a file that is not a cmd_*.cpp
+TEST(Architecture, EveryCommandHasAFileOfItsOwn) {
+  const fs::path apps = kRoot / "apps" / "tcpfinger";
+  const std::string main_cpp = ReadText(apps / "main.cpp");
+  static const std::regex add(R"re(cli::Add(\w+)\(app, action\))re");
+  static const std::regex registers(
+      R"re((?:add_subcommand|AddPlanCommand)\(\s*(?:app,\s*)?"([a-z0-9-]+)")re");
+  std::vector<std::string> commands;
+  for (std::sregex_iterator m(main_cpp.begin(), main_cpp.end(), add), end; m != end; ++m) {
+    const std::string name = (*m)[1];  // ExportMjcf -> export_mjcf
+    std::string file;
+    for (char c : name) {
+      if (std::isupper(static_cast<unsigned char>(c)) && !file.empty()) file += '_';
+      file += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    }
+    commands.push_back(file);
+    const fs::path f = apps / ("cmd_" + file + ".cpp");
+    ASSERT_TRUE(fs::exists(f)) << "cli::Add" << name << ": no " << fs::relative(f, kRoot);
+    const std::string text = ReadText(f);
+    EXPECT_NE(text.find("void Add" + name + "(CLI::App& app, Action& action)"), std::string::npos)
+        << fs::relative(f, kRoot) << " does not define Add" << name;
+    std::vector<std::string> registered;
+    for (std::sregex_iterator r(text.begin(), text.end(), registers); r != end; ++r)
+      registered.push_back((*r)[1]);
+    std::string dashed = file;
+    std::replace(dashed.begin(), dashed.end(), '_', '-');
+    EXPECT_EQ(registered, std::vector<std::string>{dashed}) << fs::relative(f, kRoot);
+  }
+  EXPECT_GE(commands.size(), 15u);
+  // and no other file registers a command (nor is a cmd_*.cpp of no command)
+  for (const auto& e : fs::directory_iterator(apps)) {
+    const std::string file = e.path().filename().string();
+    if (e.path().extension() != ".cpp") continue;
+    const bool is_cmd = file.rfind("cmd_", 0) == 0;
+    if (is_cmd) {
+      const std::string name = file.substr(4, file.size() - 8);
+      EXPECT_NE(std::find(commands.begin(), commands.end(), name), commands.end())
+          << file << ": a cmd_*.cpp file of no command main.cpp registers";
+    } else {
+      const std::string text = ReadText(e.path());
+      EXPECT_FALSE(std::regex_search(text, registers)) << file << " registers a command";
+    }
+  }
+}
+
 }  // namespace

@@ -48,23 +48,22 @@ void WarnMeasured(const std::vector<std::string>& warnings, bool strict);
 /// The warnings (or with `strict` the error) of PlausibilityWarnings for a config read from `file`.
 void WarnImplausible(const std::string& file, const Config& config, bool strict);
 
+// The commands, one file each: Add<Name> in cmd_<name>.cpp (docs/architecture.md, "A command").
 void AddSimulate(CLI::App& app, Action& action);
 void AddBatch(CLI::App& app, Action& action);
-// plot, animate, report (cmd_viz.cpp)
 void AddPlot(CLI::App& app, Action& action);
 void AddAnimate(CLI::App& app, Action& action);
 void AddReport(CLI::App& app, Action& action);
 /// simulate --plot DIR, after the CSV was written (csv_path empty: it went to stdout). Prints
-/// any error (the CSV stays) and returns 2 then, else 0.
+/// any error (the CSV stays) and returns 2 then, else 0 (figures.cpp).
 int PlotAfterSimulate(const std::string& csv_text, const std::string& csv_path,
                       const std::string& record_text, const std::string& dir);
 void AddModelDiff(CLI::App& app, Action& action);
-/// muscle: the thermal muscle's lumped values, derived or given (cmd_simulate.cpp)
+/// muscle: the thermal muscle's lumped values, derived or given
 void AddMuscle(CLI::App& app, Action& action);
 void AddFit(CLI::App& app, Action& action);
-// export-mjcf (cmd_export.cpp): the finger as a MuJoCo model
+/// export-mjcf: the finger as a MuJoCo model
 void AddExportMjcf(CLI::App& app, Action& action);
-// analysis (issue 4, cmd_analysis.cpp): compare, sensitivity, sweep, merge-shards
 void AddCompare(CLI::App& app, Action& action);
 void AddSensitivity(CLI::App& app, Action& action);
 void AddSweep(CLI::App& app, Action& action);
