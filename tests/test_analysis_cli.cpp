@@ -290,6 +290,15 @@ TEST(AnalysisCli, ShardedSweepMergedEqualsWholeRun) {
       dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ReadFile(dir / "merged.csv"), ReadFile(dir / "whole.csv"));
+  // the output named as every command names it: -o, then every file a shard
+  r = RunCli("merge-shards " + p("s2.csv") + " -o " + p("merged_o.csv") + " " + p("s1.csv") + " " +
+                 p("s3.csv"),
+             dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "merged_o.csv"), ReadFile(dir / "whole.csv"));
+  r = RunCli("merge-shards -o " + p("s1.csv") + " " + p("s1.csv") + " " + p("s2.csv"), dir);
+  EXPECT_EQ(r.exit_code, 2);  // -o is an input
+  EXPECT_NE(r.err.find("-o"), std::string::npos) << r.err;
   // a missing shard
   r = RunCli("merge-shards " + p("bad.csv") + " " + p("s1.csv") + " " + p("s3.csv"), dir);
   EXPECT_EQ(r.exit_code, 2);

@@ -383,6 +383,11 @@ TEST(BadInput, OptionValuesGetOneShortClearLine) {
       {fit + " --threads -1",
        "error: --threads: expected an integer from 0 to 4096 (0: every core), got '-1'"},
       {fit + " --starts 0", "error: --starts: expected an integer from 1 to 10000, got '0'"},
+      {fit + " --seed -1",
+       "error: --seed: expected an integer from 0 to 9223372036854775807, got '-1'"},
+      {"tune '" + (ex / "control_tune.toml").string() + "' -o t.toml --threads 5000",
+       "error: --threads: expected an integer from 0 to 4096 (0: every core), got '5000'"},
+      {"merge-shards -o '' a.csv", "error: merge-shards -o '': expected an output file name"},
       {"batch '" + kExample.string() + "' -d ''", "error: batch -d '': expected a folder name"},
       {"simulate '" + kExample.string() + "' --set finger.damping[0]=" + digits,
        "error: --set finger.damping[0]: expected a finite number, got '" + digits.substr(0, 60) +

@@ -624,6 +624,13 @@ TEST(Tune, ZieglerNicholsGainsFollowTheReportedModel) {
   r = RunCli("tune '" + example + "' --method zn --tau-c 0.1 -o x.toml", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--tau-c"), std::string::npos) << r.err;
+  // --threads is the optimiser's (tune.threads); --json is --report's other spelling
+  r = RunCli("tune '" + example + "' --method zn --threads 2 -o x.toml", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("tune: --threads applies to --method optimize"), std::string::npos) << r.err;
+  r = RunCli("tune '" + example + "' --method zn -o zn.toml --json zn2.json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "zn2.json"), json);
 }
 
 // a small step the loop can follow without saturating: the faster the loop the more it overshoots

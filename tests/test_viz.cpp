@@ -656,6 +656,16 @@ TEST(VizPlot, MeasuredDataIsOverlaidAndWidensTheAxes) {
       "--exp-column q1=mcp_deg --angle-unit deg",
       dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // the spelling of compare's options (--time-column, --column) gives the same figure: the former
+  // --exp-time and --exp-column are its aliases
+  {
+    const auto same = RunCli(
+        "plot fis.csv -o deg2 --only angles --format svg --experiment exp_deg.csv --time-column "
+        "time --column q1=mcp_deg --angle-unit deg",
+        dir);
+    ASSERT_EQ(same.exit_code, 0) << same.err;
+    EXPECT_EQ(ReadFile(dir / "deg2/angles.dat"), ReadFile(dir / "deg/angles.dat"));
+  }
   auto blocks = ReadDat(dir / "deg/angles.dat");
   ASSERT_EQ(blocks.size(), 2u);
   EXPECT_EQ(blocks[1].names, (std::vector<std::string>{"time", "mcp_deg", "q3"}));

@@ -43,11 +43,12 @@ void AddCompare(CLI::App& app, Action& action) {
   cmd->add_flag(
       "--strict", a->strict,
       "Refuse measured angles that look like degrees when no unit is given (exit code 2)");
-  cmd->add_option("--time-column", a->time_column, "Time column of the measured CSV (s)");
+  cmd->add_option("--time-column", a->time_column,
+                  "Time column of the measured CSV, s (as plot's and report's --time-column)");
   cmd->add_option(
       "--column", a->columns,
       "Map a simulated column to a measured one, e.g. --column q1=mcp_deg (repeatable; unlisted "
-      "columns match by name)");
+      "columns match by name; as plot's and report's --column)");
   cmd->add_option("--dt", a->dt,
                   "Common grid step in s (default 0: the measured times inside the overlap)")
       ->check(FiniteNumber());

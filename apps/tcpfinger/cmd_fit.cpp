@@ -1,7 +1,9 @@
 // tcpfinger fit: identify config parameters from measured experiments (docs/fit.md).
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -23,6 +25,8 @@ struct FitArgs {
   std::string mat_format = "5";
   int starts = 0;    // 0 = from the [fit] table
   int threads = -1;  // -1 = from the [fit] table
+  std::uint64_t seed = 0;
+  CLI::Option* seed_option = nullptr;
   bool quiet = false;
 };
 
@@ -76,6 +80,10 @@ void AddFit(CLI::App& app, Action& action) {
          fmt::format("Number of starts, 1 to {} (overrides fit.starts)", analysis::kMaxStarts))
       ->check(IntegerIn(1, analysis::kMaxStarts));
   AddThreadsOption(cmd, a->threads, "fit.threads");
+  a->seed_option =
+      cmd->add_option("--seed", a->seed,
+                      "Seed of the random starts (overrides fit.seed), as sweep's --seed")
+          ->check(IntegerIn(0, std::numeric_limits<long>::max()));
   cmd->add_flag("-q,--quiet", a->quiet, "Print no summary table");
   cmd->callback([&action, a]() {
     action = [a]() {
@@ -99,6 +107,7 @@ void AddFit(CLI::App& app, Action& action) {
           [&](const std::string& key, double value) { return UnseenByFit(problem, key, value); });
       if (a->starts > 0) problem.options.starts = a->starts;
       if (a->threads >= 0) problem.options.threads = a->threads;
+      if (a->seed_option->count() > 0) problem.options.seed = static_cast<unsigned long>(a->seed);
       const bool tty = StderrIsTerminal();
       analysis::FitCallback progress;
       if (tty) {

@@ -20,23 +20,32 @@ void AddMergeShards(CLI::App& app, Action& action) {
       "Join the CSVs of sweep --shard (or sensitivity --shard --runs-output) runs into one, "
       "checking that every run is there once");
   auto files = std::make_shared<std::vector<std::string>>();
+  auto output = std::make_shared<std::string>();
   cmd->add_option("files", *files,
-                  "OUT.csv SHARD1.csv SHARD2.csv ... (the first file is the output)")
+                  "SHARD1.csv SHARD2.csv ... with -o OUT.csv; without -o the first file is the "
+                  "output: OUT.csv SHARD1.csv ...")
       ->required();
-  cmd->callback([&action, files]() {
-    action = [files]() {
-      if (files->size() < 2)
+  // the output as every command names it; the first file as the output stays, its former form
+  CLI::Option* output_option =
+      cmd->add_option("-o,--output", *output, "Output CSV (as sweep's -o)");
+  cmd->callback([&action, files, output, output_option]() {
+    action = [files, output, output_option]() {
+      const bool named = output_option->count() > 0;
+      if (named && output->empty())
+        throw InputError("merge-shards -o '': expected an output file name");
+      if (files->size() < (named ? 1u : 2u))
         throw InputError(
-            "merge-shards: expected OUT.csv and at least one SHARD.csv (the first file is the "
-            "output)");
-      const std::filesystem::path out = files->front();
-      std::vector<std::filesystem::path> shards(files->begin() + 1, files->end());
+            named ? "merge-shards: expected at least one SHARD.csv"
+                  : "merge-shards: expected OUT.csv and at least one SHARD.csv (the first file "
+                    "is the output), or -o OUT.csv SHARD.csv ...");
+      const std::filesystem::path out = named ? *output : files->front();
+      std::vector<std::filesystem::path> shards(files->begin() + (named ? 0 : 1), files->end());
       std::vector<FileUse> inputs;
       for (const auto& s : shards) {
         CheckInputFile(s, "shard (CSV)");
-        inputs.push_back({s, "the shard", "(the first file is the output)"});
+        inputs.push_back({s, "the shard", named ? "" : "(the first file is the output)"});
       }
-      CheckOutputs("merge-shards", inputs, {{out, "the output"}});
+      CheckOutputs("merge-shards", inputs, {{out, named ? "-o" : "the output"}});
       WriteFileAtomic(out, MergeShards(shards));
       if (StderrIsTerminal())
         std::fprintf(stderr, "merged %zu shard(s) into %s\n", shards.size(), out.c_str());

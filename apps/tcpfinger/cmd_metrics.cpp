@@ -18,7 +18,7 @@ void AddMetrics(CLI::App& app, Action& action) {
     std::string csv, json;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("RESULT", a->csv, "The CSV of a run with a [controller]")->required();
+  cmd->add_option("result", a->csv, "Result CSV of a run with a [controller]")->required();
   cmd->add_option("--json", a->json, "Write the metrics as JSON");
   cmd->callback([&action, a]() {
     action = [a]() {

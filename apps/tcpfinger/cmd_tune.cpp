@@ -207,18 +207,22 @@ void AddTune(CLI::App& app, Action& action) {
   struct Args {
     std::string method, out, report;
     double tau_c = 0.0, step = 0.0, step_duration = 60.0;
+    int threads = 0;
   };
   auto args = std::make_shared<ConfigArgs>();
   auto a = std::make_shared<Args>();
   args->Add(cmd);
   cmd->add_option("-o,--output", a->out, "Write the config with the tuned gains (TOML)")
       ->required();
-  cmd->add_option("--report", a->report, "Write the model or search, gains and metrics as JSON");
+  cmd->add_option("--report,--json", a->report,
+                  "Write the model or search, gains and metrics as JSON (--json: the same, as "
+                  "compare's, metrics' and sensitivity's)");
   cmd->add_option("--method", a->method,
                   "optimize: minimise the [tune] table's cost (the default when the config has "
                   "one); simc: the SIMC PI rules (the default otherwise); zn: the "
                   "Ziegler-Nichols PID rules")
       ->check(CLI::IsMember({"optimize", "simc", "zn"}));
+  AddThreadsOption(cmd, a->threads, "tune.threads; optimize only");
   cmd->add_option("--tau-c", a->tau_c,
                   "simc: the closed-loop time constant tau_c, s (default: theta, at least tau / 4)")
       ->check(FiniteNumber());
@@ -244,7 +248,8 @@ void AddTune(CLI::App& app, Action& action) {
                 fmt::format("tune: {} applies to --method simc or zn, not to the "
                             "optimiser",
                             o));
-        const analysis::TuneSpec spec = analysis::LoadTuneSpec(args->path, config);
+        analysis::TuneSpec spec = analysis::LoadTuneSpec(args->path, config);
+        if (cmd->count("--threads") > 0) spec.threads = a->threads;
         for (const analysis::TuneReference& ref : spec.references)
           if (ref.reference.profile.kind == ProfileKind::kCsv)
             inputs.push_back({ref.reference.profile.file_resolved, "a [[tune.reference]] CSV",
@@ -253,6 +258,9 @@ void AddTune(CLI::App& app, Action& action) {
         return TuneByOptimiser(*args, spec, a->out, a->report);
       }
       CheckOutputs("tune", inputs, {{a->out, "-o"}, {a->report, "--report"}});
+      if (cmd->count("--threads") > 0)
+        throw InputError(
+            fmt::format("tune: --threads applies to --method optimize, not {} (one run)", method));
       if (method == "zn" && cmd->count("--tau-c") > 0)
         throw InputError("tune: --tau-c applies to --method simc, not zn");
       std::optional<double> tau_c, step;

@@ -18,18 +18,23 @@ namespace tcpfinger::cli {
 void FigureArgs::Add(CLI::App* cmd) {
   cmd->add_option("--experiment", experiment,
                   "Measured data CSV to overlay as points (columns by name, like the result's)");
-  cmd->add_option("--exp-time", exp_time, "Time column of the experiment file, s")
+  // the spelling of compare's options; --exp-time and --exp-column, their former names, stay
+  cmd->add_option("--time-column,--exp-time", time_column,
+                  "Time column of the experiment file, s (as compare's --time-column; "
+                  "--exp-time: its former name)")
       ->capture_default_str();
-  cmd->add_option("--exp-column", exp_columns,
-                  "Map a result column to an experiment column, e.g. q1=mcp_angle (repeatable; "
-                  "unlisted columns match by name)");
+  cmd->add_option("--column,--exp-column", columns,
+                  "Map a result column to an experiment column, e.g. --column q1=mcp_angle "
+                  "(repeatable; unlisted columns match by name; as compare's --column; "
+                  "--exp-column: its former name)");
   cmd->add_flag(
       "--strict", strict,
       "Refuse experiment angles that look like degrees when no unit is given (exit code 2)");
-  angle_unit_option = cmd->add_option("--angle-unit", angle_unit,
-                                      "Unit of the experiment's angles (and angular velocities)")
-                          ->check(CLI::IsMember({"rad", "deg"}))
-                          ->capture_default_str();
+  angle_unit_option =
+      cmd->add_option("--angle-unit", angle_unit,
+                      "Unit of the experiment's angles (and angular velocities): rad | deg "
+                      "(default: the header's unit, 'q1 [deg]', else rad), as compare's")
+          ->check(CLI::IsMember({"rad", "deg"}));
   cmd->add_option("--width", width, "Figure width, px")->capture_default_str();
   cmd->add_option("--height", height, "Figure height, px")->capture_default_str();
   cmd->add_option("--max-points", max_points,
@@ -54,23 +59,23 @@ PlotOptions FigureArgs::Options() const {
     std::optional<AngleUnit> unit;
     if (angle_unit_option->count() > 0) unit = ParseAngleUnit(angle_unit, "--angle-unit");
     ExperimentOverlay e;
-    for (const auto& m : exp_columns) {
+    for (const auto& m : columns) {
       const auto eq = m.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
-        throw InputError(
-            fmt::format("--exp-column {}: expected RESULT_COLUMN=EXPERIMENT_COLUMN, e.g. q1=mcp",
-                        QuoteValue(m)));
+        throw InputError(fmt::format(
+            "--column {}: expected RESULT_COLUMN=EXPERIMENT_COLUMN, e.g. q1=mcp", QuoteValue(m)));
       e.columns[m.substr(0, eq)] = m.substr(eq + 1);
     }
-    // the degrees check looks at the mapped columns too (--exp-column q1=mcp_deg)
-    Experiment loaded = LoadExperiment(experiment, exp_time, unit, "--angle-unit deg", e.columns);
+    // the degrees check looks at the mapped columns too (--column q1=mcp_deg)
+    Experiment loaded =
+        LoadExperiment(experiment, time_column, unit, "--angle-unit deg", e.columns);
     WarnMeasured(loaded.warnings, strict);
     e.table = std::move(loaded.table);
-    e.time_column = exp_time;
+    e.time_column = time_column;
     e.angle_unit = loaded.angle_unit;
     o.experiment = std::move(e);
-  } else if (!exp_columns.empty()) {
-    throw InputError("--exp-column needs --experiment FILE");
+  } else if (!columns.empty()) {
+    throw InputError("--column needs --experiment FILE");
   }
   return o;
 }

@@ -15,8 +15,8 @@ namespace tcpfinger::cli {
 // the measured-data and figure options shared by plot and report
 struct FigureArgs {
   std::string experiment;
-  std::string exp_time = "t";
-  std::vector<std::string> exp_columns;
+  std::string time_column = "t";     ///< --time-column (alias --exp-time)
+  std::vector<std::string> columns;  ///< --column (alias --exp-column)
   std::string angle_unit = "rad";
   CLI::Option* angle_unit_option = nullptr;  // given or not: not given, the header's unit, else rad
   bool strict = false;
