@@ -89,9 +89,6 @@ CLI::Validator FiniteNumber();
 void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_path,
                      const Config& config, const std::string& role = "the input config");
 
-/// The run record written beside OUT (OUT with the extension .config.toml).
-std::filesystem::path RunRecordPath(const std::filesystem::path& out);
-
 /// Writes `s` to standard output; main() turns a failed write into exit code 2.
 void WriteStdout(const std::string& s);
 

@@ -157,15 +157,9 @@ void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_pat
   }
 }
 
-std::filesystem::path RunRecordPath(const std::filesystem::path& out) {
-  std::filesystem::path rec = out;
-  rec.replace_extension(".config.toml");
-  return rec;
-}
-
 std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv,
                                                           const char* command) {
-  const std::filesystem::path record = std::filesystem::path(csv).replace_extension(".config.toml");
+  const std::filesystem::path record = RunRecordPath(csv);
   if (!std::filesystem::is_regular_file(record)) return std::nullopt;
   try {
     const Config c = LoadConfig(record);

@@ -6,6 +6,7 @@
 #include "common.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/kinematics.hpp"
 #include "tcpfinger/params/names.hpp"
@@ -41,9 +42,7 @@ using PyResultPtr = std::shared_ptr<PyResult>;
 
 // OUT and its run record OUT.config.toml, as `tcpfinger simulate -o OUT`
 void WriteRecordBeside(const std::filesystem::path& out, const std::string& record) {
-  std::filesystem::path rec = out;
-  rec.replace_extension(".config.toml");
-  WriteFileAtomic(rec, record);
+  WriteFileAtomic(RunRecordPath(out), record);
 }
 
 PyResultPtr RunSimulate(const PyConfigPtr& cfg, py::object times) {

@@ -126,6 +126,12 @@ std::string Describe(const FileUse& u) {
 
 }  // namespace
 
+std::filesystem::path RunRecordPath(const std::filesystem::path& out) {
+  std::filesystem::path rec = out;
+  rec.replace_extension(kRunRecordExtension);
+  return rec;
+}
+
 bool WriteAll(int fd, const void* data, std::size_t size) {
   const char* p = static_cast<const char*>(data);
   while (size > 0) {

@@ -9,6 +9,7 @@
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger {
@@ -82,8 +83,7 @@ Provenance LoadProvenance(const std::filesystem::path& csv) {
   Provenance p;
   p.version = kVersion;
   p.result = csv.string();
-  std::filesystem::path rec = csv;
-  rec.replace_extension(".config.toml");
+  const std::filesystem::path rec = RunRecordPath(csv);
   p.record_path = rec.string();
   std::error_code ec;
   if (std::filesystem::is_regular_file(rec, ec)) {

@@ -70,7 +70,6 @@ std::string ToCsv(const Table& table) {
 
 namespace {
 constexpr std::string_view kCsvHashKey = "# csv_sha256 = ";
-constexpr std::string_view kRecordExtension = ".config.toml";
 }  // namespace
 
 std::string RunRecord(const Config& config, const std::string& command,
@@ -121,16 +120,16 @@ std::optional<std::string> RecordedCsvHash(std::string_view record) {
 
 std::optional<std::string> RecordCsvMismatch(const std::filesystem::path& record) {
   const std::string name = record.filename().string();
-  if (name.size() <= kRecordExtension.size() ||
-      name.compare(name.size() - kRecordExtension.size(), kRecordExtension.size(),
-                   kRecordExtension) != 0)
+  if (name.size() <= kRunRecordExtension.size() ||
+      name.compare(name.size() - kRunRecordExtension.size(), kRunRecordExtension.size(),
+                   kRunRecordExtension) != 0)
     return std::nullopt;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(record, ec)) return std::nullopt;
   const std::optional<std::string> recorded = RecordedCsvHash(ReadInputFile(record, "config file"));
   if (!recorded) return std::nullopt;
   const std::filesystem::path csv =
-      record.parent_path() / (name.substr(0, name.size() - kRecordExtension.size()) + ".csv");
+      record.parent_path() / (name.substr(0, name.size() - kRunRecordExtension.size()) + ".csv");
   // none there, or not a regular file (a FIFO would be read forever): nothing to compare
   if (!std::filesystem::is_regular_file(csv, ec)) return std::nullopt;
   // streamed: a CSV may be as large as an input may be (files.hpp), more than is worth holding

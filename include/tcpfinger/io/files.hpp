@@ -28,6 +28,15 @@ class ScratchFile;
 inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{2} << 30;
 inline constexpr std::size_t kMaxCsvLineBytes = std::size_t{1} << 20;
 
+/// The extension of a run record: every output OUT of a run (simulate -o, batch, Python's
+/// write) has its record beside it as OUT.config.toml, which plot, animate, report, metrics and
+/// compare read back.
+inline constexpr std::string_view kRunRecordExtension = ".config.toml";
+
+/// The run record beside an output OUT: OUT with the extension .config.toml (run.csv ->
+/// run.config.toml, run.mat -> run.config.toml).
+std::filesystem::path RunRecordPath(const std::filesystem::path& out);
+
 /// Writes all of `data` to the file descriptor `fd` (again after EINTR and short writes); false
 /// (errno set) on an error, e.g. EPIPE when a pipe's reader has gone.
 bool WriteAll(int fd, const void* data, std::size_t size);
