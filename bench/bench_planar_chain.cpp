@@ -15,6 +15,7 @@
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/planar_chain.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace {
 
@@ -198,7 +199,7 @@ void BM_ClosedForm3(benchmark::State& state) {
     benchmark::DoNotOptimize(CalcForwardDynamics(m, kind, q, qd, tau));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_ClosedForm3)->Arg(0)->Arg(1);
 
@@ -211,7 +212,7 @@ void BM_Chain3Reference(benchmark::State& state) {
     benchmark::DoNotOptimize(CalcForwardDynamics(chain, kind, in.q[i], in.qd[i], in.tau[i]));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_Chain3Reference)->Arg(0)->Arg(1);
 
@@ -225,7 +226,7 @@ void BM_ClosedForm3Jacobian(benchmark::State& state) {
     benchmark::DoNotOptimize(CalcForwardDynamicsJacobian(m, kind, q, qd, tau));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_ClosedForm3Jacobian)->Arg(0)->Arg(1);
 
@@ -239,7 +240,7 @@ void BM_Chain3ReferenceJacobian(benchmark::State& state) {
         CalcForwardDynamicsJacobian(chain, kind, in.q[i], in.qd[i], in.tau[i]));
     i = (i + 1) & 63;
   }
-  state.SetLabel(kind == ModelKind::kPaper ? "paper" : "full");
+  state.SetLabel(ModelKindName(kind));
 }
 BENCHMARK(BM_Chain3ReferenceJacobian)->Arg(0)->Arg(1);
 
