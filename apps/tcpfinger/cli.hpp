@@ -108,6 +108,11 @@ class Progress {
   Impl* impl_;
 };
 
+/// The config of the run record beside `csv` (RunRecordPath), or nullopt: no record, or one that
+/// does not read (a warning on stderr naming `command` and what it goes `without`).
+std::optional<Config> RecordedConfig(const std::string& csv, const char* command,
+                                     const char* without);
+
 /// A controlled run's output bounds {output_min, output_max} from the run record beside `csv`
 /// (for the time saturated), or nullopt: no record, no controller, or a record that does not
 /// read (a warning on stderr naming `command`).

@@ -41,25 +41,16 @@ void AddAnimate(CLI::App& app, Action& action) {
       const Provenance provenance = LoadProvenance(*csv);
       // the objects of the run ([[object]]) from its run record, when it has one
       AnimateOptions options = *o;
-      if (provenance.has_record) {
-        try {
-          const Config rec = LoadConfig(provenance.record_path);
-          for (const ObjectParams& ob : rec.objects) {
-            AnimationObject a;
-            a.circle = ob.type == ObjectKind::kCircle;
-            a.point = {ob.point.x(), ob.point.y()};
-            a.normal = {ob.normal.x(), ob.normal.y()};
-            a.center = {ob.center.x(), ob.center.y()};
-            a.radius = ob.radius;
-            options.objects.push_back(a);
-          }
-        } catch (const InputError& e) {
-          std::fprintf(stderr,
-                       "warning: animate: the run record cannot be read (%s): no objects "
-                       "drawn\n",
-                       e.what());
+      if (const auto rec = RecordedConfig(*csv, "animate", "no objects drawn"))
+        for (const ObjectParams& ob : rec->objects) {
+          AnimationObject a;
+          a.circle = ob.type == ObjectKind::kCircle;
+          a.point = {ob.point.x(), ob.point.y()};
+          a.normal = {ob.normal.x(), ob.normal.y()};
+          a.center = {ob.center.x(), ob.center.y()};
+          a.radius = ob.radius;
+          options.objects.push_back(a);
         }
-      }
       const AnimationPlan plan = WriteAnimation(table, provenance, *out, options);
       std::fprintf(stderr, "animate: %s: %zu frames, %dx%d px at %g fps (t = %g to %g s)\n",
                    out->c_str(), plan.frames.size(), plan.width, plan.height, plan.fps,

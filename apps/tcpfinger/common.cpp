@@ -157,33 +157,32 @@ void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_pat
   }
 }
 
+std::optional<Config> RecordedConfig(const std::string& csv, const char* command,
+                                     const char* without) {
+  const std::filesystem::path record = RunRecordPath(csv);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(record, ec)) return std::nullopt;
+  try {
+    return LoadConfig(record);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "warning: %s: the run record cannot be read (%s): %s\n", command, e.what(),
+                 without);
+  }
+  return std::nullopt;
+}
+
 std::optional<std::array<double, 2>> RecordedOutputBounds(const std::string& csv,
                                                           const char* command) {
-  const std::filesystem::path record = RunRecordPath(csv);
-  if (!std::filesystem::is_regular_file(record)) return std::nullopt;
-  try {
-    const Config c = LoadConfig(record);
-    if (c.controller.enabled())
-      return std::array<double, 2>{c.controller.output_min, c.controller.output_max};
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "warning: %s: the run record cannot be read (%s): no time saturated\n",
-                 command, e.what());
-  }
+  const std::optional<Config> c = RecordedConfig(csv, command, "no time saturated");
+  if (c && c->controller.enabled())
+    return std::array<double, 2>{c->controller.output_min, c->controller.output_max};
   return std::nullopt;
 }
 
 std::map<std::string, std::string> RecordedColumnUnits(const std::string& csv,
                                                        const char* command) {
-  const std::filesystem::path record = RunRecordPath(csv);
-  if (!std::filesystem::is_regular_file(record)) return {};
-  try {
-    return ColumnUnits(FingerSystem(LoadConfig(record)));
-  } catch (const InputError& e) {
-    std::fprintf(stderr,
-                 "warning: %s: the run record cannot be read (%s): the units are those of the "
-                 "usual runs' columns\n",
-                 command, e.what());
-  }
+  if (const auto c = RecordedConfig(csv, command, "the units are those of the usual runs' columns"))
+    return ColumnUnits(FingerSystem(*c));
   return {};
 }
 
