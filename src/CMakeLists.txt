@@ -6,9 +6,11 @@ add_library(tcpfinger_core
   io/scratch_file.cpp
   io/sha256.cpp
   io/text.cpp
+  io/interrupt.cpp
   params/config.cpp
   params/config_schema.cpp
   params/toml_reader.cpp
+  params/config_files.cpp
   model/finger_model.cpp
   model/kinematics.cpp
   model/dynamics.cpp

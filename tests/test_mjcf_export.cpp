@@ -677,7 +677,10 @@ TEST(MjcfExport, BadInputIsOneLineAndExitCode2) {
       {"finger.toml -o out.xml --timestep nan", "--timestep"},
       {"finger.toml -o out.xml --integrator RK45", "--integrator"},
       {"finger.toml -o out.xml --ctrl-csv ./out.xml", "--ctrl-csv ./out.xml"},
-      {"finger.toml -o finger.toml", "finger.toml: is the config file"},
+      {"finger.toml -o finger.toml",
+       "export-mjcf: -o finger.toml would overwrite the input config finger.toml"},
+      {"finger.toml -o out.xml --ctrl-csv finger.toml",
+       "export-mjcf: --ctrl-csv finger.toml would overwrite the input config finger.toml"},
       {"finger.toml -o no/such/dir/out.xml", "no/such/dir/out.xml"},
   };
   for (const BadCase& c : cases) {
@@ -693,6 +696,60 @@ TEST(MjcfExport, BadInputIsOneLineAndExitCode2) {
     EXPECT_FALSE(fs::exists(dir / "out.xml"));
     EXPECT_EQ(ReadFile(dir / "finger.toml"), before);
   }
+}
+
+// No output overwrites an input (issue 26): the rule and the check of every command
+// (io/files.hpp), here for the CSVs a config reads ([input], [controller.reference]) and a hard
+// link to the config; the inputs are unchanged and nothing is written.
+TEST(MjcfExport, NoOutputOverwritesAnInput) {
+  const fs::path dir = TempDir("mjcf_inputs");
+  const std::string csv = "t,F\n0,0.5\n1,0.5\n";
+  WriteFile(dir / "u.csv", csv);
+  WriteFile(dir / "r.csv", "t,q1\n0,0.1\n1,0.1\n");
+  WriteFile(dir / "finger.toml",
+            "[input]\nquantity = \"force\"\ntype = \"csv\"\nfile = \"u.csv\"\n"
+            "time_column = \"t\"\nvalue_column = \"F\"\n[simulation]\nduration = 0.5\n");
+  WriteFile(dir / "control.toml",
+            "[muscle]\nmodel = \"thermal\"\n"
+            "[controller]\ntype = \"pid\"\nquantity = \"power\"\nmeasure = \"q1\"\n"
+            "kp = 5.0\nki = 1.0\nsample_time = 0.01\noutput_max = 1.5\n"
+            "[controller.reference]\ntype = \"csv\"\nfile = \"r.csv\"\ntime_column = \"t\"\n"
+            "value_column = \"q1\"\n[simulation]\nduration = 0.5\n");
+  fs::create_hard_link(dir / "finger.toml", dir / "hard.toml");
+  struct Case {
+    std::string args, expect;
+  };
+  const std::vector<Case> cases = {
+      {"finger.toml -o m.xml --ctrl-csv u.csv",
+       "export-mjcf: --ctrl-csv u.csv would overwrite the input CSV " + (dir / "u.csv").string() +
+           " (of finger.toml)"},
+      {"finger.toml -o u.csv", "export-mjcf: -o u.csv would overwrite the input CSV"},
+      {"finger.toml -o ./sub/../u.csv", "-o ./sub/../u.csv would overwrite the input CSV"},
+      {"finger.toml -o hard.toml",
+       "export-mjcf: -o hard.toml would overwrite the input config finger.toml"},
+      {"control.toml -o m.xml --ctrl-csv r.csv",
+       "export-mjcf: --ctrl-csv r.csv would overwrite the controller's reference CSV"},
+      {"control.toml -o r.csv", "-o r.csv would overwrite the controller's reference CSV"},
+      {"finger.toml -o m.xml --ctrl-csv m.xml",
+       "export-mjcf: -o m.xml and --ctrl-csv m.xml are the same file"},
+  };
+  fs::create_directory(dir / "sub");
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const auto r = RunCli("export-mjcf " + c.args, dir);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos)
+        << "expected '" << c.expect << "' in: " << r.err;
+    EXPECT_EQ(ReadFile(dir / "u.csv"), csv);
+    EXPECT_EQ(ReadFile(dir / "r.csv"), "t,q1\n0,0.1\n1,0.1\n");
+    EXPECT_FALSE(fs::exists(dir / "m.xml"));
+  }
+  // the same config with outputs of their own is exported
+  const auto ok = RunCli("export-mjcf finger.toml -o m.xml --ctrl-csv force.csv", dir);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(dir / "m.xml"));
+  EXPECT_TRUE(fs::exists(dir / "force.csv"));
 }
 
 }  // namespace

@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <set>
 
 #include "tcpfinger/analysis/sweep.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/io/interrupt.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 
@@ -456,6 +458,47 @@ values = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
   for (auto& o : cool.outcomes) o.max_temperature = 1000.0;
   EXPECT_EQ(FindHotRuns(cool).count, 0);
   EXPECT_EQ(HotRunsWarning(cool, "sweep"), "");
+}
+
+// --- the interrupt check (io/interrupt.hpp): Ctrl-C in Python ---------------------------------
+
+// a check that says stop at its `stop_at`-th call, counting every call
+std::atomic<long> g_checks{0};
+long g_stop_at = 0;
+bool CountingCheck() { return ++g_checks >= g_stop_at; }
+
+struct InstalledCheck {
+  explicit InstalledCheck(long stop_at) {
+    g_checks = 0;
+    g_stop_at = stop_at;
+    SetInterruptCheck(&CountingCheck);
+  }
+  ~InstalledCheck() { SetInterruptCheck(nullptr); }
+};
+
+TEST(Interrupt, SimulateStopsPromptlyWithInterrupted) {
+  const Config c = ParseConfig(BaseToml(20.0), "long.toml");
+  const FingerSystem system(c);
+  const long steps = Simulate(system, c).stats.steps;  // no check: the whole run
+  ASSERT_GT(steps, 2 * 64 * 5);
+  {
+    const InstalledCheck check(5);
+    EXPECT_THROW(Simulate(system, c), Interrupted);
+    EXPECT_EQ(g_checks.load(), 5);  // polled every 64 steps: stopped after 320 of the steps
+  }
+  // without a check again: the same run as before
+  EXPECT_EQ(Simulate(system, c).stats.steps, steps);
+}
+
+TEST(Interrupt, APlanStopsWithInterruptedNotWithFailedRuns) {
+  const Config* base = nullptr;
+  SweepSpec spec = Spec(kLhs, &base);
+  const InstalledCheck check(3);
+  ParallelOptions two;
+  two.threads = 2;
+  EXPECT_THROW(RunSweep(*base, spec, two, "sweep.toml"), Interrupted);
+  // the check said stop once; the runs after it were skipped (not 50 runs of polling)
+  EXPECT_LT(g_checks.load(), 3 + 2 * 50);
 }
 
 }  // namespace

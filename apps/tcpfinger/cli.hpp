@@ -13,6 +13,8 @@
 
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/params/config.hpp"
+#include "tcpfinger/params/config_files.hpp"
+#include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger::cli {
 
@@ -84,10 +86,6 @@ CLI::Option* AddThreadsOption(CLI::App* cmd, int& threads, const std::string& ke
 /// A CLI11 check of a number option: a finite double, or NumberProblem's message ("expected a
 /// finite number, got '1e-400', which is below the smallest double ...").
 CLI::Validator FiniteNumber();
-
-/// The files a config reads: the config itself ("the input config") and its [input] CSV file.
-void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_path,
-                     const Config& config, const std::string& role = "the input config");
 
 /// Writes `s` to standard output; main() turns a failed write into exit code 2.
 void WriteStdout(const std::string& s);

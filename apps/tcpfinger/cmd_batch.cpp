@@ -49,7 +49,7 @@ void AddBatch(CLI::App& app, Action& action) {
             throw InputError(fmt::format(
                 "batch: {} and {} would both write {}: give the configs different names",
                 (*configs)[j], c, outputs.back().string()));
-        AddCsvOutputs(uses, outputs.back().string(), "the output of " + c);
+        AddRunOutputs(uses, outputs.back().string(), "the output of " + c);
       }
       CheckOutputs("batch", inputs, uses);
       // the folder is made when the first run's outputs are written: a batch that fails before

@@ -11,23 +11,9 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/export/mjcf.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
 
 namespace tcpfinger::cli {
-
-namespace {
-
-// True if the two paths name the same file (existing or not).
-bool SamePath(const std::string& a, const std::string& b) {
-  std::error_code ea, eb;
-  const auto pa = std::filesystem::weakly_canonical(std::filesystem::absolute(a), ea);
-  const auto pb = std::filesystem::weakly_canonical(std::filesystem::absolute(b), eb);
-  if (ea || eb)
-    return std::filesystem::path(a).lexically_normal() ==
-           std::filesystem::path(b).lexically_normal();
-  return pa == pb;
-}
-
-}  // namespace
 
 void AddExportMjcf(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("export-mjcf",
@@ -58,13 +44,12 @@ void AddExportMjcf(CLI::App& app, Action& action) {
       if (timestep_given && !(*timestep > 0.0 && std::isfinite(*timestep)))
         throw InputError(fmt::format("--timestep {}: expected a positive number of seconds",
                                      FormatNumber(*timestep)));
-      if (!out->empty() && !ctrl_csv->empty() && SamePath(*out, *ctrl_csv))
-        throw InputError(
-            fmt::format("--ctrl-csv {}: the same file as -o: give two different names", *ctrl_csv));
-      for (const std::string* p : {out.get(), ctrl_csv.get()})
-        if (!p->empty() && SamePath(*p, args->path))
-          throw InputError(fmt::format("{}: is the config file: give another output name", *p));
       const Config config = args->Load();
+      // no output may overwrite an input (the config, its [input] and controller CSVs) or the
+      // other output: checked before any work, as every command does (io/files.hpp)
+      std::vector<FileUse> inputs;
+      AddConfigInputs(inputs, args->path, config);
+      CheckOutputs("export-mjcf", inputs, {{*out, "-o"}, {*ctrl_csv, "--ctrl-csv"}});
       // a --set without effect on what is written: the model holds no solver settings, only
       // simulation.step (its timestep unless --timestep); the recorded run uses them all
       const bool recording = !ctrl_csv->empty();

@@ -96,11 +96,7 @@ void AddFit(CLI::App& app, Action& action) {
       // no output may overwrite an input (the config, an experiment's measured CSV, an input
       // CSV) or another output: checked before the fit
       std::vector<FileUse> inputs;
-      AddConfigInputs(inputs, a->config.path, problem.base);
-      for (const auto& e : problem.experiments) {
-        inputs.push_back({e.file, "the experiment file", "(of [[fit.experiment]] " + e.name + ")"});
-        AddConfigInputs(inputs, a->config.path, e.config);
-      }
+      analysis::AddFitInputs(inputs, a->config.path, problem);
       CheckOutputs("fit", inputs,
                    {{a->output, "-o"}, {a->report, "--report"}, {a->residuals, "--residuals"}});
       a->config.WarnUnused(

@@ -41,8 +41,7 @@ void AddSensitivity(CLI::App& app, Action& action) {
       WarnMeasured(spec.warnings, args->strict);
       WarnUnusedParameters("sensitivity", base, spec.parameters);
       std::vector<FileUse> inputs;
-      AddConfigInputs(inputs, args->path, base);
-      inputs.push_back({spec.experiment, "the experiment file", "(sensitivity.experiment)"});
+      AddSensitivityInputs(inputs, args->path, base, spec);
       inputs.push_back({o->from_runs, "--from-runs"});
       CheckOutputs("sensitivity", inputs,
                    {{o->out, "-o"}, {o->json, "--json"}, {o->runs_out, "--runs-output"}});

@@ -61,7 +61,7 @@ void AddSimulate(CLI::App& app, Action& action) {
       // no output may overwrite an input: checked before the run
       std::vector<FileUse> inputs, outputs;
       AddConfigInputs(inputs, args->path, config);
-      AddCsvOutputs(outputs, *out, "-o");
+      AddRunOutputs(outputs, *out, "-o");
       if (!plot_dir->empty())
         for (const auto& f : PlotFiles(*plot_dir, PlotOptions())) outputs.push_back({f, "--plot"});
       CheckOutputs("simulate", inputs, outputs);

@@ -42,8 +42,7 @@ void AddSweep(CLI::App& app, Action& action) {
       for (const auto& sp : spec.parameters) paths.push_back(sp.path);
       WarnUnusedParameters("sweep", base, paths);
       std::vector<FileUse> inputs;
-      AddConfigInputs(inputs, args->path, base);
-      inputs.push_back({spec.experiment, "the experiment file", "(sweep.experiment)"});
+      AddSweepInputs(inputs, args->path, base, spec);
       CheckOutputs("sweep", inputs, {{*out, "-o"}});
       if (seed_option->count() > 0) {
         if (spec.method == SweepMethod::kGrid)

@@ -139,24 +139,6 @@ CLI::Validator FiniteNumber() {
       "NUMBER");
 }
 
-void AddConfigInputs(std::vector<FileUse>& inputs, const std::string& config_path,
-                     const Config& config, const std::string& role) {
-  inputs.push_back({config_path, role});
-  auto csv = [&](const Profile& p, const char* what) {
-    if (p.kind == ProfileKind::kCsv && !p.file_resolved.empty())
-      inputs.push_back({p.file_resolved, what, "(of " + config_path + ")"});
-  };
-  for (int a = 0; a < config.num_actuators(); ++a) {
-    const ActuatorParams act = ActuatorOf(config, a);
-    csv(act.input.profile, a == 0 ? "the input CSV" : "an actuator's input CSV");
-  }
-  if (config.controller.enabled()) {
-    csv(config.controller.reference.profile, "the controller's reference CSV");
-    if (config.controller.has_feedforward)
-      csv(config.controller.feedforward.profile, "the controller's feedforward CSV");
-  }
-}
-
 std::optional<Config> RecordedConfig(const std::string& csv, const char* command,
                                      const char* without) {
   const std::filesystem::path record = RunRecordPath(csv);

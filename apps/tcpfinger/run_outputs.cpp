@@ -46,14 +46,6 @@ void WriteOutputs(const std::filesystem::path& out, const Config& config, const 
   outputs.Commit();
 }
 
-void AddCsvOutputs(std::vector<FileUse>& outputs, const std::string& out, const std::string& role) {
-  if (out.empty()) return;
-  outputs.push_back({out, role});
-  if (!IsInPlaceOutput(out))
-    outputs.push_back(
-        {RunRecordPath(out), "the run record", fmt::format("(beside {} {})", role, out)});
-}
-
 void CheckRecordCsv(const std::string& config_path, bool strict) {
   std::optional<std::string> mismatch = RecordCsvMismatch(config_path);
   if (!mismatch) return;

@@ -33,9 +33,6 @@ void Report(const std::string& what, const SimulationResult& r, bool stats);
 void WriteOutputs(const std::filesystem::path& out, const Config& config, const RunOutput& r,
                   MatFormat mat_format = MatFormat::kV5);
 
-/// -o OUT and its run record, for CheckOutputs.
-void AddCsvOutputs(std::vector<FileUse>& outputs, const std::string& out, const std::string& role);
-
 /// A config that is a run record REC.config.toml whose REC.csv is not the CSV it was written
 /// with (docs/output.md): a warning, with --strict an error (exit 2), before any work.
 void CheckRecordCsv(const std::string& config_path, bool strict);

@@ -11,10 +11,27 @@
 
 namespace tcpfinger {
 
+namespace detail {
+/// `s` with each NUL byte written as \u0000 (as EscapeControl writes it): what() is a C string,
+/// so a NUL (from a file, or a Python string) would otherwise end the message there.
+inline std::string WithoutNul(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char c : s) {
+    if (c == '\0')
+      out += "\\u0000";
+    else
+      out += c;
+  }
+  return out;
+}
+}  // namespace detail
+
 /// Base of every tcpfinger error.
 class Error : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& what) : std::runtime_error(detail::WithoutNul(what)) {}
+  explicit Error(const char* what) : Error(std::string(what)) {}
 };
 
 /// Bad input: a config, CSV or command-line value that is missing, malformed or non-physical.

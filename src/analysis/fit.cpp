@@ -26,6 +26,7 @@
 #include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/interrupt.hpp"
 #include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/model/system.hpp"
 
@@ -147,6 +148,7 @@ class Evaluator {
         errors[static_cast<std::size_t>(task)] = std::current_exception();
       }
     }
+    NoteInterrupted(errors);
     for (int t = 0; t < tasks; ++t)
       if (errors[static_cast<std::size_t>(t)] && !out[static_cast<std::size_t>(t / ne)].error)
         out[static_cast<std::size_t>(t / ne)].error = errors[static_cast<std::size_t>(t)];
@@ -258,10 +260,16 @@ class Evaluator {
   void JacobianOrThrow(const Eigen::VectorXd& z, Eigen::VectorXd& r, Eigen::MatrixXd& jac,
                        Eigen::VectorXd* delta, const char* where) {
     std::exception_ptr err;
-    if (Jacobian(z, r, jac, true, delta, &err)) return;
+    const bool ok = Jacobian(z, r, jac, true, delta, &err);
+    if (interrupted_) throw Interrupted();
+    if (ok) return;
     if (err) std::rethrow_exception(err);
     throw SimulationError(std::string("the simulation failed at ") + where);
   }
+
+  /// True once a simulation was interrupted (io/interrupt.hpp): every later point fails at once,
+  /// and the solver stops.
+  bool interrupted() const { return interrupted_.load(); }
 
   /// Jacobians by forward sensitivities from now on (FitOptions::sensitivities).
   void UseSensitivities() { exact_ = true; }
@@ -425,6 +433,7 @@ class Evaluator {
         errors[static_cast<std::size_t>(i)] = std::current_exception();
       }
     }
+    NoteInterrupted(errors);
     for (const auto& err : errors)
       if (err) {
         if (error) *error = err;
@@ -447,6 +456,12 @@ class Evaluator {
   long m_ = 0;
   int threads_ = 1;
   std::atomic<long> simulations_{0}, sensitivity_runs_{0};
+  std::atomic<bool> interrupted_{false};
+
+  void NoteInterrupted(const std::vector<std::exception_ptr>& errors) {
+    for (const auto& e : errors)
+      if (IsInterrupted(e)) interrupted_ = true;
+  }
   bool exact_ = false;  // Jacobians by forward sensitivities
   // caches: the last residual point and the last Jacobian point
   bool have_r_ = false, have_j_ = false, j_central_ = false;
@@ -462,6 +477,9 @@ class FitCost : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
+    // an interrupted fit fails every point (an exception must not unwind through Ceres); the
+    // iteration callback then aborts and SolveFrom throws Interrupted
+    if (ev_.interrupted()) return false;
     const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(parameters[0], ev_.n());
     Eigen::VectorXd r;
     if (jacobians && jacobians[0]) {
@@ -483,9 +501,10 @@ class FitCost : public ceres::CostFunction {
 
 class Progress : public ceres::IterationCallback {
  public:
-  Progress(const FitCallback& cb, int start, int starts)
-      : cb_(cb), start_(start), starts_(starts) {}
+  Progress(const FitCallback& cb, int start, int starts, const Evaluator& ev)
+      : cb_(cb), start_(start), starts_(starts), ev_(ev) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (ev_.interrupted()) return ceres::SOLVER_ABORT;
     if (cb_) {
       cb_(FitIteration{start_, starts_, s.iteration, s.cost, s.gradient_max_norm, s.step_norm,
                        s.step_is_successful});
@@ -496,6 +515,7 @@ class Progress : public ceres::IterationCallback {
  private:
   const FitCallback& cb_;
   int start_, starts_;
+  const Evaluator& ev_;
 };
 
 // deterministic uniform in [0, 1) from a 64-bit engine (portable, unlike std distributions)
@@ -740,10 +760,12 @@ ceres::Solver::Summary SolveFrom(const FitProblem& pb, Evaluator& ev, std::vecto
   so.num_threads = 1;  // the parallelism is in the simulations
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
-  Progress progress(callback, start, pb.options.starts);
+  Progress progress(callback, start, pb.options.starts, ev);
   so.callbacks.push_back(&progress);
   ceres::Solver::Summary summary;
+  PollInterrupt();
   ceres::Solve(so, &problem, &summary);
+  if (ev.interrupted()) throw Interrupted();
   return summary;
 }
 

@@ -17,6 +17,7 @@
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/model/system.hpp"
+#include "tcpfinger/params/config_files.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/columns.hpp"
 
@@ -27,7 +28,7 @@ namespace {
 // the limits of a fit experiment (docs/analysis.md): a lab measurement of a finger, not a year;
 // as many samples as a simulation may output (simulation.output_dt: 5e7)
 constexpr double kMaxExperimentSeconds = 1e6;
-constexpr std::size_t kMaxExperimentSamples = 50'000'000;
+constexpr std::size_t kMaxExperimentSamples = kMaxOutputSamples;
 
 const std::vector<std::string> kSignals = {"q1", "q2", "q3", "dq1", "dq2", "dq3", "F", "T", "P"};
 
@@ -476,6 +477,15 @@ FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path&
   }
   Finish(fit);
   return p;
+}
+
+void AddFitInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                  const FitProblem& problem) {
+  AddConfigInputs(inputs, config_path, problem.base);
+  for (const auto& e : problem.experiments) {
+    inputs.push_back({e.file, "the experiment file", "(of [[fit.experiment]] " + e.name + ")"});
+    AddConfigInputs(inputs, config_path, e.config);
+  }
 }
 
 FitProblem LoadFitProblem(const std::filesystem::path& path,

@@ -13,6 +13,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/interrupt.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -106,10 +107,13 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
   std::mutex mu;
   std::exception_ptr error;
   long error_run = LONG_MAX;
+  std::atomic<bool> interrupted{false};  // io/interrupt.hpp: the other runs are skipped
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
   for (long i = first; i < last; ++i) {
     const auto slot = static_cast<std::size_t>(i - first);
+    if (interrupted.load(std::memory_order_relaxed)) continue;
     try {
+      PollInterrupt();
       table.run[slot] = i;
       table.parameters[slot] = params(i);
       Config c = make_config(i);
@@ -130,6 +134,8 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
             budget);
       table.outcomes[slot] = std::move(outcome);
       if (options.on_run) options.on_run();
+    } catch (const Interrupted&) {
+      interrupted = true;
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu);
       if (i < error_run) {
@@ -138,6 +144,7 @@ RunTable RunPlan(const std::string& kind, const std::string& metadata, long tota
       }
     }
   }
+  if (interrupted) throw Interrupted();
   if (error) std::rethrow_exception(error);
   return table;
 }

@@ -14,6 +14,7 @@
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/json.hpp"
 #include "tcpfinger/model/system.hpp"
+#include "tcpfinger/params/config_files.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -86,6 +87,12 @@ SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesys
   detail::ReadExperimentAndOutputs(r, source, base, spec);
   r.Finish();
   return spec;
+}
+
+void AddSensitivityInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                          const Config& base, const SensitivitySpec& spec) {
+  AddConfigInputs(inputs, config_path, base);
+  inputs.push_back({spec.experiment, "the experiment file", "(sensitivity.experiment)"});
 }
 
 SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, const Config& base) {

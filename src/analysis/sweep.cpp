@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "plan_reader.hpp"
+#include "tcpfinger/params/config_files.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -167,6 +168,12 @@ SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& s
   r.Finish(grid ? std::set<std::string>{"samples", "seed"} : std::set<std::string>{},
            "to method \"grid\" (the grid has one run per combination of levels)");
   return spec;
+}
+
+void AddSweepInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                    const Config& base, const SweepSpec& spec) {
+  AddConfigInputs(inputs, config_path, base);
+  inputs.push_back({spec.experiment, "the experiment file", "(sweep.experiment)"});
 }
 
 SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& base) {

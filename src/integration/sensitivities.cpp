@@ -16,6 +16,7 @@
 #include "stepper.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/rosenbrock.hpp"
+#include "tcpfinger/io/interrupt.hpp"
 
 namespace tcpfinger {
 
@@ -243,6 +244,7 @@ SolverStats RunCvodes(const FingerSystem& sys, const State& x0,
                         t, static_cast<double>(budget)),
             SimulationError::Reason::kStepBudget);
       if (flag == CV_TSTOP_RETURN) t = b;
+      PollInterrupt();
       read(t);
       for (; k < times.size() && times[k] <= t; ++k) sink(k, times[k], x, s);
     }
@@ -429,6 +431,7 @@ SolverStats RunRosenbrock(const FingerSystem& sys, const State& x0,
                         solver->failure_message()),
             solver->failure() == rb::Failure::kStepBudget ? SimulationError::Reason::kStepBudget
                                                           : SimulationError::Reason::kOther);
+      if (solver->stats().steps % 64 == 0) PollInterrupt();
       const double tc = solver->current_time();
       for (; k < times.size() && times[k] <= tc; ++k) {
         if (times[k] == tc) {

@@ -10,6 +10,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/rosenbrock.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/interrupt.hpp"
 #include "tcpfinger/model/equilibrium.hpp"
 #include "tcpfinger/model/time_grid.hpp"
 
@@ -202,6 +203,9 @@ class Recorder {
 // A run that needs more steps than simulation.max_steps stops (exit code 3) instead of crawling
 // for hours: an explicit method on a very stiff system (a huge tendon offset, a tiny heat
 // capacity), or a stiff solver that cannot get past a point.
+// how often a run asks whether to stop (io/interrupt.hpp): every that many steps
+constexpr long kInterruptPollSteps = 64;
+
 long StepBudget(const SimulationOptions& o) { return static_cast<long>(o.max_steps); }
 
 [[noreturn]] void TooManySteps(double t, const char* solver, double dt, long budget) {
@@ -358,6 +362,7 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
       stepper.Step();
       if (++st.steps > budget)
         TooManySteps(stepper.time(), stepper.name(), stepper.step_size(), budget);
+      if (st.steps % kInterruptPollSteps == 0) PollInterrupt();
       Recorder::CheckFinite(stepper.time(), stepper.state(), sys.size());
       const double tc = std::min(stepper.time(), b);
       // events: the first sign change of any g in (from, tc]
@@ -507,6 +512,9 @@ void SimulateInto(const FingerSystem& system, const State& x0, const SimulationO
                   SimulationResult& out) {
   if (times.empty() || times.front() != 0.0 || times.back() > options.duration * (1 + 1e-12))
     throw InputError("output times must start at 0 s and end at most at simulation.duration");
+  if (times.size() > kMaxOutputSamples)
+    throw InputError(fmt::format("output times: {} samples, expected at most {:.3g}", times.size(),
+                                 static_cast<double>(kMaxOutputSamples)));
   for (std::size_t i = 1; i < times.size(); ++i)
     if (!(times[i] > times[i - 1]))
       throw InputError(

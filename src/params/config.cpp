@@ -384,6 +384,11 @@ double GetConfigValue(const Config& config, const std::string& path) {
 
 void SetConfigValue(Config& config, const std::string& path, double value) {
   const Resolved r = Resolve(path);
+  // as a config file and --set: a value is a finite number (inf or nan would reach the run
+  // record, which could not be read back)
+  if (!std::isfinite(value))
+    throw InputError(
+        fmt::format("parameter '{}': expected a finite number, got {}", path, FormatNumber(value)));
   CheckActuatorForm(config, r, path);
   schema::Value v = ValueOf(config, r, path);
   const int n = std::max(SizeOf(r.key->type), 1);

@@ -543,7 +543,7 @@ Group<SimulationOptions> SimulationGroup() {
             if (s.output_dt > s.duration)
               return Violation{path, fmt::format("expected at most the duration ({} s), got {}",
                                                  Num(s.duration), Num(s.output_dt))};
-            if (s.duration / s.output_dt > 5e7)
+            if (s.duration / s.output_dt > static_cast<double>(kMaxOutputSamples))
               return Violation{path, fmt::format("expected at most 5e7 output samples, got {:.3g}",
                                                  s.duration / s.output_dt)};
             return std::nullopt;

@@ -101,6 +101,15 @@ std::string RunRecord(const Config& config, const std::string& command,
   return record;
 }
 
+void AddRunOutputs(std::vector<FileUse>& outputs, const std::filesystem::path& out,
+                   const std::string& role) {
+  if (out.empty()) return;
+  outputs.push_back({out, role});
+  if (!IsInPlaceOutput(out))
+    outputs.push_back(
+        {RunRecordPath(out), "the run record", fmt::format("(beside {} {})", role, out.string())});
+}
+
 std::optional<std::string> RecordedCsvHash(std::string_view record) {
   // only the comment block at the top (the one RunRecord writes): a line further down is not ours
   while (!record.empty() && record.front() == '#') {

@@ -27,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/params/config.hpp"
 
 namespace tcpfinger::analysis {
@@ -125,6 +126,12 @@ FitProblem LoadFitProblem(const std::filesystem::path& path,
 /// As LoadFitProblem from TOML text; `source` names it and anchors relative paths.
 FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
                            const std::vector<std::pair<std::string, double>>& overrides = {});
+
+/// Appends the files a fit of `problem` (read from `config_path`) reads, for CheckOutputs
+/// (io/files.hpp): the config and its CSVs (params/config_files.hpp), and every experiment's
+/// measured CSV with the CSVs of its own config.
+void AddFitInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                  const FitProblem& problem);
 
 /// Progress of the solver, reported once per iteration.
 struct FitIteration {

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "tcpfinger/analysis/plan.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/measured.hpp"
 
 namespace tcpfinger::analysis {
@@ -50,6 +51,12 @@ struct SensitivitySpec {
 SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, const Config& base);
 SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
                                      const Config& base);
+
+/// Appends the files a sensitivity plan reads, for CheckOutputs (io/files.hpp): the config and
+/// its CSVs (params/config_files.hpp) and the experiment file of `spec`
+/// (sensitivity.experiment).
+void AddSensitivityInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                          const Config& base, const SensitivitySpec& spec);
 
 /// Config of run i (0 .. 2 P) of the plan.
 Config SensitivityConfig(const Config& base, const SensitivitySpec& spec, long run);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tcpfinger/analysis/plan.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/random.hpp"
 
@@ -62,6 +63,11 @@ SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& 
 /// As above from TOML text; `source` names the file and anchors a relative experiment path.
 SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source,
                          const Config& base);
+
+/// Appends the files a sweep reads, for CheckOutputs (io/files.hpp): the config and its CSVs
+/// (params/config_files.hpp) and the experiment file of `spec` (sweep.experiment).
+void AddSweepInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
+                    const Config& base, const SweepSpec& spec);
 
 /// The sample points of a sweep. Building it costs O(samples x parameters) for a Latin
 /// hypercube (the permutations) and nothing otherwise; Sample() is thread-safe.

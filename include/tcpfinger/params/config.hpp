@@ -4,6 +4,7 @@
 /// struct per TOML table; unknown keys are errors; every value is checked at load time.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <filesystem>
 #include <optional>
 #include <set>
@@ -40,6 +41,10 @@ struct SimulationOptions {
       2e7;  ///< a run that needs more solver steps stops (exit code 3); 2e7 is ~15 s of CPU
   bool isometric = false;  ///< hold the finger at initial.q (blocked-force experiment)
 };
+
+/// The most output samples a run may have (simulation.output_dt, the sample times of a fit
+/// experiment or of simulate(config, times) in Python): 5e7 rows, a 10 GB CSV.
+inline constexpr std::size_t kMaxOutputSamples = 50'000'000;
 
 /// The most actuators a finger may have ([[actuator]] tables).
 inline constexpr int kMaxActuators = 4;
@@ -132,7 +137,8 @@ std::string ToToml(const Config& config, bool file_paths = true);
 /// A numeric config value by its path with 0-based array indices, e.g. "finger.stiffness[0]"
 /// (kt1, MCP) or "muscle.heat_loss". An array path without an index ("finger.damping") is one
 /// value shared by all elements: Set writes every element, Get reads element 0.
-/// Both throw InputError naming the path for unknown paths.
+/// Both throw InputError naming the path for unknown paths; Set also for a value that is not
+/// finite (inf, nan), as a config file and --set refuse them.
 double GetConfigValue(const Config& config, const std::string& path);
 void SetConfigValue(Config& config, const std::string& path, double value);
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/results/columns.hpp"
 
 namespace tcpfinger {
@@ -41,6 +42,12 @@ std::string ToCsv(const Table& table);
 std::string RunRecord(const Config& config, const std::string& command,
                       std::optional<std::string_view> csv = std::nullopt,
                       const std::vector<std::string>& warnings = {});
+
+/// Appends the output `out` (as `role`, "-o") and, unless it is a device or FIFO (no record is
+/// written beside those, io/files.hpp), its run record RunRecordPath(out) as "the run record
+/// (beside <role> <out>)", for CheckOutputs: so no write replaces a config by a record.
+void AddRunOutputs(std::vector<FileUse>& outputs, const std::filesystem::path& out,
+                   const std::string& role);
 
 /// The csv_sha256 that the header comments of a run record's text hold, or nullopt.
 std::optional<std::string> RecordedCsvHash(std::string_view record);
