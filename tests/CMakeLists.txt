@@ -157,7 +157,7 @@ gtest_discover_tests(test_rosenbrock DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
 # the Python module (tests/python, pytest from Debian's python3-pytest): one ctest test per file,
 # each test in its own temporary folder; the interpreter is the one the module was built for
 if(TCPFINGER_BUILD_PYTHON)
-  foreach(t simulate errors input analysis mat stepper dynamics docs install)
+  foreach(t simulate errors input analysis mat stepper dynamics docs install safety fuzz)
     add_test(NAME python_${t}
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_${t}
               ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${t}.py)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "common.hpp"
@@ -37,17 +38,15 @@ auto Parse(const PyConfig& cfg, bool generated, F&& f) -> decltype(f()) {
 }
 
 // threads= of a sweep, sensitivity or fit: 0 (every core) to kMaxThreads, as --threads
-int Threads(py::object threads) {
-  const long t = threads.cast<long>();
-  if (t < 0 || t > kMaxThreads)
-    throw InputError(fmt::format("threads {}: expected 0 (every core) to {}", t, kMaxThreads));
-  return static_cast<int>(t);
+int Threads(py::handle threads) {
+  return static_cast<int>(Integer(threads, "threads", 0, kMaxThreads,
+                                   fmt::format("0 (every core) to {}", kMaxThreads)));
 }
 
 ParallelOptions Options(py::object threads, py::object shard) {
   ParallelOptions o;
   if (!threads.is_none()) o.threads = Threads(threads);
-  if (!shard.is_none()) o.shard = ParseShard(py::str(shard), "shard");
+  if (!shard.is_none()) o.shard = ParseShard(Text(shard, "shard"), "shard");
   return o;
 }
 
@@ -71,8 +70,14 @@ void WarnFailedRuns(const char* what, const RunTable& t) {
          "SimulationWarning");
 }
 
-std::string Slurp(const std::optional<std::filesystem::path>& path, const std::string& text) {
-  if (path) WriteFileAtomic(*path, text);
+// `text`, written to `path` if given, after the command line's clash checks (no input of the
+// computation, e.g. its config, is replaced)
+std::string Slurp(const char* what, const InputFiles& inputs,
+                  const std::optional<std::filesystem::path>& path, const std::string& text) {
+  if (path) {
+    CheckWrites(what, inputs, {{*path, "path"}});
+    WriteFileAtomic(*path, text);
+  }
   return text;
 }
 
@@ -80,6 +85,7 @@ std::string Slurp(const std::optional<std::filesystem::path>& path, const std::s
 
 struct PyRuns {
   RunTable table;
+  InputFiles inputs;  // the files the plan read: no write replaces them
 
   py::array_t<double> Column(std::size_t index, bool output) const {
     py::array_t<double> a(static_cast<py::ssize_t>(table.rows()));
@@ -123,6 +129,7 @@ struct PySensitivity {
   std::vector<SensitivityEntry> entries;
   double percent = 0.0;
   std::shared_ptr<PyRuns> runs;
+  InputFiles inputs;
 
   template <class F>
   py::array_t<double> Numbers(F&& f) const {
@@ -139,6 +146,7 @@ struct PyFit {
   FitProblem problem;
   FitResult result;
   std::string command;
+  InputFiles inputs;  // the config, the measured CSVs, the input CSVs: no write replaces them
 };
 
 py::array_t<double> Vec(const Eigen::VectorXd& v) {
@@ -171,20 +179,23 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
     if (!table.is_none()) text += TableText(*cfg, "fit", table).first;
     out->problem = Parse(*cfg, true, [&] { return ParseFitProblem(text, source); });
   }
-  if (!starts.is_none()) {
-    const long n = starts.cast<long>();
-    if (n < 1 || n > kMaxStarts)
-      throw InputError(fmt::format("starts {}: expected 1 to {}", n, kMaxStarts));
-    out->problem.options.starts = static_cast<int>(n);
-  }
+  out->inputs.cwd = cfg->cwd;
+  AddFitInputs(out->inputs.uses, source, out->problem);
+  if (!starts.is_none())
+    out->problem.options.starts =
+        static_cast<int>(Integer(starts, "starts", 1, kMaxStarts, fmt::format("1 to {}", kMaxStarts)));
   if (!threads.is_none()) out->problem.options.threads = Threads(threads);
-  // a Python callback is called with the GIL; an exception in it is raised after the fit
-  std::optional<py::error_already_set> failure;
+  if (!callback.is_none() && !PyCallable_Check(callback.ptr()))
+    throw py::type_error(
+        fmt::format("fit: callback: expected a function, got {}", TypeName(callback)));
+  // a Python callback is called with the GIL; an exception in it (KeyboardInterrupt too) stops
+  // the fit, as Ctrl-C does, and is raised
   FitCallback progress;
+  bool failed = false;
   if (!callback.is_none()) {
-    progress = [&callback, &failure](const FitIteration& it) {
+    progress = [&callback, &failed](const FitIteration& it) {
       py::gil_scoped_acquire gil;
-      if (failure) return;
+      if (failed) return;
       try {
         py::dict d;
         d["start"] = it.start;
@@ -196,7 +207,9 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
         d["step_successful"] = it.step_successful;
         callback(d);
       } catch (py::error_already_set& e) {
-        failure.emplace(std::move(e));
+        failed = true;
+        e.restore();
+        StopWithCurrentError();
       }
     };
   }
@@ -204,7 +217,7 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
     py::gil_scoped_release release;
     out->result = Fit(out->problem, progress);
   }
-  if (failure) throw *failure;
+  RaisePendingInterrupt();
   for (const auto& w : out->result.warnings) Warn(w, "FitWarning");
   return out;
 }
@@ -266,7 +279,7 @@ runs["run"] and runs["status"] give columns.
       .def(
           "to_csv",
           [](const PyRuns& r, std::optional<std::filesystem::path> path) {
-            return Slurp(path, RunTableCsv(r.table));
+            return Slurp("Runs.to_csv", r.inputs, path, RunTableCsv(r.table));
           },
           py::arg("path") = py::none(),
           "The CSV of `tcpfinger sweep -o` (the same bytes); written to `path` if given. Returns "
@@ -274,7 +287,9 @@ runs["run"] and runs["status"] give columns.
       .def(
           "to_mat",
           [](const PyRuns& r, const std::filesystem::path& path, const std::string& format) {
-            WriteRunTableMat(path, r.table, ParseMatFormat(format, "format"));
+            const MatFormat f = ParseMatFormat(format, "format");
+            CheckWrites("Runs.to_mat", r.inputs, {{path, "path"}});
+            WriteRunTableMat(path, r.table, f);
           },
           py::arg("path"), py::arg("format") = "5",
           "A MAT-file as `tcpfinger sweep -o OUT.mat` (docs/output.md).")
@@ -299,23 +314,26 @@ runs["run"] and runs["status"] give columns.
           if (spec.method == SweepMethod::kGrid)
             throw InputError(
                 "seed: does not apply to sweep.method = \"grid\" (a grid has no random samples)");
-          const long s = seed.cast<long>();
-          if (s < 0) throw InputError(fmt::format("seed {}: expected an integer >= 0", s));
-          spec.seed = static_cast<std::uint64_t>(s);
+          spec.seed = static_cast<std::uint64_t>(
+              Integer(seed, "seed", 0, std::numeric_limits<long>::max(), "an integer >= 0"));
         }
         const ParallelOptions options = Options(threads, shard);
         auto runs = std::make_shared<PyRuns>();
+        runs->inputs.cwd = cfg->cwd;
+        AddSweepInputs(runs->inputs.uses, base.source, base, spec);
         const std::shared_ptr<const Config> keep = cfg->config;
         const std::string context = cfg->name();
         {
           py::gil_scoped_release release;
           runs->table = RunSweep(*keep, spec, options, context);
         }
+        RaisePendingInterrupt();
         WarnFailedRuns("sweep", runs->table);
         return runs;
       },
-      py::arg("config"), py::arg("sweep") = py::none(), py::kw_only(), py::arg("seed") = py::none(),
-      py::arg("threads") = py::none(), py::arg("shard") = py::none(), R"doc(
+      py::arg("config").none(false), py::arg("sweep") = py::none(), py::kw_only(),
+      py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("shard") = py::none(),
+      R"doc(
 Runs the config's [sweep] table (docs/analysis.md), or `sweep`, a dict with the same keys, as
 `tcpfinger sweep` does: the same runs and numbers, in parallel on the C++ threads (`threads`: 0 =
 every core) with the GIL released. `seed` overrides sweep.seed; `shard` ("K/N") runs one slice.
@@ -403,21 +421,25 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
       .def(
           "to_csv",
           [](const PySensitivity& s, std::optional<std::filesystem::path> path) {
-            return Slurp(path, SensitivityCsv(s.entries, s.percent));
+            return Slurp("Sensitivity.to_csv", s.inputs, path,
+                         SensitivityCsv(s.entries, s.percent));
           },
           py::arg("path") = py::none(),
           "The CSV of `tcpfinger sensitivity -o` (the same bytes); written to `path` if given.")
       .def(
           "to_json",
           [](const PySensitivity& s, std::optional<std::filesystem::path> path) {
-            return Slurp(path, SensitivityJson(s.entries, s.percent));
+            return Slurp("Sensitivity.to_json", s.inputs, path,
+                         SensitivityJson(s.entries, s.percent));
           },
           py::arg("path") = py::none(),
           "The JSON of `tcpfinger sensitivity --json`; written to `path` if given.")
       .def(
           "to_mat",
           [](const PySensitivity& s, const std::filesystem::path& path, const std::string& format) {
-            WriteSensitivityMat(path, s.entries, s.percent, ParseMatFormat(format, "format"));
+            const MatFormat f = ParseMatFormat(format, "format");
+            CheckWrites("Sensitivity.to_mat", s.inputs, {{path, "path"}});
+            WriteSensitivityMat(path, s.entries, s.percent, f);
           },
           py::arg("path"), py::arg("format") = "5",
           "A MAT-file as `tcpfinger sensitivity -o OUT.mat`.")
@@ -439,12 +461,18 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
         auto out = std::make_shared<PySensitivity>();
         out->percent = spec.exact ? 0.0 : spec.percent;  // 0: exact derivatives
         out->runs = std::make_shared<PyRuns>();
+        out->inputs.cwd = cfg->cwd;
+        AddSensitivityInputs(out->inputs.uses, base.source, base, spec);
+        out->runs->inputs = out->inputs;
         const std::shared_ptr<const Config> keep = cfg->config;
         const std::string context = cfg->name();
         if (spec.exact) {  // one run, no run table (an empty one)
           out->runs->table.kind = "sensitivity";
-          py::gil_scoped_release release;
-          out->entries = ExactSensitivities(*keep, spec);
+          {
+            py::gil_scoped_release release;
+            out->entries = ExactSensitivities(*keep, spec);
+          }
+          RaisePendingInterrupt();
           return out;
         }
         {
@@ -452,10 +480,11 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
           out->runs->table = RunSensitivityPlan(*keep, spec, options, context);
           out->entries = Sensitivities(*keep, spec, out->runs->table);
         }
+        RaisePendingInterrupt();
         WarnFailedRuns("sensitivity", out->runs->table);
         return out;
       },
-      py::arg("config"), py::arg("sensitivity") = py::none(), py::kw_only(),
+      py::arg("config").none(false), py::arg("sensitivity") = py::none(), py::kw_only(),
       py::arg("threads") = py::none(), R"doc(
 Runs the config's [sensitivity] table (docs/analysis.md), or `sensitivity`, a dict with the same
 keys, as `tcpfinger sensitivity` does, in parallel on the C++ threads with the GIL released.
@@ -584,6 +613,13 @@ file), "measured", "simulated" (SI units and rad, at the measured times), "rmse"
              std::optional<std::filesystem::path> report,
              std::optional<std::filesystem::path> residuals, const std::string& mat_format) {
             const MatFormat format = ParseMatFormat(mat_format, "mat_format");
+            // the command line's rule: no output replaces an input (the config, a measured CSV)
+            // or another output
+            std::vector<FileUse> outputs;
+            if (output) outputs.push_back({*output, "output"});
+            if (report) outputs.push_back({*report, "report"});
+            if (residuals) outputs.push_back({*residuals, "residuals"});
+            CheckWrites("FitResult.write", f.inputs, outputs);
             if (output) WriteFileAtomic(*output, FittedConfigToml(f.problem, f.result, f.command));
             if (report) {
               if (IsMatPath(*report))
@@ -606,7 +642,7 @@ file), "measured", "simulated" (SI units and rad, at the measured times), "rmse"
                            f.result.converged ? "converged" : "not converged");
       });
 
-  m.def("fit", &RunFit, py::arg("config"), py::arg("fit") = py::none(), py::kw_only(),
+  m.def("fit", &RunFit, py::arg("config").none(false), py::arg("fit") = py::none(), py::kw_only(),
         py::arg("starts") = py::none(), py::arg("threads") = py::none(),
         py::arg("callback") = py::none(), R"doc(
 Fits config parameters to measured experiments as `tcpfinger fit` does (docs/fit.md): the
@@ -614,9 +650,10 @@ config's [fit] table, or `fit`, a dict with its keys (parameters, experiment, ..
 experiment files are relative to the config's folder (the current folder for a dict config).
 `starts` and `threads` override fit.starts and fit.threads. `callback(info)` is called after
 every iteration with {start, starts, iteration, cost, gradient_max_norm, step_norm,
-step_successful}; an exception in it is raised when the fit ends. The GIL is released while
+step_successful}; an exception in it stops the fit and is raised. The GIL is released while
 it runs. Returns a FitResult; warnings are FitWarning.
 )doc");
+  for (const char* name : {"Runs", "Sensitivity", "FitResult"}) NoPythonConstructor(m.attr(name));
 }
 
 }  // namespace tcpfinger::python

@@ -2,11 +2,13 @@
 // with the checks and messages of the command line's --set, --model and --solver.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 
 #include "common.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/params/config_files.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 
@@ -20,6 +22,13 @@ std::shared_ptr<const FingerSystem> PyConfig::System() {
 void PyConfig::Replace(Config c) {
   config = std::make_shared<const Config>(std::move(c));
   system_.reset();
+}
+
+InputFiles PyConfig::Inputs() const {
+  InputFiles in;
+  in.cwd = cwd;
+  AddConfigInputs(in.uses, config->source, *config);
+  return in;
 }
 
 std::string StripPosition(const std::string& message, const std::string& source,
@@ -59,44 +68,107 @@ bool IsMapping(py::handle v) {
   return py::isinstance(v, py::module_::import("collections.abc").attr("Mapping"));
 }
 
-std::string Value(py::handle v, const std::string& name, const std::string& path);
+// the deepest nesting of lists and dicts a config value may have (a config's deepest is 3: a
+// fit experiment's inline table of arrays); deeper is a mistake, not a config
+constexpr int kMaxDepth = 32;
 
-std::string InlineTable(py::handle v, const std::string& name, const std::string& path) {
+// the dicts and lists being converted (their ids): a value that contains itself is refused
+// instead of recursing until the stack overflows
+class Nesting {
+ public:
+  Nesting(std::vector<const void*>& open, py::handle v, const std::string& name,
+          const std::string& path)
+      : open_(open) {
+    if (std::find(open.begin(), open.end(), v.ptr()) != open.end())
+      throw InputError(fmt::format("{}: {}: the value contains itself", name, path));
+    if (static_cast<int>(open.size()) >= kMaxDepth)
+      throw InputError(
+          fmt::format("{}: {}: lists and dicts nested more than {} deep: expected a config value",
+                      name, ShortenValue(path, 80), kMaxDepth));
+    open.push_back(v.ptr());
+  }
+  ~Nesting() { open_.pop_back(); }
+  Nesting(const Nesting&) = delete;
+  Nesting& operator=(const Nesting&) = delete;
+
+ private:
+  std::vector<const void*>& open_;
+};
+
+// a dict's items as (key text, value) pairs (a Mapping that is not a dict: through dict())
+std::vector<std::pair<std::string, py::object>> Items(py::handle v, const std::string& name,
+                                                      const std::string& path) {
+  const py::dict d = py::isinstance<py::dict>(v) ? py::reinterpret_borrow<py::dict>(v)
+                                                 : py::dict(py::reinterpret_borrow<py::object>(v));
+  std::vector<std::pair<std::string, py::object>> out;
+  for (const auto& [k, x] : d) {
+    if (!py::isinstance<py::str>(k))
+      throw py::type_error(
+          fmt::format("{}: {}: a config key must be a string, got {}", name, path, TypeName(k)));
+    out.emplace_back(k.cast<std::string>(), py::reinterpret_borrow<py::object>(x));
+  }
+  return out;
+}
+
+std::string Value(py::handle v, const std::string& name, const std::string& path,
+                  std::vector<const void*>& open);
+
+std::string InlineTable(py::handle v, const std::string& name, const std::string& path,
+                        std::vector<const void*>& open) {
+  const Nesting nest(open, v, name, path);
   std::string out = "{";
   bool first = true;
-  for (const auto& [k, x] : v.cast<py::dict>()) {
-    const std::string key = py::str(k);
-    out += (first ? "" : ", ") + Key(key) + " = " + Value(x, name, path + "." + key);
+  for (const auto& [key, x] : Items(v, name, path)) {
+    out += (first ? "" : ", ") + Key(key) + " = " + Value(x, name, path + "." + key, open);
     first = false;
   }
   return out + "}";
 }
 
-std::string Value(py::handle v, const std::string& name, const std::string& path) {
+std::string Value(py::handle v, const std::string& name, const std::string& path,
+                  std::vector<const void*>& open) {
   if (v.is_none()) throw InputError(fmt::format("{}: {}: None is not a config value", name, path));
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
   if (py::isinstance<py::str>(v)) return TomlQuote(v.cast<std::string>());
   if (py::isinstance<py::int_>(v)) return py::str(v).cast<std::string>();
-  if (py::isinstance<py::float_>(v)) return FormatNumber(v.cast<double>());
+  if (py::isinstance<py::float_>(v)) {
+    const double x = v.cast<double>();
+    if (!std::isfinite(x))
+      throw InputError(
+          fmt::format("{}: {}: expected a finite number, got {}", name, path, FormatNumber(x)));
+    return FormatNumber(x);
+  }
   if (py::hasattr(v, "__fspath__"))
     return TomlQuote(py::module_::import("os").attr("fspath")(v).cast<std::string>());
-  // NumPy arrays and scalars: their Python equivalents
-  if (py::hasattr(v, "tolist") && py::hasattr(v, "dtype"))
-    return Value(v.attr("tolist")(), name, path);
-  if (IsMapping(v)) return InlineTable(py::dict(py::reinterpret_borrow<py::object>(v)), name, path);
+  // NumPy arrays and scalars: their Python equivalents (an array's size first: a view of 6e7
+  // elements would be gigabytes of Python numbers)
+  if (py::hasattr(v, "tolist") && py::hasattr(v, "dtype")) {
+    const Nesting nest(open, v, name, path);
+    if (py::isinstance<py::array>(v) &&
+        static_cast<std::size_t>(py::reinterpret_borrow<py::array>(v).size()) > kMaxOutputSamples)
+      throw InputError(fmt::format("{}: {}: an array of {} values, expected at most {:.3g}", name,
+                                   path, py::reinterpret_borrow<py::array>(v).size(),
+                                   static_cast<double>(kMaxOutputSamples)));
+    return Value(v.attr("tolist")(), name, path, open);
+  }
+  if (IsMapping(v)) return InlineTable(v, name, path, open);
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    const Nesting nest(open, v, name, path);
     std::string out = "[";
     std::size_t i = 0;
     for (const auto& x : v) {
-      out += (i ? ", " : "") + Value(x, name, fmt::format("{}[{}]", path, i));
+      out += (i ? ", " : "") + Value(x, name, fmt::format("{}[{}]", path, i), open);
       ++i;
+      if (out.size() > kMaxInputFileBytes)  // as a config file: at most 2 GiB of TOML
+        throw InputError(fmt::format("{}: {}: more than the 2 GiB limit of a config file", name,
+                                     ShortenValue(path, 80)));
     }
     return out + "]";
   }
   throw InputError(
       fmt::format("{}: {}: a {} is not a config value (expected a number, string, bool, list or "
                   "dict)",
-                  name, path, py::str(py::type::of(v).attr("__name__")).cast<std::string>()));
+                  name, path, TypeName(v)));
 }
 
 }  // namespace
@@ -106,18 +178,17 @@ std::string TomlDocument(py::handle mapping, const std::string& name) {
     throw InputError(fmt::format(
         "{}: expected a dict of tables, e.g. {{\"input\": {{...}}, \"simulation\": {{...}}}}",
         name));
-  const py::dict root(py::reinterpret_borrow<py::object>(mapping));
+  std::vector<const void*> open;
+  const Nesting root(open, mapping, name, "the config");
   std::string top, tables;
-  for (const auto& [k, v] : root) {
-    const std::string key = py::str(k);
+  for (const auto& [key, v] : Items(mapping, name, "the config")) {
     if (IsMapping(v)) {
+      const Nesting table(open, v, name, key);
       tables += fmt::format("\n[{}]\n", Key(key));
-      for (const auto& [k2, v2] : py::dict(py::reinterpret_borrow<py::object>(v))) {
-        const std::string key2 = py::str(k2);
-        tables += Key(key2) + " = " + Value(v2, name, key + "." + key2) + "\n";
-      }
+      for (const auto& [key2, v2] : Items(v, name, key))
+        tables += Key(key2) + " = " + Value(v2, name, key + "." + key2, open) + "\n";
     } else {
-      top += Key(key) + " = " + Value(v, name, key) + "\n";
+      top += Key(key) + " = " + Value(v, name, key, open) + "\n";
     }
   }
   return top + tables;
@@ -130,13 +201,34 @@ Config ParseGenerated(const std::string& text, const std::filesystem::path& sour
 
 PyConfigPtr CopyConfig(const PyConfig& c) { return std::make_shared<PyConfig>(c); }
 
-std::vector<double> Doubles(py::handle a, const std::string& what, const std::string& context) {
+std::vector<double> Doubles(py::handle a, const std::string& what, const std::string& context,
+                            std::size_t max_count, bool finite) {
+  if (a.is_none() || py::isinstance<py::str>(a) || py::isinstance<py::bytes>(a) || IsMapping(a))
+    throw py::type_error(
+        fmt::format("{}: {}: expected an array of numbers, got {}", context, what, TypeName(a)));
+  // a NumPy array's size before it is copied (a view of 6e7 elements is no 480 MB copy)
+  if (py::isinstance<py::array>(a)) {
+    const auto given = py::reinterpret_borrow<py::array>(a);
+    if (given.ndim() == 1 && static_cast<std::size_t>(given.size()) > max_count)
+      throw InputError(fmt::format("{}: {}: {} values, expected at most {:.3g}", context, what,
+                                   given.size(), static_cast<double>(max_count)));
+  }
   const auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!arr) throw InputError(fmt::format("{}: {}: expected an array of numbers", context, what));
   if (arr.ndim() != 1)
     throw InputError(
         fmt::format("{}: {}: expected a 1-D array, got {} dimensions", context, what, arr.ndim()));
-  return std::vector<double>(arr.data(), arr.data() + arr.size());
+  const auto n = static_cast<std::size_t>(arr.size());
+  if (n > max_count)
+    throw InputError(fmt::format("{}: {}: {} values, expected at most {:.3g}", context, what, n,
+                                 static_cast<double>(max_count)));
+  std::vector<double> v(arr.data(), arr.data() + n);
+  if (finite)
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isfinite(v[i]))
+        throw InputError(fmt::format("{}: {}[{}] = {}: expected a finite number", context, what, i,
+                                     FormatNumber(v[i])));
+  return v;
 }
 
 namespace {
@@ -151,15 +243,19 @@ PyConfigPtr FromText(std::string text, const std::filesystem::path& source, bool
 
 PyConfigPtr Set(const PyConfigPtr& self, py::object path, py::object value) {
   std::vector<std::pair<std::string, double>> sets;
+  // a value as --set takes it: a finite number (inf and nan are refused, as in a file)
+  auto number = [&](const std::string& key, py::handle v) {
+    return Number(v, fmt::format("{} (after --set): set {}", self->name(), ShortenValue(key)));
+  };
   if (py::isinstance<py::str>(path)) {
     if (value.is_none()) throw py::type_error("Config.set(path, value): value is missing");
-    sets.emplace_back(path.cast<std::string>(), py::float_(value).cast<double>());
+    const std::string key = path.cast<std::string>();
+    sets.emplace_back(key, number(key, value));
   } else if (IsMapping(path)) {
     if (!value.is_none())
       throw py::type_error("Config.set(mapping): no value goes with a mapping of path: value");
-    for (const auto& [k, v] : path.cast<py::dict>())
-      sets.emplace_back(py::str(k).cast<std::string>(),
-                        py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>());
+    for (const auto& [k, v] : Items(path, self->name(), "Config.set"))
+      sets.emplace_back(k, number(k, v));
   } else {
     throw py::type_error("Config.set: expected set(path, value) or set({path: value, ...})");
   }
@@ -181,7 +277,7 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
   const std::string context = self->name() + " (after set_input)";
   Config c = *self->config;
   if (!quantity.is_none()) {
-    const std::string q = py::str(quantity);
+    const std::string q = Text(quantity, context + ": quantity");
     const auto value = ValueIn(kQuantityNames, q);
     if (!value) {
       std::string list;
@@ -192,7 +288,9 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
     }
     c.input.quantity = *value;
   }
-  const std::vector<double> tv = Doubles(t, "t", context), uv = Doubles(u, "u", context);
+  // not-finite values: the [input] table's own check names input.points[i]
+  const std::vector<double> tv = Doubles(t, "t", context, kMaxOutputSamples, false),
+                            uv = Doubles(u, "u", context, kMaxOutputSamples, false);
   if (tv.size() != uv.size())
     throw InputError(
         fmt::format("{}: input.points: t has {} values and u has {}: expected one u per t", context,
@@ -208,6 +306,29 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
   self->Replace(std::move(checked));
   self->edited = true;
   return self;
+}
+
+py::tuple ConfigState(const PyConfig& c) {
+  py::list overrides;
+  for (const auto& [k, v] : c.overrides) overrides.append(py::make_tuple(k, v));
+  return py::make_tuple(ToToml(*c.config), c.name(), c.text, c.generated, overrides, c.edited);
+}
+
+PyConfigPtr ConfigFromState(py::handle state) {
+  if (!py::isinstance<py::tuple>(state) || py::len(state) != 6)
+    throw py::type_error("Config state: expected the 6-tuple of Config.__getstate__()");
+  const auto s = py::reinterpret_borrow<py::tuple>(state);
+  auto c = std::make_shared<PyConfig>();
+  const std::string name = Text(s[1], "Config state: name");
+  c->Replace(ParseGenerated(Text(s[0], "Config state: TOML"), name, name));
+  c->text = Text(s[2], "Config state: text");
+  c->generated = s[3].cast<bool>();
+  for (const auto& o : s[4]) {
+    const auto kv = o.cast<std::pair<std::string, double>>();
+    c->overrides.emplace_back(kv.first, Number(py::float_(kv.second), "Config state: a value"));
+  }
+  c->edited = s[5].cast<bool>();
+  return c;
 }
 
 template <class E, std::size_t N>
@@ -323,30 +444,27 @@ drops the muscle, as in a file. Returns the config itself.
       [](const PyConfig& c, const std::string& command) { return RunRecord(*c.config, command); },
       py::arg("command") = "",
       "The run record text: the resolved config with the program version.");
-  cls.def("__repr__", [](const PyConfig& c) {
+  // by handle: the message of a wrong call shows repr() of its arguments, also of a Config made
+  // by Config.__new__ without __init__ (by reference, that repr would fail the same way, again)
+  cls.def("__repr__", [](py::handle self) -> std::string {
+    const auto* p = self.cast<const PyConfig*>();
+    if (!p || !p->config) return "<tcpfinger.Config (not initialised)>";
+    const PyConfig& c = *p;
     return fmt::format("<tcpfinger.Config {} ({} input, {} model, {})>", c.name(),
                        QuantityName(c.config->input.quantity),
                        ModelKindName(c.config->finger.model),
                        SolverName(c.config->simulation.solver));
   });
-  cls.def(py::pickle(
-      [](const PyConfig& c) {
-        py::list overrides;
-        for (const auto& [k, v] : c.overrides) overrides.append(py::make_tuple(k, v));
-        return py::make_tuple(ToToml(*c.config), c.name(), c.text, c.generated, overrides,
-                              c.edited);
-      },
-      [](const py::tuple& s) {
-        auto c = std::make_shared<PyConfig>();
-        const std::string name = s[1].cast<std::string>();
-        c->Replace(ParseGenerated(s[0].cast<std::string>(), name, name));
-        c->text = s[2].cast<std::string>();
-        c->generated = s[3].cast<bool>();
-        for (const auto& o : s[4])
-          c->overrides.emplace_back(o.cast<std::pair<std::string, double>>());
-        c->edited = s[5].cast<bool>();
-        return c;
-      }));
+  // pickle: (_config_from_state, (state,)), not cls.__new__ + __setstate__ (a bare
+  // Config.__new__ is refused: no object without its C++ value)
+  cls.def("__getstate__", &ConfigState);
+  cls.def("__reduce__", [](py::handle self) {
+    return py::make_tuple(py::module_::import("tcpfinger._tcpfinger").attr("_config_from_state"),
+                          py::make_tuple(ConfigState(self.cast<const PyConfig&>())));
+  });
+  m.def("_config_from_state", &ConfigFromState, py::arg("state"),
+        "A Config from Config.__getstate__() (for pickle).");
+  NoBareNew(cls, "Config(dict), load(path) or parse(text)");
 
   m.def(
       "load",

@@ -26,6 +26,7 @@ struct PyResult {
   std::vector<std::string> warnings;
   bool stopped_early = false;
   std::string stop_reason;
+  InputFiles inputs;  // the files the run read: no write of the result may replace them
 
   const Column& At(const std::string& name) const {
     if (const Column* c = table.Find(name)) return *c;
@@ -40,14 +41,28 @@ struct PyResult {
 };
 using PyResultPtr = std::shared_ptr<PyResult>;
 
-// OUT and its run record OUT.config.toml, as `tcpfinger simulate -o OUT`
-void WriteRecordBeside(const std::filesystem::path& out, const std::string& record) {
-  WriteFileAtomic(RunRecordPath(out), record);
+// OUT (written by `write`) and its run record OUT.config.toml beside it (not beside a device or
+// FIFO), as `tcpfinger simulate -o OUT`, after the command line's clash checks: neither may be a
+// file the run read (its config, an [input] CSV) nor the other
+template <class W>
+void WriteWithRecord(const PyResult& r, const char* what, const std::filesystem::path& path,
+                     bool record, W&& write) {
+  std::vector<FileUse> outputs;
+  if (record)
+    AddRunOutputs(outputs, path, "path");
+  else
+    outputs.push_back({path, "path"});
+  CheckWrites(what, r.inputs, outputs);
+  const std::optional<std::string> csv = write();
+  if (record && !IsInPlaceOutput(path))
+    WriteFileAtomic(RunRecordPath(path),
+                    r.Record(csv ? std::optional<std::string_view>(*csv) : std::nullopt));
 }
 
 PyResultPtr RunSimulate(const PyConfigPtr& cfg, py::object times) {
   auto res = std::make_shared<PyResult>();
   res->config = CopyConfig(*cfg);
+  res->inputs = cfg->Inputs();
   const std::shared_ptr<const FingerSystem> system = cfg->System();
   const std::shared_ptr<const Config> config = cfg->config;
   std::vector<double> tv;
@@ -64,6 +79,7 @@ PyResultPtr RunSimulate(const PyConfigPtr& cfg, py::object times) {
     res->stopped_early = r.stopped_early;
     res->stop_reason = r.stop_reason;
   }
+  RaisePendingInterrupt();
   // as the command line's warning lines
   for (const auto& w : res->warnings) Warn(cfg->name() + ": " + w, "SimulationWarning");
   if (res->stopped_early)
@@ -80,23 +96,49 @@ struct Batch {
   bool single = true;  // given as shape (3,)
 };
 
+// "(4,)", "(2, 3)": a shape for messages
+std::string ShapeText(const py::ssize_t* shape, py::ssize_t ndim) {
+  std::string text;
+  for (py::ssize_t i = 0; i < ndim; ++i) text += (i ? ", " : "") + std::to_string(shape[i]);
+  if (ndim == 1) text += ",";
+  return "(" + text + ")";
+}
+
+bool BatchShape(const py::ssize_t* shape, py::ssize_t ndim) {
+  return (ndim == 1 && shape[0] == 3) || (ndim == 2 && shape[1] == 3);
+}
+
 Batch ToBatch(py::handle a, const char* fn, const char* what) {
+  if (a.is_none() || py::isinstance<py::str>(a) || py::isinstance<py::bytes>(a))
+    throw py::type_error(
+        fmt::format("{}: {}: expected an array of numbers, got {}", fn, what, TypeName(a)));
+  // a NumPy array's shape before it is copied (no copy of a huge array of the wrong shape)
+  if (py::isinstance<py::array>(a)) {
+    const auto given = py::reinterpret_borrow<py::array>(a);
+    if (!BatchShape(given.shape(), given.ndim()))
+      throw InputError(fmt::format("{}: {}: expected shape (3,) or (N, 3), got {}", fn, what,
+                                   ShapeText(given.shape(), given.ndim())));
+  }
   const auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!arr) throw InputError(fmt::format("{}: {}: expected an array of numbers", fn, what));
+  if (!BatchShape(arr.shape(), arr.ndim()))
+    throw InputError(fmt::format("{}: {}: expected shape (3,) or (N, 3), got {}", fn, what,
+                                 ShapeText(arr.shape(), arr.ndim())));
   Batch b;
-  if (arr.ndim() == 1 && arr.shape(0) == 3) {
+  if (arr.ndim() == 1) {
     b.rows = Eigen::Map<const Rows3>(arr.data(), 1, 3);
-  } else if (arr.ndim() == 2 && arr.shape(1) == 3) {
+  } else {
     b.single = false;
     b.rows = Eigen::Map<const Rows3>(arr.data(), arr.shape(0), 3);
-  } else {
-    std::string shape;
-    for (py::ssize_t i = 0; i < arr.ndim(); ++i)
-      shape += (i ? ", " : "") + std::to_string(arr.shape(i));
-    if (arr.ndim() == 1) shape += ",";
-    throw InputError(
-        fmt::format("{}: {}: expected shape (3,) or (N, 3), got ({})", fn, what, shape));
   }
+  // a NaN in would be a NaN out: refused, as every input
+  for (Eigen::Index i = 0; i < b.rows.rows(); ++i)
+    for (int j = 0; j < 3; ++j)
+      if (!std::isfinite(b.rows(i, j)))
+        throw InputError(
+            fmt::format("{}: {}{}: {} is not a finite number", fn, what,
+                        b.single ? fmt::format("[{}]", j) : fmt::format("[{}, {}]", i, j),
+                        FormatNumber(b.rows(i, j))));
   return b;
 }
 
@@ -201,6 +243,7 @@ class PySimulator {
       r = Simulate(system, x_, c.simulation, {0.0, dt});
       table = MakeTable(system, r);
     }
+    RaisePendingInterrupt();
     const double t_begin = t_;
     x_ = r.x.back();
     t_ = t_begin + r.t.back();
@@ -345,11 +388,12 @@ its CSV name (res["q1"], or res.q1, res.t), the solver statistics, warnings and 
       [](const PyResult& r, std::optional<std::filesystem::path> path, bool record) -> py::object {
         const std::string csv = ToCsv(r.table);
         if (!path) return py::str(csv);
-        WriteFileAtomic(*path, csv);
-        if (record)
-          WriteRecordBeside(
-              *path, r.Record(path->extension() == ".csv" ? std::optional<std::string_view>(csv)
-                                                          : std::nullopt));
+        // the record of OUT.csv holds the CSV's SHA-256 (docs/output.md)
+        WriteWithRecord(r, "Result.to_csv", *path, record, [&]() -> std::optional<std::string> {
+          WriteFileAtomic(*path, csv);
+          if (path->extension() == ".csv") return csv;
+          return std::nullopt;
+        });
         return py::none();
       },
       py::arg("path") = py::none(), py::arg("record") = true, R"doc(
@@ -360,8 +404,11 @@ at all) and, unless record=False, the run record beside it (OUT.config.toml), as
       "to_mat",
       [](const PyResult& r, const std::filesystem::path& path, const std::string& format,
          bool record) {
-        WriteMatTable(path, r.table, r.Record(), ParseMatFormat(format, "format"));
-        if (record) WriteRecordBeside(path, r.Record());
+        const MatFormat f = ParseMatFormat(format, "format");
+        WriteWithRecord(r, "Result.to_mat", path, record, [&]() -> std::optional<std::string> {
+          WriteMatTable(path, r.table, r.Record(), f);
+          return std::nullopt;
+        });
       },
       py::arg("path"), py::arg("format") = "5", py::arg("record") = true, R"doc(
 Writes a MATLAB MAT-file, as `tcpfinger simulate -o OUT.mat`: every column as an n x 1 vector,
@@ -374,7 +421,8 @@ scipy.io.loadmat reads it) or "7.3" (HDF5). Unless record=False also OUT.config.
                        r.stopped_early ? ", stopped early" : "");
   });
 
-  m.def("simulate", &RunSimulate, py::arg("config"), py::arg("times") = py::none(), R"doc(
+  m.def("simulate", &RunSimulate, py::arg("config").none(false), py::arg("times") = py::none(),
+        R"doc(
 Runs `config` as `tcpfinger simulate` does (the same numbers, bit for bit) and returns a Result.
 `times` (optional): sample times instead of every output_dt, e.g. a measurement's; from 0 s,
 strictly increasing, at most simulation.duration. The GIL is released while it runs. Warnings
@@ -394,7 +442,7 @@ strictly increasing, at most simulation.duration. The GIL is released while it r
               return CalcForwardDynamics(model, a, b, c);
             });
       },
-      py::arg("config"), py::arg("q"), py::arg("dq"), py::arg("tau"), R"doc(
+      py::arg("config").none(false), py::arg("q"), py::arg("dq"), py::arg("tau"), R"doc(
 Joint accelerations q'' (rad/s^2) for joint angles q (rad), velocities dq (rad/s) and joint
 torques tau (N m), for the config's finger.model: full: D^-1 (tau - C q' - phi - c_d q');
 paper: diag(D)^-1 (tau - phi - c_d q') (docs/equations.md). Each argument (3,) or (N, 3).
@@ -412,7 +460,7 @@ The tendon's torques for a force F are tendon_torques(config, F).
               return CalcInverseDynamics(model, a, b, c);
             });
       },
-      py::arg("config"), py::arg("q"), py::arg("dq"), py::arg("ddq"),
+      py::arg("config").none(false), py::arg("q"), py::arg("dq"), py::arg("ddq"),
       "Joint torques D q'' + C q' + phi + c_d q' (N m) of the full model; each argument (3,) or "
       "(N, 3).");
   m.def(
@@ -433,7 +481,7 @@ The tendon's torques for a force F are tendon_torques(config, F).
         }
         return out;
       },
-      py::arg("config"), py::arg("q"),
+      py::arg("config").none(false), py::arg("q"),
       "The inertia matrix D(q) (kg m^2), symmetric positive definite: (3, 3) for q of shape (3,), "
       "(N, 3, 3) for (N, 3).");
   m.def(
@@ -447,7 +495,7 @@ The tendon's torques for a force F are tendon_torques(config, F).
                           [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                               const Eigen::Vector3d&) { return CalcCoriolisTorques(model, a, b); });
       },
-      py::arg("config"), py::arg("q"), py::arg("dq"),
+      py::arg("config").none(false), py::arg("q"), py::arg("dq"),
       "Coriolis and centrifugal torques C(q, q') q' (N m).");
   m.def(
       "potential_gradient",
@@ -459,15 +507,18 @@ The tendon's torques for a force F are tendon_torques(config, F).
                           [&](const Eigen::Vector3d& a, const Eigen::Vector3d&,
                               const Eigen::Vector3d&) { return CalcPotentialGradient(model, a); });
       },
-      py::arg("config"), py::arg("q"), "phi(q) = gravity + spring torques (N m).");
+      py::arg("config").none(false), py::arg("q"), "phi(q) = gravity + spring torques (N m).");
   m.def(
       "tendon_torques",
       [](const PyConfigPtr& cfg, double force) {
+        if (!std::isfinite(force))
+          throw InputError(fmt::format("tendon_torques: force = {}: expected a finite force in N",
+                                       FormatNumber(force)));
         std::shared_ptr<const FingerSystem> keep;
         const Eigen::Vector3d tau = CalcTendonTorques(Model(cfg, keep), force);
         return ToArray({tau[0], tau[1], tau[2]});
       },
-      py::arg("config"), py::arg("force"),
+      py::arg("config").none(false), py::arg("force"),
       "Joint torques F e [alpha, beta, gamma] (N m) of a tendon force F (N).");
   m.def(
       "joint_positions",
@@ -482,7 +533,7 @@ The tendon's torques for a force F are tendon_torques(config, F).
           for (int k = 0; k < 2; ++k) out.mutable_at(j, k) = p(k, j);
         return out;
       },
-      py::arg("config"), py::arg("q"),
+      py::arg("config").none(false), py::arg("q"),
       "Positions (m) of the MCP (origin), PIP and DIP joints and the fingertip, one (x, y) row "
       "each: shape (4, 2).");
 
@@ -498,22 +549,33 @@ Each step runs the config with a constant input u for dt (its solver and toleran
 current state. step() returns every output column (docs/output.md) at the step's end, t absolute.
 Not for a transfer-function muscle with a dead time (it would need the input's history).
 )doc")
-      .def(py::init<const PyConfigPtr&>(), py::arg("config"))
-      .def("step", &PySimulator::Step, py::arg("u"), py::arg("dt"),
-           "Holds the input at u for dt seconds; returns {column: value} at the end of the step.")
-      .def("reset", &PySimulator::Reset, "Back to the start state at t = 0.")
-      .def_property_readonly("t", &PySimulator::t, "Time, s.")
+      .def(py::init<const PyConfigPtr&>(), py::arg("config").none(false))
+      // methods take the object by reference, never by pointer: an object made by
+      // Simulator.__new__ without __init__ is then a TypeError, not a null dereference
+      .def(
+          "step", [](PySimulator& s, double u, double dt) { return s.Step(u, dt); }, py::arg("u"),
+          py::arg("dt"),
+          "Holds the input at u for dt seconds; returns {column: value} at the end of the step.")
+      .def(
+          "reset", [](PySimulator& s) { s.Reset(); }, "Back to the start state at t = 0.")
+      .def_property_readonly(
+          "t", [](const PySimulator& s) { return s.t(); }, "Time, s.")
       .def_property_readonly(
           "q", [](const PySimulator& s) { return s.Segment(idx::kQ); }, "Joint angles, rad.")
       .def_property_readonly(
           "dq", [](const PySimulator& s) { return s.Segment(idx::kQd); },
           "Joint velocities, rad/s.")
       .def_property_readonly(
-          "state", &PySimulator::StateArray,
+          "state", [](const PySimulator& s) { return s.StateArray(); },
           "The whole state vector (q, q', energy integrals, muscle states; docs/equations.md).")
-      .def_property_readonly("columns", &PySimulator::columns,
-                             "The names step() returns, in CSV order.")
-      .def_property_readonly("config", &PySimulator::config, "The config it runs (a copy).");
+      .def_property_readonly(
+          "columns", [](const PySimulator& s) { return s.columns(); },
+          "The names step() returns, in CSV order.")
+      .def_property_readonly(
+          "config", [](const PySimulator& s) { return s.config(); },
+          "The config it runs (a copy).");
+  for (const char* name : {"SolverStats", "Result"}) NoPythonConstructor(m.attr(name));
+  NoBareNew(m.attr("Simulator"), "Simulator(config)");
 }
 
 }  // namespace tcpfinger::python
