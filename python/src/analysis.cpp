@@ -620,14 +620,17 @@ file), "measured", "simulated" (SI units and rad, at the measured times), "rmse"
             if (report) outputs.push_back({*report, "report"});
             if (residuals) outputs.push_back({*residuals, "residuals"});
             CheckWrites("FitResult.write", f.inputs, outputs);
-            if (output) WriteFileAtomic(*output, FittedConfigToml(f.problem, f.result, f.command));
+            // one output set, as `tcpfinger fit`: all new or all as they were
+            OutputSet set;
+            if (output) set.Add(*output, FittedConfigToml(f.problem, f.result, f.command));
             if (report) {
               if (IsMatPath(*report))
-                WriteFitReportMat(*report, f.problem, f.result, f.command, format);
+                WriteFitReportMat(set, *report, f.problem, f.result, f.command, format);
               else
-                WriteFileAtomic(*report, FitReportJson(f.problem, f.result, f.command));
+                set.Add(*report, FitReportJson(f.problem, f.result, f.command));
             }
-            if (residuals) WriteFileAtomic(*residuals, FitResidualsCsv(f.problem, f.result));
+            if (residuals) set.Add(*residuals, FitResidualsCsv(f.problem, f.result));
+            set.Commit();
           },
           py::kw_only(), py::arg("output") = py::none(), py::arg("report") = py::none(),
           py::arg("residuals") = py::none(), py::arg("mat_format") = "5",

@@ -41,22 +41,26 @@ struct PyResult {
 };
 using PyResultPtr = std::shared_ptr<PyResult>;
 
-// OUT (written by `write`) and its run record OUT.config.toml beside it (not beside a device or
-// FIFO), as `tcpfinger simulate -o OUT`, after the command line's clash checks: neither may be a
-// file the run read (its config, an [input] CSV) nor the other
-template <class W>
+// OUT (added to the set by `add`, which returns the CSV text the record's csv_sha256 is of, if
+// any) and its run record OUT.config.toml beside it (not beside a device or FIFO), as
+// `tcpfinger simulate -o OUT`: after the command line's clash checks (neither may be a file the
+// run read, e.g. its config or an [input] CSV, nor the other), and as one output set (both new,
+// or both as they were: io/files.hpp OutputSet)
+template <class Add>
 void WriteWithRecord(const PyResult& r, const char* what, const std::filesystem::path& path,
-                     bool record, W&& write) {
-  std::vector<FileUse> outputs;
+                     bool record, Add&& add) {
+  std::vector<FileUse> uses;
   if (record)
-    AddRunOutputs(outputs, path, "path");
+    AddRunOutputs(uses, path, "path");
   else
-    outputs.push_back({path, "path"});
-  CheckWrites(what, r.inputs, outputs);
-  const std::optional<std::string> csv = write();
+    uses.push_back({path, "path"});
+  CheckWrites(what, r.inputs, uses);
+  OutputSet outputs;
+  const std::optional<std::string> csv = add(outputs);
   if (record && !IsInPlaceOutput(path))
-    WriteFileAtomic(RunRecordPath(path),
-                    r.Record(csv ? std::optional<std::string_view>(*csv) : std::nullopt));
+    outputs.Add(RunRecordPath(path),
+                r.Record(csv ? std::optional<std::string_view>(*csv) : std::nullopt));
+  outputs.Commit();
 }
 
 PyResultPtr RunSimulate(const PyConfigPtr& cfg, py::object times) {
@@ -389,11 +393,12 @@ its CSV name (res["q1"], or res.q1, res.t), the solver statistics, warnings and 
         const std::string csv = ToCsv(r.table);
         if (!path) return py::str(csv);
         // the record of OUT.csv holds the CSV's SHA-256 (docs/output.md)
-        WriteWithRecord(r, "Result.to_csv", *path, record, [&]() -> std::optional<std::string> {
-          WriteFileAtomic(*path, csv);
-          if (path->extension() == ".csv") return csv;
-          return std::nullopt;
-        });
+        WriteWithRecord(r, "Result.to_csv", *path, record,
+                        [&](OutputSet& outputs) -> std::optional<std::string> {
+                          outputs.Add(*path, csv);
+                          if (path->extension() == ".csv") return csv;
+                          return std::nullopt;
+                        });
         return py::none();
       },
       py::arg("path") = py::none(), py::arg("record") = true, R"doc(
@@ -405,10 +410,11 @@ at all) and, unless record=False, the run record beside it (OUT.config.toml), as
       [](const PyResult& r, const std::filesystem::path& path, const std::string& format,
          bool record) {
         const MatFormat f = ParseMatFormat(format, "format");
-        WriteWithRecord(r, "Result.to_mat", path, record, [&]() -> std::optional<std::string> {
-          WriteMatTable(path, r.table, r.Record(), f);
-          return std::nullopt;
-        });
+        WriteWithRecord(r, "Result.to_mat", path, record,
+                        [&](OutputSet& outputs) -> std::optional<std::string> {
+                          WriteMatTable(outputs, path, r.table, r.Record(), f);
+                          return std::nullopt;
+                        });
       },
       py::arg("path"), py::arg("format") = "5", py::arg("record") = true, R"doc(
 Writes a MATLAB MAT-file, as `tcpfinger simulate -o OUT.mat`: every column as an n x 1 vector,
