@@ -455,11 +455,12 @@ drops the muscle, as in a file. Returns the config itself.
                        ModelKindName(c.config->finger.model),
                        SolverName(c.config->simulation.solver));
   });
-  // pickle: (_config_from_state, (state,)), not cls.__new__ + __setstate__ (a bare
-  // Config.__new__ is refused: no object without its C++ value)
+  // pickle: (tcpfinger._config_from_state, (state,)), not cls.__new__ + __setstate__ (a bare
+  // Config.__new__ is refused: no object without its C++ value); the function is the package's
+  // (__init__.py): pickle stores a function by name, which an extension's function has not
   cls.def("__getstate__", &ConfigState);
   cls.def("__reduce__", [](py::handle self) {
-    return py::make_tuple(py::module_::import("tcpfinger._tcpfinger").attr("_config_from_state"),
+    return py::make_tuple(py::module_::import("tcpfinger").attr("_config_from_state"),
                           py::make_tuple(ConfigState(self.cast<const PyConfig&>())));
   });
   m.def("_config_from_state", &ConfigFromState, py::arg("state"),

@@ -71,3 +71,11 @@ __all__ = [
     "sweep",
     "tendon_torques",
 ]
+
+
+def _config_from_state(state):
+    """A Config from Config.__getstate__() (what pickle stores a Config as: a function of this
+    package, by name; the extension's own functions cannot be pickled)."""
+    from ._tcpfinger import _config_from_state as make
+
+    return make(state)
