@@ -40,7 +40,7 @@ auto Parse(const PyConfig& cfg, bool generated, F&& f) -> decltype(f()) {
 // threads= of a sweep, sensitivity or fit: 0 (every core) to kMaxThreads, as --threads
 int Threads(py::handle threads) {
   return static_cast<int>(Integer(threads, "threads", 0, kMaxThreads,
-                                   fmt::format("0 (every core) to {}", kMaxThreads)));
+                                  fmt::format("0 (every core) to {}", kMaxThreads)));
 }
 
 ParallelOptions Options(py::object threads, py::object shard) {
@@ -182,8 +182,8 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
   out->inputs.cwd = cfg->cwd;
   AddFitInputs(out->inputs.uses, source, out->problem);
   if (!starts.is_none())
-    out->problem.options.starts =
-        static_cast<int>(Integer(starts, "starts", 1, kMaxStarts, fmt::format("1 to {}", kMaxStarts)));
+    out->problem.options.starts = static_cast<int>(
+        Integer(starts, "starts", 1, kMaxStarts, fmt::format("1 to {}", kMaxStarts)));
   if (!threads.is_none()) out->problem.options.threads = Threads(threads);
   if (!callback.is_none() && !PyCallable_Check(callback.ptr()))
     throw py::type_error(
