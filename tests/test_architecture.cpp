@@ -276,7 +276,14 @@ std::vector<NameUse> NameLiterals(const fs::path& root, const fs::path& file,
       if (body.size() > 4 && body.rfind("\\\"", 0) == 0 &&
           body.compare(body.size() - 2, 2, "\\\"") == 0)
         body = body.substr(2, body.size() - 4);
-      const std::string before = s.substr(line_start, i - line_start);
+      std::string before = s.substr(line_start, i - line_start);
+      // a literal alone at the start of its line (clang-format's break after "(") belongs to
+      // the call the line before opened
+      if (before.find_first_not_of(" \t") == std::string::npos && line_start > 0) {
+        const std::size_t prev = s.rfind('\n', line_start - 2);
+        before = s.substr(prev == std::string::npos ? 0 : prev + 1,
+                          line_start - 1 - (prev == std::string::npos ? 0 : prev + 1));
+      }
       if (names.count(body) && !std::regex_search(before, key_context))
         out.push_back({fs::relative(file, root).string() + ":" + std::to_string(line), body});
       i = k;
@@ -342,14 +349,15 @@ TEST(Architecture, TheNameCheckFindsANameSpelledInCode) {
          "char c = '\"'; const char* d = \"step x\";\n";
   std::ofstream(root / "python" / "src" / "b.cpp")
       << "m.def(\"step\", &Step, py::arg(\"force\"));\nMember(\"step\", 1);\n"
-         "if (solver == \"bdf\") {}\n";
+         "if (solver == \"bdf\") {}\n"
+         ".def(\n    \"step\", &Step)\nf(x,\n  \"rk4\");\n";
   std::ofstream(root / "src" / "output" / "c.cpp") << "label = \"force\";\n";
   const std::vector<NameUse> v = NamesSpelledOutsideNamesHpp(root);
   std::vector<std::string> got;
   for (const NameUse& u : v) got.push_back(u.where + " " + u.name);
   EXPECT_EQ(got, (std::vector<std::string>{"src/integration/a.cpp:4 rk45",
                                            "src/integration/a.cpp:7 transfer_function",
-                                           "python/src/b.cpp:3 bdf"}));
+                                           "python/src/b.cpp:3 bdf", "python/src/b.cpp:7 rk4"}));
 }
 
 // one command, one file (docs/architecture.md, "A command"): every subcommand main.cpp registers
