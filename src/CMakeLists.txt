@@ -9,6 +9,13 @@ add_library(tcpfinger_core
   io/interrupt.cpp
   params/config.cpp
   params/config_schema.cpp
+  params/schema_actuator.cpp
+  params/schema_contact.cpp
+  params/schema_controller.cpp
+  params/schema_finger.cpp
+  params/schema_input.cpp
+  params/schema_muscle.cpp
+  params/schema_simulation.cpp
   params/toml_reader.cpp
   params/config_files.cpp
   model/finger_model.cpp

@@ -1,5 +1,6 @@
-// TOML -> Config and back, driven by the config schema (config_schema.cpp): the boundary where
-// every user value is type-checked and range-checked.
+// TOML -> Config and back, driven by the config schema (config_schema.cpp mounts the tables,
+// each declared in its schema_<table>.cpp): the boundary where every user value is type-checked
+// and range-checked.
 #include "tcpfinger/params/config.hpp"
 
 #include <fmt/format.h>

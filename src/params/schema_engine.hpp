@@ -1,7 +1,7 @@
 #pragma once
 // Private to the library: the generic engines over a schema Group (schema_impl.hpp): reading a
 // TOML table, checking ranges, writing the run record's table, describing it for the docs,
-// and binding it to the whole Config. Included by config_schema.cpp only.
+// and binding it to the whole Config. Included by the schema files (schema_declare.hpp) only.
 
 #include <fmt/format.h>
 

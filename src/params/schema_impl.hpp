@@ -1,8 +1,9 @@
 #pragma once
 // Private to the library: the machinery of the config schema. A key is declared once, as a
 // Key<Owner> on the struct that holds it (FingerParams, MuscleParams, ...); a table (Group)
-// mounts a list of keys at a TOML table name and an accessor into Config. config_schema.cpp
-// holds the declarations; config.cpp reads, checks, writes and resolves paths from them.
+// mounts a list of keys at a TOML table name and an accessor into Config. The files
+// schema_<table>.cpp hold the declarations, config_schema.cpp mounts them; config.cpp reads,
+// checks, writes and resolves paths from them.
 
 #include <Eigen/Core>
 #include <cmath>

@@ -1,10 +1,11 @@
 #pragma once
 /// @file schema.hpp
 /// The config schema as data: every key of a run config, declared once (src/params/
-/// config_schema.cpp) with its type, unit, default and the default's source, admissible range,
-/// when it applies, and its meaning. Reading, range checks, the run record, path rewriting,
-/// the --set paths, the "has no effect" check and the docs/config.md tables are all derived
-/// from those declarations. This header is the read-only view for tools and docs.
+/// schema_<table>.cpp, mounted by config_schema.cpp) with its type, unit, default and the
+/// default's source, admissible range, when it applies, and its meaning. Reading, range checks,
+/// the run record, path rewriting, the --set paths, the "has no effect" check and the
+/// docs/config.md tables are all derived from those declarations. This header is the read-only
+/// view for tools and docs.
 
 #include <string>
 #include <vector>
