@@ -10,6 +10,7 @@ pybind11_add_module(tcpfinger_python MODULE NO_EXTRAS
   src/config.cpp
   src/run.cpp
   src/analysis.cpp
+  src/gsa.cpp
 )
 set_target_properties(tcpfinger_python PROPERTIES
   OUTPUT_NAME _tcpfinger

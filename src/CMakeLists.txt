@@ -53,6 +53,7 @@ add_library(tcpfinger_core
   analysis/plan.cpp
   analysis/run_table.cpp
   analysis/sensitivity.cpp
+  analysis/gsa.cpp
   analysis/sweep.cpp
   analysis/mat_outputs.cpp
   analysis/control_metrics.cpp

@@ -79,6 +79,8 @@ tcpfinger_add_test(test_actuators test_actuators.cpp)
 # analysis: compare, sensitivity, sweep, fit
 tcpfinger_add_test(test_stats test_stats.cpp)
 tcpfinger_add_test(test_sensitivity test_sensitivity.cpp)
+# global sensitivity estimators (Sobol, Morris) against exact indices (issue 32)
+tcpfinger_add_test(test_gsa test_gsa.cpp)
 tcpfinger_add_test(test_sweep test_sweep.cpp)
 tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
 # file safety: no output overwrites an input, devices and symlinks, bounded reads, stale temporaries
@@ -157,7 +159,7 @@ gtest_discover_tests(test_rosenbrock DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
 # the Python module (tests/python, pytest from Debian's python3-pytest): one ctest test per file,
 # each test in its own temporary folder; the interpreter is the one the module was built for
 if(TCPFINGER_BUILD_PYTHON)
-  foreach(t simulate errors input analysis mat stepper dynamics docs install safety fuzz)
+  foreach(t simulate errors input analysis mat stepper dynamics docs install safety fuzz gsa)
     add_test(NAME python_${t}
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_${t}
               ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${t}.py)

@@ -151,6 +151,7 @@ inline constexpr const char* kCommandPrefix = "python3 (tcpfinger module): ";
 void BindConfig(py::module_& m);
 void BindRun(py::module_& m);
 void BindAnalysis(py::module_& m);
+void BindGsa(py::module_& m);
 
 template <class F>
 auto WithoutPosition(const std::string& source, const std::string& context, F&& f)

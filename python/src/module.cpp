@@ -350,4 +350,5 @@ PYBIND11_MODULE(_tcpfinger, m) {
   BindConfig(m);
   BindRun(m);
   BindAnalysis(m);
+  BindGsa(m);
 }

@@ -311,3 +311,65 @@ def fit(
     callback: Callable[[dict[str, Any]], None] | None = None,
 ) -> FitResult:
     """Fits config parameters to measured experiments as `tcpfinger fit` does."""
+
+Bounds = Sequence[tuple[float, float]] | Mapping[str, tuple[float, float]]
+
+def sobol(
+    func: Callable[[FloatArray], Any],
+    bounds: Bounds,
+    samples: int,
+    *,
+    seed: int = 0,
+    second_order: bool = False,
+    bootstrap: int = 1000,
+    names: Sequence[str] | None = None,
+    vectorized: bool = False,
+) -> dict[str, Any]:
+    """Sobol indices (S1, ST, S2) of func over bounds with 95 % bootstrap intervals."""
+
+def sobol_sample(
+    bounds: Bounds, samples: int, *, seed: int = 0, second_order: bool = False
+) -> FloatArray:
+    """The points sobol() evaluates."""
+
+def sobol_analyze(
+    bounds: Bounds,
+    samples: int,
+    values: npt.ArrayLike,
+    *,
+    seed: int = 0,
+    second_order: bool = False,
+    bootstrap: int = 1000,
+    names: Sequence[str] | None = None,
+) -> dict[str, Any]:
+    """sobol()'s indices from values at sobol_sample()'s points."""
+
+def morris(
+    func: Callable[[FloatArray], Any],
+    bounds: Bounds,
+    trajectories: int,
+    *,
+    levels: int = 4,
+    seed: int = 0,
+    bootstrap: int = 1000,
+    names: Sequence[str] | None = None,
+    vectorized: bool = False,
+) -> dict[str, Any]:
+    """Morris's mu, mu*, sigma of func over bounds with 95 % bootstrap intervals."""
+
+def morris_sample(
+    bounds: Bounds, trajectories: int, *, levels: int = 4, seed: int = 0
+) -> FloatArray:
+    """The points morris() evaluates."""
+
+def morris_analyze(
+    bounds: Bounds,
+    trajectories: int,
+    values: npt.ArrayLike,
+    *,
+    levels: int = 4,
+    seed: int = 0,
+    bootstrap: int = 1000,
+    names: Sequence[str] | None = None,
+) -> dict[str, Any]:
+    """morris()'s indices from values at morris_sample()'s points."""
