@@ -41,7 +41,8 @@ struct IshigamiExact {
 
 std::vector<double> Evaluate(const Design& d, const std::function<double(const double*)>& f) {
   std::vector<double> y(d.rows);
-  for (int r = 0; r < d.rows; ++r) y[r] = f(d.points.data() + static_cast<std::size_t>(r) * d.columns);
+  for (int r = 0; r < d.rows; ++r)
+    y[r] = f(d.points.data() + static_cast<std::size_t>(r) * d.columns);
   return y;
 }
 
@@ -267,7 +268,8 @@ TEST(Morris, LinearFunctionHasExactEffectsAndNoSpread) {
 
 TEST(Morris, ProductEffectsFollowTheOtherInputsLevels) {
   // f = x1 x2 on [0, 1]^2 with 4 levels: EE_1 = x2 at the step, whose distribution over the
-  // design is uniform on the levels {0, 1/3, 2/3, 1}: mu = mu* = 1/2, sigma = sqrt(5/36) (the levels' variance 7/18 - 1/4)
+  // design is uniform on the levels {0, 1/3, 2/3, 1}: mu = mu* = 1/2, sigma = sqrt(5/36) (the
+  // levels' variance 7/18 - 1/4)
   const MorrisDesign d{2, 4000, 4, 17};
   const Design u = MorrisSample(d);
   const std::vector<double> y = Evaluate(u, [](const double* v) { return v[0] * v[1]; });
@@ -289,18 +291,26 @@ TEST(Gsa, BadInputsAreNamed) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(message([] { SaltelliSample({3, 100, false, 0}, "sensitivity"); }),
+  EXPECT_EQ(message([] {
+              SaltelliSample({3, 100, false, 0}, "sensitivity");
+            }),
             "sensitivity: samples 100: expected a power of 2 from 2 to 16777216");
-  EXPECT_EQ(message([] { SaltelliSample({0, 64, false, 0}); }),
+  EXPECT_EQ(message([] {
+              SaltelliSample({0, 64, false, 0});
+            }),
             "sobol: 0 inputs: expected 1 to 1833 parameters");
   EXPECT_EQ(message([] {
               ScaleToBounds(ScrambledSobol(4, 2, 0), std::vector<double>{0, 2},
                             std::vector<double>{1, 1}, "sobol");
             }),
             "sobol: bounds of parameter 1: [2, 1]: expected finite numbers with low < high");
-  EXPECT_EQ(message([] { MorrisSample({2, 10, 5, 0}); }),
+  EXPECT_EQ(message([] {
+              MorrisSample({2, 10, 5, 0});
+            }),
             "morris: levels 5: expected an even number from 2 to 1000");
-  EXPECT_EQ(message([] { MorrisSample({2, 1, 4, 0}); }),
+  EXPECT_EQ(message([] {
+              MorrisSample({2, 1, 4, 0});
+            }),
             "morris: trajectories 1: expected 2 to 1000000");
   const SobolDesign d{2, 4, false, 0};
   std::vector<double> y(SaltelliRows(d), 1.0);
@@ -315,8 +325,9 @@ TEST(Gsa, BadInputsAreNamed) {
   Design bad = MorrisSample(md);
   bad.points[4 * 2 + 0] = bad.points[3 * 2 + 0];  // row 4 = row 3: the step moves no input
   bad.points[4 * 2 + 1] = bad.points[3 * 2 + 1];
-  EXPECT_NE(message([&] { MorrisAnalyze(md, bad, std::vector<double>(9, 0.0)); })
-                .find("not a Morris design"),
+  EXPECT_NE(message([&] {
+              MorrisAnalyze(md, bad, std::vector<double>(9, 0.0));
+            }).find("not a Morris design"),
             std::string::npos);
 }
 

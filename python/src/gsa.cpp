@@ -24,9 +24,10 @@ struct Box {
 
 Box ReadBounds(py::handle bounds, py::handle names, const std::string& what) {
   if (bounds.is_none() || py::isinstance<py::str>(bounds))
-    throw py::type_error(fmt::format("{}: bounds: expected a sequence of (low, high) pairs or a "
-                                     "dict {{name: (low, high)}}, got {}",
-                                     what, TypeName(bounds)));
+    throw py::type_error(
+        fmt::format("{}: bounds: expected a sequence of (low, high) pairs or a "
+                    "dict {{name: (low, high)}}, got {}",
+                    what, TypeName(bounds)));
   Box box;
   std::vector<py::object> pairs;
   if (py::isinstance<py::dict>(bounds)) {
@@ -36,8 +37,8 @@ Box ReadBounds(py::handle bounds, py::handle names, const std::string& what) {
     }
   } else {
     if (!py::isinstance<py::sequence>(bounds) && !py::isinstance<py::array>(bounds))
-      throw py::type_error(fmt::format("{}: bounds: expected a sequence of (low, high) pairs, got {}",
-                                       what, TypeName(bounds)));
+      throw py::type_error(fmt::format(
+          "{}: bounds: expected a sequence of (low, high) pairs, got {}", what, TypeName(bounds)));
     const py::sequence seq = py::reinterpret_borrow<py::sequence>(bounds);
     if (seq.size() > static_cast<std::size_t>(gsa::kMaxInputs))
       throw InputError(fmt::format("{}: bounds: {} parameters: expected 1 to {}", what, seq.size(),
@@ -68,16 +69,16 @@ Box ReadBounds(py::handle bounds, py::handle names, const std::string& what) {
           fmt::format("{}: names: expected a sequence of strings, got {}", what, TypeName(names)));
     const py::sequence seq = py::reinterpret_borrow<py::sequence>(names);
     if (seq.size() != box.low.size())
-      throw InputError(fmt::format("{}: names: {} names for {} parameters", what, seq.size(),
-                                   box.low.size()));
+      throw InputError(
+          fmt::format("{}: names: {} names for {} parameters", what, seq.size(), box.low.size()));
     for (std::size_t i = 0; i < seq.size(); ++i) box.names[i] = Text(seq[i], what + ": a name");
   }
   return box;
 }
 
 std::uint64_t Seed(py::handle seed) {
-  return static_cast<std::uint64_t>(Integer(seed, "seed", 0, std::numeric_limits<long>::max(),
-                                            "an integer >= 0"));
+  return static_cast<std::uint64_t>(
+      Integer(seed, "seed", 0, std::numeric_limits<long>::max(), "an integer >= 0"));
 }
 
 int Bootstrap(py::handle b) {
@@ -95,14 +96,16 @@ py::array_t<double> Points(const gsa::Design& d) {
 std::vector<double> EvaluateAll(py::handle func, const gsa::Design& x, bool vectorized,
                                 const std::string& what) {
   if (!PyCallable_Check(func.ptr()))
-    throw py::type_error(fmt::format("{}: func: expected a function, got {}", what, TypeName(func)));
+    throw py::type_error(
+        fmt::format("{}: func: expected a function, got {}", what, TypeName(func)));
   if (vectorized) {
     const py::object out = py::reinterpret_borrow<py::object>(func)(Points(x));
     const std::vector<double> y =
         Doubles(out, "func(X)'s values", what, static_cast<std::size_t>(x.rows), false);
     if (y.size() != static_cast<std::size_t>(x.rows))
-      throw InputError(fmt::format("{}: func(X) returned {} values for {} rows: expected one per row",
-                                   what, y.size(), x.rows));
+      throw InputError(
+          fmt::format("{}: func(X) returned {} values for {} rows: expected one per row", what,
+                      y.size(), x.rows));
     return y;
   }
   std::vector<double> y(x.rows);
@@ -159,15 +162,15 @@ py::dict SobolDict(const Box& box, const gsa::SobolDesign& d, const gsa::SobolIn
 py::dict MorrisDict(const Box& box, const gsa::MorrisDesign& d, const gsa::MorrisIndices& m) {
   py::dict out;
   out["names"] = box.names;
-  for (const auto& [name, e] : {std::pair{std::string("mu"), &m.mu},
-                                std::pair{std::string("mu_star"), &m.mu_star},
-                                std::pair{std::string("sigma"), &m.sigma}}) {
+  for (const auto& [name, e] :
+       {std::pair{std::string("mu"), &m.mu}, std::pair{std::string("mu_star"), &m.mu_star},
+        std::pair{std::string("sigma"), &m.sigma}}) {
     out[py::str(name)] = Field(*e, &gsa::Estimate::value);
     out[py::str(name + "_low")] = Field(*e, &gsa::Estimate::low);
     out[py::str(name + "_high")] = Field(*e, &gsa::Estimate::high);
   }
-  py::array_t<double> ee({static_cast<py::ssize_t>(d.trajectories),
-                          static_cast<py::ssize_t>(d.inputs)});
+  py::array_t<double> ee(
+      {static_cast<py::ssize_t>(d.trajectories), static_cast<py::ssize_t>(d.inputs)});
   std::copy(m.effects.begin(), m.effects.end(), ee.mutable_data());
   out["effects"] = ee;
   out["evaluations"] = d.trajectories * (d.inputs + 1);
@@ -175,8 +178,7 @@ py::dict MorrisDict(const Box& box, const gsa::MorrisDesign& d, const gsa::Morri
   return out;
 }
 
-gsa::SobolDesign SobolOf(const Box& box, py::handle samples, bool second_order,
-                         py::handle seed) {
+gsa::SobolDesign SobolOf(const Box& box, py::handle samples, bool second_order, py::handle seed) {
   return {static_cast<int>(box.low.size()),
           Integer(samples, "samples", 2, gsa::kMaxSobolSamples,
                   fmt::format("a power of 2 from 2 to {}", gsa::kMaxSobolSamples)),
@@ -196,12 +198,13 @@ gsa::MorrisDesign MorrisOf(const Box& box, py::handle trajectories, py::handle l
 void BindGsa(py::module_& m) {
   m.def(
       "sobol",
-      [](py::object func, py::object bounds, py::object samples, py::object seed,
-         bool second_order, py::object bootstrap, py::object names, bool vectorized) {
+      [](py::object func, py::object bounds, py::object samples, py::object seed, bool second_order,
+         py::object bootstrap, py::object names, bool vectorized) {
         const Box box = ReadBounds(bounds, names, "sobol");
         const gsa::SobolDesign d = SobolOf(box, samples, second_order, seed);
         const int b = Bootstrap(bootstrap);
-        const gsa::Design x = gsa::ScaleToBounds(gsa::SaltelliSample(d), box.low, box.high, "sobol");
+        const gsa::Design x =
+            gsa::ScaleToBounds(gsa::SaltelliSample(d), box.low, box.high, "sobol");
         const std::vector<double> y = EvaluateAll(func, x, vectorized, "sobol");
         return SobolDict(box, d, gsa::SobolAnalyze(d, y, b, gsa::BootstrapSeed(d.seed)));
       },
@@ -223,8 +226,8 @@ ranking (the names by decreasing ST). The same seed gives the same numbers.)doc"
       [](py::object bounds, py::object samples, py::object seed, bool second_order) {
         const Box box = ReadBounds(bounds, py::none(), "sobol_sample");
         const gsa::SobolDesign d = SobolOf(box, samples, second_order, seed);
-        return Points(gsa::ScaleToBounds(gsa::SaltelliSample(d, "sobol_sample"), box.low,
-                                         box.high, "sobol_sample"));
+        return Points(gsa::ScaleToBounds(gsa::SaltelliSample(d, "sobol_sample"), box.low, box.high,
+                                         "sobol_sample"));
       },
       py::arg("bounds"), py::arg("samples"), py::kw_only(), py::arg("seed") = 0,
       py::arg("second_order") = false,
@@ -255,9 +258,8 @@ ranking (the names by decreasing ST). The same seed gives the same numbers.)doc"
         const gsa::MorrisDesign d = MorrisOf(box, trajectories, levels, seed);
         const int b = Bootstrap(bootstrap);
         const gsa::Design u = gsa::MorrisSample(d);
-        const std::vector<double> y =
-            EvaluateAll(func, gsa::ScaleToBounds(u, box.low, box.high, "morris"), vectorized,
-                        "morris");
+        const std::vector<double> y = EvaluateAll(
+            func, gsa::ScaleToBounds(u, box.low, box.high, "morris"), vectorized, "morris");
         return MorrisDict(box, d, gsa::MorrisAnalyze(d, u, y, b, gsa::BootstrapSeed(d.seed)));
       },
       py::arg("func"), py::arg("bounds"), py::arg("trajectories"), py::kw_only(),
@@ -291,8 +293,8 @@ sigma, each with _low/_high (95 % bootstrap intervals over the trajectories), ef
         const gsa::Design u = gsa::MorrisSample(d, "morris_analyze");
         const std::vector<double> y =
             Doubles(values, "values", "morris_analyze", static_cast<std::size_t>(u.rows) + 1);
-        return MorrisDict(box, d,
-                          gsa::MorrisAnalyze(d, u, y, b, gsa::BootstrapSeed(d.seed), "morris_analyze"));
+        return MorrisDict(
+            box, d, gsa::MorrisAnalyze(d, u, y, b, gsa::BootstrapSeed(d.seed), "morris_analyze"));
       },
       py::arg("bounds"), py::arg("trajectories"), py::arg("values"), py::kw_only(),
       py::arg("levels") = 4, py::arg("seed") = 0, py::arg("bootstrap") = 1000,

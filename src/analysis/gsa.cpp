@@ -151,9 +151,10 @@ struct SobolSums {
 
 Design ScrambledSobol(long n, int dimension, std::uint64_t seed) {
   if (n < 1 || dimension < 1 || dimension > static_cast<int>(2 * kMaxInputs + 1))
-    throw InputError(fmt::format("sobol sequence: {} points of dimension {}: expected at least 1 "
-                                 "point of dimension 1 to {}",
-                                 n, dimension, 2 * kMaxInputs + 1));
+    throw InputError(
+        fmt::format("sobol sequence: {} points of dimension {}: expected at least 1 "
+                    "point of dimension 1 to {}",
+                    n, dimension, 2 * kMaxInputs + 1));
   CheckPoints(n, dimension, "sobol sequence");
   std::mt19937_64 rng(seed);
   std::vector<Scramble> scramble;
@@ -269,11 +270,11 @@ namespace {
 void CheckMorris(const MorrisDesign& d, const std::string& what) {
   CheckInputs(d.inputs, what);
   if (d.trajectories < 2 || d.trajectories > 1000000)
-    throw InputError(fmt::format("{}: trajectories {}: expected 2 to 1000000", what,
-                                 d.trajectories));
+    throw InputError(
+        fmt::format("{}: trajectories {}: expected 2 to 1000000", what, d.trajectories));
   if (d.levels < 2 || d.levels > 1000 || d.levels % 2 != 0)
-    throw InputError(fmt::format("{}: levels {}: expected an even number from 2 to 1000", what,
-                                 d.levels));
+    throw InputError(
+        fmt::format("{}: levels {}: expected an even number from 2 to 1000", what, d.levels));
   CheckPoints(static_cast<long>(d.trajectories) * (d.inputs + 1), d.inputs, what);
 }
 }  // namespace
@@ -313,9 +314,8 @@ Design MorrisSample(const MorrisDesign& d, const std::string& what) {
   return out;
 }
 
-MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design,
-                            std::span<const double> y, int bootstrap,
-                            std::uint64_t bootstrap_seed, const std::string& what) {
+MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design, std::span<const double> y,
+                            int bootstrap, std::uint64_t bootstrap_seed, const std::string& what) {
   CheckMorris(d, what);
   CheckBootstrap(bootstrap, what);
   const int D = d.inputs;
@@ -333,9 +333,9 @@ MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design,
       for (int j = 0; j < D; ++j)
         if (design.at(a + 1, j) != design.at(a, j)) {
           if (moved >= 0)
-            throw InputError(fmt::format(
-                "{}: rows {} and {} differ in more than one input: not a Morris design", what, a,
-                a + 1));
+            throw InputError(
+                fmt::format("{}: rows {} and {} differ in more than one input: not a Morris design",
+                            what, a, a + 1));
           moved = j;
         }
       if (moved < 0 || !std::isnan(out.effects[static_cast<std::size_t>(t) * D + moved]))
@@ -405,9 +405,10 @@ Design ScaleToBounds(const Design& unit, std::span<const double> low, std::span<
                                  low.size(), high.size(), unit.columns));
   for (int j = 0; j < unit.columns; ++j)
     if (!std::isfinite(low[j]) || !std::isfinite(high[j]) || !(low[j] < high[j]))
-      throw InputError(fmt::format("{}: bounds of parameter {}: [{}, {}]: expected finite "
-                                   "numbers with low < high",
-                                   what, j, low[j], high[j]));
+      throw InputError(
+          fmt::format("{}: bounds of parameter {}: [{}, {}]: expected finite "
+                      "numbers with low < high",
+                      what, j, low[j], high[j]));
   Design out = unit;
   for (int r = 0; r < unit.rows; ++r)
     for (int j = 0; j < unit.columns; ++j) {

@@ -114,9 +114,9 @@ struct MorrisIndices {
 
 /// The indices from the values `y` at `design`'s rows (the design MorrisSample(d) returned: the
 /// direction of each step is read from it), with `bootstrap` resamples of the trajectories.
-MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design,
-                            std::span<const double> y, int bootstrap = 1000,
-                            std::uint64_t bootstrap_seed = 0, const std::string& what = "morris");
+MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design, std::span<const double> y,
+                            int bootstrap = 1000, std::uint64_t bootstrap_seed = 0,
+                            const std::string& what = "morris");
 
 /// The unit-cube points mapped to the box [low_i, high_i] (x = low + u (high - low)); InputError
 /// "<what>: bounds ..." for a bound that is not finite or low >= high, or a count that is not
