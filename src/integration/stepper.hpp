@@ -11,6 +11,14 @@
 
 namespace tcpfinger::integration {
 
+/// A stepper's work so far, for the driver's work budget (simulate.cpp, WorkModel): cumulative
+/// over the run, cheap to read after every step.
+struct Effort {
+  long rhs = 0;             ///< right-hand sides (stages, Newton iterations, difference quotients)
+  long jacobians = 0;       ///< exact Jacobians (FingerSystem::Jacobian)
+  long decompositions = 0;  ///< LU factorisations (Newton or W matrix)
+};
+
 /// What a stepper is told at the start of a piece of a segment.
 struct StartInfo {
   double t = 0.0;             ///< start time (a segment start or an event)
@@ -56,6 +64,9 @@ class Stepper {
   /// Adds the solver's own counters (right-hand sides, rejections, Jacobians, decompositions) to
   /// `stats` (the driver counts steps, segments and events). Called once, at the end.
   virtual void AddStats(SolverStats& stats) = 0;
+  /// The work so far (right-hand sides, Jacobians, decompositions), read by the
+  /// driver after every step for the work budget.
+  virtual Effort effort() const = 0;
   /// Events need an interpolant between step ends (rk4 then keeps f at each step's end).
   virtual void EnableInterpolation() {}
 };

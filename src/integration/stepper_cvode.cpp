@@ -26,6 +26,7 @@ struct CvodeData {
   Mode mode;
   int n = 0;
   long evals = 0;
+  long jacobians = 0;
   std::string error;
 };
 
@@ -65,6 +66,7 @@ int CvodeJac(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
     d->error = e.what();
     return -1;
   }
+  ++d->jacobians;
   for (int j = 0; j < n; ++j) {
     double* col = SUNDenseMatrix_Column(jac, j);
     for (int i = 0; i < n; ++i) {
@@ -165,6 +167,11 @@ class Bdf final : public Stepper {
     double h = 0.0;
     CVodeGetLastStep(mem_, &h);
     return h;
+  }
+  Effort effort() const override {
+    long setups = 0;  // since the last CVodeReInit
+    if (initialised_) CVodeGetNumLinSolvSetups(mem_, &setups);
+    return {data_.evals, data_.jacobians, decompositions_ + setups};
   }
   void AddStats(SolverStats& st) override {
     Collect();

@@ -127,6 +127,10 @@ class Rosenbrock final : public Stepper {
   double step_size() const override {
     return solver_.last_step() > 0.0 ? solver_.last_step() : solver_.suggested_step();
   }
+  Effort effort() const override {
+    const rb::Stats& s = solver_.stats();
+    return {s.rhs_evals + s.jac_rhs_evals, s.jac_evals, s.decompositions};
+  }
   void AddStats(SolverStats& st) override {
     const rb::Stats& s = solver_.stats();
     st.rhs_evals += s.rhs_evals + s.jac_rhs_evals;

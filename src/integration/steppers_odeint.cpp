@@ -121,6 +121,7 @@ class Rk45 final : public Stepper {
     dense_->calc_state(t, x);
   }
   double step_size() const override { return dense_ ? dense_->current_time_step() : dt_; }
+  Effort effort() const override { return {evals_, 0, 0}; }
   void AddStats(SolverStats& st) override {
     st.rhs_evals += evals_;
     st.rejected += rejected_;
@@ -203,6 +204,7 @@ class Rk4 final : public Stepper {
     x = h00 * x_prev_ + (h10 * h) * f_prev_ + h01 * x_ + (h11 * h) * f_;
   }
   double step_size() const override { return h_; }
+  Effort effort() const override { return {evals_, 0, 0}; }
   void AddStats(SolverStats& st) override { st.rhs_evals += evals_; }
 
  private:
