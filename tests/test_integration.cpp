@@ -15,6 +15,7 @@
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/input_signal.hpp"
 #include "tcpfinger/model/time_grid.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "test_support.hpp"
 
@@ -433,6 +434,99 @@ TEST(StepBudget, EverySolverStopsAtMaxSteps) {
                 std::string::npos)
           << msg;
     }
+  }
+}
+
+// The work budget (simulation.max_work) against the issue-26 reproducer: the grasp example with
+// a linear contact of 1e9 N/m stalled rosenbrock at steps of 1.5e-9 s and exited 3 after about
+// 3 min (2e7 steps). The stall detector stops it within its budget, early, saying when and why;
+// every assertion is on counters (the work is a count), none on time.
+Config StiffGrasp(Solver solver) {
+  Config c = LoadConfig(std::string(TCPFINGER_SOURCE_DIR) + "/examples/grasp_cylinder_1W.toml");
+  c.contact.stiffness = 1e9;
+  c.contact.exponent = 1.0;
+  c.simulation.solver = solver;
+  return c;
+}
+
+TEST(WorkBudget, TheStiffGraspStallsAndStopsEarlyWithinItsBudget) {
+  const Config c = StiffGrasp(Solver::kRosenbrock);
+  const FingerSystem sys(c);
+  SimulationResult r;
+  try {
+    SimulateInto(sys, c, r);
+    FAIL() << "expected a SimulationError";
+  } catch (const SimulationError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.reason(), SimulationError::Reason::kWorkBudget);
+    // when (the contact begins at about 2.95 s), why, and how to go on
+    EXPECT_NE(msg.find("t = 3.00"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("rosenbrock stalled: its last 50000 steps"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("simulation.max_work = 15"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("raise simulation.max_work"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("contact"), std::string::npos) << msg;
+  }
+  // stopped early: a small part of the budget, far fewer steps than max_steps
+  EXPECT_GT(r.stats.work, 0.0);
+  EXPECT_LT(r.stats.work, 0.25 * c.simulation.max_work);
+  EXPECT_LT(r.stats.steps, 200000);
+  EXPECT_GT(r.stats.events, 0);
+  // what it counts: every step, right-hand side and Jacobian costs something
+  EXPECT_GE(r.stats.rhs_evals, 7 * r.stats.steps);
+  EXPECT_EQ(r.stats.jac_evals, r.stats.steps);
+  EXPECT_GT(r.stats.event_samples, 0);
+  EXPECT_GT(r.stats.event_values, 0);
+}
+
+// every solver stops at simulation.max_work (lowered here so that the test is quick): the work
+// counted when it stops has just passed the budget, by at most one step's work
+TEST(WorkBudget, EverySolverStopsAtMaxWork) {
+  for (const Solver solver : {Solver::kRosenbrock, Solver::kBdf, Solver::kRk45}) {
+    SCOPED_TRACE(SolverName(solver));
+    Config c = StiffGrasp(solver);
+    c.simulation.max_work = 0.2;
+    const FingerSystem sys(c);
+    SimulationResult r;
+    try {
+      SimulateInto(sys, c, r);
+      FAIL() << "expected a SimulationError";
+    } catch (const SimulationError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(e.reason(), SimulationError::Reason::kWorkBudget);
+      EXPECT_NE(msg.find("simulation.max_work = 0.2"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("raise simulation.max_work"), std::string::npos) << msg;
+    }
+    const double per_step = r.stats.work / static_cast<double>(r.stats.steps);
+    EXPECT_LE(r.stats.work, c.simulation.max_work + 100 * per_step);
+    EXPECT_GT(r.stats.steps, 1000);
+    // the same run stops at the same step and counts the same work (a count, not a clock)
+    SimulationResult again;
+    EXPECT_THROW(SimulateInto(sys, c, again), SimulationError);
+    EXPECT_EQ(again.stats.steps, r.stats.steps);
+    EXPECT_EQ(again.stats.work, r.stats.work);
+  }
+}
+
+// the runs tcpfinger is for never come near the budget: the 13 finger cases with every solver
+// and the bundled examples with their own (their goldens are bit-identical with the budget)
+TEST(WorkBudget, NormalRunsStayFarBelowIt) {
+  for (const testing::FingerCase& fc : testing::FingerCases())
+    for (const Solver solver : {Solver::kRosenbrock, Solver::kBdf, Solver::kRk45}) {
+      SCOPED_TRACE(fc.name + " " + SolverName(solver));
+      Config c = fc.config;
+      c.simulation.solver = solver;
+      const SimulationResult r = Simulate(FingerSystem(c), c);
+      EXPECT_GT(r.stats.work, 0.0);
+      EXPECT_LT(r.stats.work, 0.02 * c.simulation.max_work);
+    }
+  for (const char* name :
+       {"antagonist_pair", "control_sine", "control_step", "geometry_strain_table",
+        "grasp_cylinder_1W", "power_1.0W", "reference_finger_fis", "tendon_per_joint"}) {
+    SCOPED_TRACE(name);
+    const Config c = LoadConfig(std::string(TCPFINGER_SOURCE_DIR) + "/examples/" + name + ".toml");
+    const SimulationResult r = Simulate(FingerSystem(c), c);
+    EXPECT_FALSE(r.stopped_early);
+    EXPECT_LT(r.stats.work, 0.1 * c.simulation.max_work);
   }
 }
 

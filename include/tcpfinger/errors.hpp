@@ -48,6 +48,7 @@ class SimulationError : public Error {
   enum class Reason {
     kOther,       ///< non-finite state or output, a model that cannot go on, a failed solver
     kStepBudget,  ///< more steps than simulation.max_steps
+    kWorkBudget,  ///< more work than simulation.max_work, or a stall that would need far more
   };
   explicit SimulationError(const std::string& what, Reason reason = Reason::kOther)
       : Error(what), reason_(reason) {}

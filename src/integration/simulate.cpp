@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "stepper.hpp"
@@ -11,6 +12,7 @@
 #include "tcpfinger/integration/rosenbrock.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/interrupt.hpp"
+#include "tcpfinger/model/contact.hpp"
 #include "tcpfinger/model/equilibrium.hpp"
 #include "tcpfinger/model/time_grid.hpp"
 
@@ -212,9 +214,117 @@ long StepBudget(const SimulationOptions& o) { return static_cast<long>(o.max_ste
   throw SimulationError(
       fmt::format("t = {:.6g} s: {} needed more than {:.3g} steps (simulation.max_steps; the last "
                   "step {:.3g} s): the system is too stiff for it or the parameters are not "
-                  "physical; try solver = \"bdf\" or check the parameters",
+                  "physical; try solver = \"bdf\", check the parameters, or raise "
+                  "simulation.max_steps",
                   t, solver, static_cast<double>(budget), dt),
       SimulationError::Reason::kStepBudget);
+}
+
+// The work budget (simulation.max_work; docs/solvers.md, "The work budget"): a run's work
+// counted from what its steps did, each right-hand side, Jacobian, LU factorisation, accepted
+// step and event sample weighted by what it costs on the reference machine (bench_budget
+// measures the weights; they depend on the solver and on the model's size: its states, its
+// actuators and the contact candidates every right-hand side tests). In units of 1 s of CPU
+// there, so that max_work = 15 stops a run after about 15 s whatever the solver and the model;
+// the count is the same on every machine and under any load, so whether a run stops, and
+// where, never depends on them.
+class WorkModel {
+ public:
+  WorkModel(const FingerSystem& sys, Solver solver) {
+    const double candidates = ContactEvents(sys);
+    const double actuators = static_cast<double>(sys.num_actuators() - 1);
+    const double size = static_cast<double>(sys.size()) / 11.0;  // vector work grows with it
+    const int s = static_cast<int>(solver);
+    rhs_ = 1e-9 * (kRhs + kRhsPerActuator * actuators + kRhsPerCandidate * candidates);
+    jacobian_ = 1e-9 * (kJac + kJacPerActuator * actuators + kJacPerCandidate * candidates);
+    step_ = 1e-9 * kStep[s] * size;
+    decomposition_ = 1e-9 * kDecomposition[s] * size * size;
+    sample_ = 1e-9 * kSample[s] * size;
+    output_ = 1e-9 * kOutput[s] * size;
+  }
+  /// the contact events among the model's own (FingerSystem::MakeEvents: the last ones), one
+  /// per contact candidate
+  static int ContactEvents(const FingerSystem& sys) {
+    return sys.has_contact()
+               ? ContactCandidates(sys.contact(), static_cast<int>(sys.objects().size()))
+               : 0;
+  }
+  /// the work of one evaluation of an event's g (or g and its rate): a contact's clearance, or
+  /// any other event's
+  static double ValueWork(bool contact) { return 1e-9 * (contact ? kValueContact : kValue); }
+
+  /// the work so far: steps accepted, the stepper's effort, dense-output states for events,
+  /// event values (their work, summed), output samples
+  double Of(long steps, const integration::Effort& e, long samples, double values,
+            std::size_t outputs) const {
+    return step_ * static_cast<double>(steps) + rhs_ * static_cast<double>(e.rhs) +
+           jacobian_ * static_cast<double>(e.jacobians) +
+           decomposition_ * static_cast<double>(e.decompositions) +
+           sample_ * static_cast<double>(samples) + values + output_ * static_cast<double>(outputs);
+  }
+
+  // the weights, ns on the reference machine (bench_budget's calibration, docs/solvers.md):
+  // a right-hand side and an exact Jacobian of the finger with one actuator and no objects,
+  // and what each further actuator and each contact candidate (an object against the
+  // fingertip, or against each link's capsule) adds
+  static constexpr double kRhs = 95.0, kRhsPerActuator = 60.0, kRhsPerCandidate = 60.0;
+  static constexpr double kJac = 300.0, kJacPerActuator = 150.0, kJacPerCandidate = 700.0;
+  // per solver (Solver's order: rk45, rk4, bdf, rosenbrock), for 11 states: an accepted step's
+  // own work (the solver's vector operations, step control), an LU factorisation, a
+  // dense-output state for event location, an output sample
+  static constexpr double kStep[4] = {300.0, 150.0, 1500.0, 600.0};
+  static constexpr double kDecomposition[4] = {0.0, 0.0, 600.0, 100.0};
+  static constexpr double kSample[4] = {60.0, 60.0, 150.0, 60.0};
+  static constexpr double kOutput[4] = {60.0, 60.0, 150.0, 60.0};
+  // an event value: a contact candidate's clearance, any other event's g
+  static constexpr double kValueContact = 30.0, kValue = 5.0;
+
+ private:
+  double rhs_ = 0.0, jacobian_ = 0.0, step_ = 0.0, decomposition_ = 0.0, sample_ = 0.0,
+         output_ = 0.0;
+};
+
+// The stall detector: every kStallWindow steps the driver compares the work the run would need
+// at the pace of the last window to reach its end with what is left of its work budget; after
+// kStallWindows windows in a row at a pace that would need more than kStallFactor times the
+// rest of the budget, the run stops (exit code 3) at once, saying when, at what step size and
+// what is stiff, instead of crawling on to the budget's end. Counted, not timed.
+constexpr long kStallWindow = 10000;
+constexpr int kStallWindows = 5;
+constexpr double kStallFactor = 100.0;
+
+// what may make a run stiff at (t, x): contact (which objects, how hard), locked stops, the
+// events of the stalled stretch; "" if nothing of the kind
+std::string StiffnessHint(const FingerSystem& sys, const State& x, const Mode& mode, long events,
+                          long steps) {
+  std::vector<std::string> what;
+  if (sys.has_contact()) {
+    const ContactForces cf = CalcContactForces(sys.finger(), sys.objects(), sys.contact(),
+                                               x.segment<3>(idx::kQ), x.segment<3>(idx::kQd));
+    if (cf.in_contact) {
+      std::string objects;
+      for (std::size_t o = 0; o < sys.objects().size(); ++o)
+        if (cf.object_fn[o] != 0.0 || cf.object_ft[o] != 0.0)
+          objects += fmt::format("{}{}", objects.empty() ? "" : ", ", o + 1);
+      what.push_back(fmt::format(
+          "the finger is in contact with object {} (normal force {:.3g} N; contact.stiffness = "
+          "{:.3g}, exponent = {:.3g}, damping = {:.3g}, slip_velocity = {:.3g} m/s: a stiffer "
+          "contact, a lower exponent or a smaller slip velocity needs smaller steps)",
+          objects, cf.fn, sys.contact().stiffness, sys.contact().exponent, sys.contact().damping,
+          sys.contact().slip_velocity));
+    }
+  }
+  std::string locked;
+  for (int j = 0; j < 3; ++j)
+    if (mode.stop[static_cast<std::size_t>(j)] != 0)
+      locked += fmt::format("{}q{}", locked.empty() ? "" : ", ", j + 1);
+  if (!locked.empty()) what.push_back(fmt::format("{} rest on their stops", locked));
+  if (events > 0)
+    what.push_back(fmt::format("{} events in those {} steps (contacts made and lost, stops hit)",
+                               events, steps));
+  std::string out;
+  for (std::size_t i = 0; i < what.size(); ++i) out += (i ? "; " : "") + what[i];
+  return out;
 }
 
 // the input piece of segment [a, b], taken at its midpoint (immune to snapping)
@@ -284,10 +394,12 @@ struct SampleCache {
   double t[kSize] = {};
   State x[kSize];
   // the state at t: a cached one, or interpolated into `scratch` (and cached while there is room)
+  long misses = 0;  // states interpolated (SolverStats::event_samples)
   const State& At(double time, Stepper& stepper, State& scratch) {
     for (int i = 0; i < n; ++i)
       if (t[i] == time) return x[i];
     stepper.Interpolate(time, scratch);
+    ++misses;
     if (n == kSize) return scratch;
     t[n] = time;
     x[n] = scratch;
@@ -306,15 +418,26 @@ struct RunEvents {
 // budget, events located on the dense output, statistics.
 // The run's mode and input piece (run) are shared with the model's events: each segment starts
 // with every event's SegmentStart, and the stepper (re)starts with the mode they leave.
+// `value_work[e]`: the work of one evaluation of event e's g (WorkModel::ValueWork).
 void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
-           const std::vector<double>& times, const std::vector<Event*>& events, RunContext& run,
-           Stepper& stepper, Recorder& rec, SimulationResult& out) {
+           const std::vector<double>& times, const std::vector<Event*>& events,
+           const std::vector<double>& value_work, RunContext& run, Stepper& stepper, Recorder& rec,
+           SimulationResult& out) {
   SolverStats& st = out.stats;
   std::vector<double> bounds = integration::SegmentBounds(sys, times, o.duration);
   // rk4 integrates up to its last sample, which may sit a rounding error past the duration
   if (o.solver == Solver::kRk4) bounds.back() = std::max(bounds.back(), times.back());
   if (!events.empty()) stepper.EnableInterpolation();
   const long budget = StepBudget(o);
+  const WorkModel work(sys, o.solver);
+  long values = 0;           // event values evaluated (SolverStats::event_values)
+  double values_work = 0.0;  // and their work
+  // the stall detector's window: where it began (step count, time, work, events)
+  long window_steps = 0, window_events = 0;
+  double window_t = 0.0, window_work = 0.0;
+  int slow_windows = 0;
+  double stall_t = 0.0;                     // the time the slow windows began at
+  long stall_events = 0;                    // and the events then
   const rosenbrock::EventOptions locate{};  // 4 samples per step, then Illinois to 1e-13
   State x = x0, xe = x0;
   SampleCache samples;
@@ -343,7 +466,13 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
   };
   segment_start(bounds[0], bounds[1]);
   if (!rec.Emit(times[k++], x)) return;
-  auto finish = [&]() { stepper.AddStats(st); };
+  auto finish = [&]() {
+    // the work first: AddStats may fold the stepper's counters (bdf: CVODE's since a restart)
+    st.work = work.Of(st.steps, stepper.effort(), samples.misses, values_work, k);
+    stepper.AddStats(st);
+    st.event_samples = samples.misses;
+    st.event_values = values;
+  };
   // with a controller, the samples at a segment's end come after the next segment's start (the
   // controller's sample there): a row at a sample time t_k shows sample k, not k - 1
   const bool sampled = sys.controlled();
@@ -360,9 +489,59 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
     ++st.segments;
     while (stepper.time() < b) {
       stepper.Step();
-      if (++st.steps > budget)
+      if (++st.steps > budget) {
+        finish();  // the counters so far, for a caller that keeps `out` (bench_budget)
         TooManySteps(stepper.time(), stepper.name(), stepper.step_size(), budget);
+      }
       if (st.steps % kInterruptPollSteps == 0) PollInterrupt();
+      if (const double w = work.Of(st.steps, stepper.effort(), samples.misses, values_work, k);
+          w > o.max_work) {
+        const std::string hint = StiffnessHint(sys, stepper.state(), run.mode,
+                                               st.events - window_events, st.steps - window_steps);
+        finish();
+        throw SimulationError(
+            fmt::format("t = {:.6g} s: {} used up the work budget (simulation.max_work = {}, "
+                        "about {} s of CPU: {} steps, the last {:.3g} s){}: the system is too "
+                        "stiff for it or the parameters are not physical; raise "
+                        "simulation.max_work to let it go on, try another solver, or check the "
+                        "parameters",
+                        stepper.time(), stepper.name(), FormatNumber(o.max_work),
+                        FormatNumber(o.max_work), st.steps, stepper.step_size(),
+                        hint.empty() ? "" : "; " + hint),
+            SimulationError::Reason::kWorkBudget);
+      } else if (st.steps - window_steps == kStallWindow) {
+        // the pace of the last window: the work it would take to reach the end
+        const double t_now = stepper.time(), advanced = t_now - window_t;
+        const double needed = advanced > 0.0 ? (o.duration - t_now) / advanced * (w - window_work)
+                                             : std::numeric_limits<double>::infinity();
+        slow_windows = needed > kStallFactor * (o.max_work - w) ? slow_windows + 1 : 0;
+        if (slow_windows == kStallWindows) {
+          const long steps = kStallWindow * kStallWindows;
+          const std::string hint =
+              StiffnessHint(sys, stepper.state(), run.mode, st.events - stall_events, steps);
+          finish();
+          throw SimulationError(
+              fmt::format(
+                  "t = {:.6g} s: {} stalled: its last {} steps advanced {:.3g} s (steps of "
+                  "{:.3g} s on average, the last {:.3g} s); at that pace the remaining {:.3g} s "
+                  "need more than {:.0f} times what is left of the work budget "
+                  "(simulation.max_work = {}){}: the system is too stiff for it or the "
+                  "parameters are not physical; check the parameters, try another solver, or "
+                  "raise simulation.max_work",
+                  t_now, stepper.name(), steps, t_now - stall_t, (t_now - stall_t) / steps,
+                  stepper.step_size(), o.duration - t_now, kStallFactor, FormatNumber(o.max_work),
+                  hint.empty() ? "" : "; " + hint),
+              SimulationError::Reason::kWorkBudget);
+        }
+        if (slow_windows == 0) {
+          stall_t = t_now;
+          stall_events = st.events;
+        }
+        window_events = st.events;
+        window_steps = st.steps;
+        window_t = t_now;
+        window_work = w;
+      }
       Recorder::CheckFinite(stepper.time(), stepper.state(), sys.size());
       const double tc = std::min(stepper.time(), b);
       // events: the first sign change of any g in (from, tc]
@@ -381,7 +560,12 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
             found[e] = 0;
             continue;
           }
-          auto g = [&](double t) { return ev.Value(t, samples.At(t, stepper, xe)); };
+          const double vw = value_work[e];
+          auto g = [&](double t) {
+            ++values;
+            values_work += vw;
+            return ev.Value(t, samples.At(t, stepper, xe));
+          };
           const auto dir =
               ev.direction() == EventDirection::kRising    ? rosenbrock::EventDirection::kRising
               : ev.direction() == EventDirection::kFalling ? rosenbrock::EventDirection::kFalling
@@ -390,6 +574,8 @@ void Drive(const FingerSystem& sys, const State& x0, const SimulationOptions& o,
               rosenbrock::BracketSignChange(from, tc, g, dir, locate, before[e], after[e], g_after);
           if (!found[e] && dir == rosenbrock::EventDirection::kFalling && ev.has_rate()) {
             auto g_rate = [&](double t, double& gv, double& rv) {
+              ++values;
+              values_work += vw;
               const State& xs = samples.At(t, stepper, xe);
               gv = ev.Value(t, xs);
               return ev.Rate(t, xs, rv);
@@ -550,7 +736,12 @@ void SimulateInto(const FingerSystem& system, const State& x0, const SimulationO
       break;
   }
   const RunEvents ev = MakeRunEvents(system, run, events);
-  Drive(system, x0, options, times, ev.all, run, *stepper, rec, out);
+  // the contact events are the last of the model's own
+  std::vector<double> value_work(ev.all.size(), WorkModel::ValueWork(false));
+  const std::size_t contact = static_cast<std::size_t>(WorkModel::ContactEvents(system));
+  for (std::size_t e = ev.owned.size() - contact; e < ev.owned.size(); ++e)
+    value_work[e] = WorkModel::ValueWork(true);
+  Drive(system, x0, options, times, ev.all, value_work, run, *stepper, rec, out);
   if (const ControlState& c = run.mode.control; system.controlled() && c.supervisor_acts > 0)
     out.warnings.push_back(fmt::format(
         "controller: the temperature supervisor switched the output off {} time{} (first at "

@@ -151,6 +151,17 @@ Group<SimulationOptions> SimulationGroup() {
           .Means("a run that needs more solver steps stops with exit code 3 (a too-stiff or "
                  "non-physical config: 2e7 rk45 steps are about 15 s of CPU). `sweep` and "
                  "`sensitivity` lower it per run, see [analysis.md](analysis.md)"),
+      Member("max_work", KeyType::kNumber, &S::max_work)
+          .Unit("s of reference CPU")
+          .In(Interval(0.01, 1e6, false, false, "a work budget in [0.01, 1e6]"))
+          .OmitDefault()
+          .Means("a run that needs more work stops with exit code 3, and one that stalls (at its "
+                 "pace it would need more than 100 times the rest of it) stops early: work "
+                 "counted from what the steps did (right-hand sides, Jacobians, LU "
+                 "factorisations, event samples and values, output samples), weighted by their "
+                 "cost on the reference machine, so 15 is about 15 s of CPU there for every "
+                 "solver, with or without contact and stops; a count, so the same on every "
+                 "machine and under any load, see [solvers.md](solvers.md#the-work-budget)"),
       Member("isometric", KeyType::kBool, &S::isometric)
           .Means("hold the finger at `initial.q` (blocked-force experiment)"),
   };

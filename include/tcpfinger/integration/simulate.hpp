@@ -31,6 +31,14 @@ struct SolverStats {
   long decompositions = 0;  ///< LU decompositions of the Newton / W matrix (bdf, rosenbrock)
   long segments = 0;        ///< smooth segments between input breakpoints
   long events = 0;          ///< located events (event.hpp)
+  /// dense-output states the driver interpolated to locate events (not the output samples)
+  long event_samples = 0;
+  long event_values = 0;  ///< event functions g evaluated to locate events (and their rates)
+  /// the run's work in simulation.max_work units (about 1 s of CPU each on the reference
+  /// machine; docs/solvers.md, "The work budget"), counted from the steps, right-hand sides,
+  /// Jacobians, LU factorisations, event samples and values above and the output samples: the
+  /// same on every machine
+  double work = 0.0;
 };
 
 struct SimulationResult {

@@ -39,6 +39,10 @@ struct SimulationOptions {
   double max_step = 0.0;  ///< rk45 / bdf largest step, s; 0 = no limit
   double max_steps =
       2e7;  ///< a run that needs more solver steps stops (exit code 3); 2e7 is ~15 s of CPU
+  /// a run that needs more work stops (exit code 3): work counted from what the steps did
+  /// (right-hand sides, Jacobians, LU factorisations, event samples) in units of about 1 s of
+  /// CPU on the reference machine, the same for every solver and on every machine
+  double max_work = 15.0;
   bool isometric = false;  ///< hold the finger at initial.q (blocked-force experiment)
 };
 
