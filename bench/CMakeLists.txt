@@ -16,6 +16,8 @@ tcpfinger_add_benchmark(bench_simulate bench_simulate.cpp)
 tcpfinger_add_benchmark(bench_fit bench_fit.cpp)
 tcpfinger_add_benchmark(bench_sweep bench_sweep.cpp)
 tcpfinger_add_benchmark(bench_stops bench_stops.cpp)
+# the work budget's calibration (simulation.max_work): counted work against CPU time
+tcpfinger_add_benchmark(bench_budget bench_budget.cpp)
 
 # the race against MuJoCo 2.2.2's RK4 (Debian libmujoco-dev, found as in tests/CMakeLists.txt)
 find_library(TCPFINGER_MUJOCO_LIBRARY mujoco)
