@@ -3,6 +3,7 @@ add_executable(tcpfinger
   tcpfinger/common.cpp
   tcpfinger/run_outputs.cpp
   tcpfinger/plan_runs.cpp
+  tcpfinger/slurm.cpp
   tcpfinger/figures.cpp
   # one command, one file (docs/architecture.md, "A command")
   tcpfinger/cmd_simulate.cpp

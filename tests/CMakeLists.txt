@@ -125,6 +125,15 @@ add_test(NAME golden_diff_report
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/test_golden_diff.py $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden_diff_report PROPERTIES PASS_REGULAR_EXPRESSION "golden diff report: 0 failed" TIMEOUT 300)
 
+# sweep --slurm (docs/analysis.md, "On a Slurm cluster"): the job-array scripts run by hand, and
+# submitted to a private single-node Slurm from Debian's slurm-wlm (root only: skipped otherwise)
+add_test(NAME slurm_plan
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh hand $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
+add_test(NAME slurm_cluster
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh cluster $<TARGET_FILE:tcpfinger> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_plan slurm_cluster PROPERTIES TIMEOUT 600)
+set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77)
+
 # every command README.md and docs/ show in a block marked runnable (```sh runnable, ```console
 # runnable) exits 0 (tests/docs/run_docs.py)
 add_test(NAME docs_runnable

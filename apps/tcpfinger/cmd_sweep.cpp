@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "plan_runs.hpp"
+#include "slurm.hpp"
 #include "tcpfinger/analysis/mat_outputs.hpp"
 #include "tcpfinger/analysis/sweep.hpp"
 #include "tcpfinger/errors.hpp"
@@ -31,8 +32,11 @@ void AddSweep(CLI::App& app, Action& action) {
   CLI::Option* seed_option =
       cmd->add_option("--seed", *seed, "Seed for method random / lhs (overrides sweep.seed)")
           ->check(IntegerIn(0, std::numeric_limits<std::uint64_t>::max()));
-  cmd->callback([&action, args, run, out, seed, seed_option]() {
-    action = [args, run, out, seed, seed_option]() {
+  auto slurm = std::make_shared<SlurmArgs>();
+  slurm->Add(cmd);
+  cmd->callback([&action, args, run, out, seed, seed_option, slurm]() {
+    action = [args, run, out, seed, seed_option, slurm]() {
+      slurm->Check("sweep", !run->shard.empty(), *out);
       const MatFormat mat_format = ParseMatFormat(run->mat_format, "--mat-format");
       const Config base = args->Load();
       args->WarnUnused(base);
@@ -52,6 +56,20 @@ void AddSweep(CLI::App& app, Action& action) {
       }
       const ParallelOptions options = run->Options();
       const SweepDesign design(spec);
+      if (slurm->enabled()) {
+        // each task: this command with the same config, overrides and seed, on one shard
+        SlurmPlan plan{"sweep",
+                       {args->path},
+                       *out,
+                       static_cast<long>(design.size()),
+                       run->threads > 0 ? run->threads : 1};
+        for (const std::string& s : args->sets) plan.args.insert(plan.args.end(), {"--set", s});
+        if (args->strict) plan.args.push_back("--strict");
+        if (seed_option->count() > 0)
+          plan.args.insert(plan.args.end(), {"--seed", std::to_string(*seed)});
+        WriteSlurmPlan(*slurm, plan);
+        return 0;
+      }
       const auto [first, last] = ShardRange(design.size(), options.shard);
       const RunTable t = RunWithProgress(
           "sweep", last - first, options, ResolveThreads(options.threads),
