@@ -3,11 +3,11 @@
 
 #include <fmt/format.h>
 
+#include <sys/wait.h>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <regex>
-#include <sys/wait.h>
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
@@ -27,17 +27,18 @@ void SlurmArgs::Add(CLI::App* cmd) {
   cmd->add_option("--slurm", dir,
                   "Write a Slurm job array for the runs into DIR (run.sbatch, merge.sbatch, "
                   "submit.sh; docs/analysis.md) instead of running them");
-  options.push_back(
-      cmd->add_option("--tasks", tasks, "With --slurm: array tasks K, each one shard (default: "
-                                        "the number of runs, at most 100)")
-          ->check(IntegerIn(1, kMaxSlurmTasks)));
+  options.push_back(cmd->add_option("--tasks", tasks,
+                                    "With --slurm: array tasks K, each one shard (default: "
+                                    "the number of runs, at most 100)")
+                        ->check(IntegerIn(1, kMaxSlurmTasks)));
   options.push_back(cmd->add_option("--max-running", max_running,
                                     "With --slurm: at most M tasks at once (sbatch --array=...%M)")
                         ->check(IntegerIn(1, kMaxSlurmTasks)));
-  options.push_back(
-      cmd->add_option("--partition", partition, "With --slurm: the partition (sbatch --partition)"));
+  options.push_back(cmd->add_option("--partition", partition,
+                                    "With --slurm: the partition (sbatch --partition)"));
   options.push_back(cmd->add_option(
-      "--time", time, "With --slurm: each task's time limit, HH:MM:SS or D-HH:MM:SS (sbatch --time)"));
+      "--time", time,
+      "With --slurm: each task's time limit, HH:MM:SS or D-HH:MM:SS (sbatch --time)"));
   options.push_back(cmd->add_flag("--submit", submit,
                                   "With --slurm: submit the scripts with sbatch and print the job "
                                   "ids"));
@@ -54,21 +55,22 @@ void SlurmArgs::Check(const char* command, bool sharded, const std::string& out)
     throw InputError(fmt::format(
         "{}: --slurm and --shard: choose one (--slurm makes the shards, one per task)", command));
   if (out.empty())
-    throw InputError(
-        fmt::format("{}: --slurm needs -o OUT.csv (where the merge job writes the table)", command));
+    throw InputError(fmt::format(
+        "{}: --slurm needs -o OUT.csv (where the merge job writes the table)", command));
   if (IsMatPath(out) || IsInPlaceOutput(out))
     throw InputError(fmt::format(
         "{}: --slurm -o {}: expected a CSV file (merge-shards writes CSV; convert it after)",
         command, out));
   static const std::regex partition_re("[A-Za-z0-9_.-]+");
   if (!partition.empty() && !std::regex_match(partition, partition_re))
-    throw InputError(fmt::format("{}: --partition '{}': expected a partition name (letters, "
-                                 "digits, '_', '.', '-')",
-                                 command, partition));
+    throw InputError(
+        fmt::format("{}: --partition '{}': expected a partition name (letters, "
+                    "digits, '_', '.', '-')",
+                    command, partition));
   static const std::regex time_re(R"((\d+-)?\d{1,2}:\d{2}:\d{2})");
   if (!time.empty() && !std::regex_match(time, time_re))
-    throw InputError(fmt::format(
-        "{}: --time '{}': expected HH:MM:SS or D-HH:MM:SS (e.g. 01:30:00)", command, time));
+    throw InputError(fmt::format("{}: --time '{}': expected HH:MM:SS or D-HH:MM:SS (e.g. 01:30:00)",
+                                 command, time));
 }
 
 namespace {
@@ -86,8 +88,7 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
   const std::string& cmd = plan.command;
   const long runs = plan.runs;
   if (runs < 1) throw InputError(fmt::format("{} --slurm: the plan has no runs", cmd));
-  const int tasks =
-      slurm.tasks > 0 ? slurm.tasks : static_cast<int>(std::min<long>(runs, 100));
+  const int tasks = slurm.tasks > 0 ? slurm.tasks : static_cast<int>(std::min<long>(runs, 100));
   if (tasks > runs)
     throw InputError(
         fmt::format("{}: --tasks {}: expected at most the plan's {} runs", cmd, tasks, runs));
@@ -137,7 +138,8 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
       "  exit 2\n"
       "fi\n"
       "cd {cwd}\n"
-      "exec {command} --threads {threads} --shard $((task + 1))/{tasks} -o {shards}/shard_$task.csv\n",
+      "exec {command} --threads {threads} --shard $((task + 1))/{tasks} -o "
+      "{shards}/shard_$task.csv\n",
       fmt::arg("cmd", cmd), fmt::arg("runs", runs), fmt::arg("tasks", tasks),
       fmt::arg("line", CommandLine()),
       fmt::arg("directives",
@@ -202,15 +204,15 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
                     ec);
 
   if (!slurm.submit) {
-    WriteStdout(fmt::format("{}: {} runs in {} Slurm array tasks: wrote {}/run.sbatch, "
-                            "merge.sbatch and submit.sh; submit with: bash {}/submit.sh\n",
-                            cmd, runs, tasks, dir.string(), dir.string()));
+    WriteStdout(
+        fmt::format("{}: {} runs in {} Slurm array tasks: wrote {}/run.sbatch, "
+                    "merge.sbatch and submit.sh; submit with: bash {}/submit.sh\n",
+                    cmd, runs, tasks, dir.string(), dir.string()));
     return;
   }
   const std::string call = "bash " + ShellQuote((dir / "submit.sh").string());
   FILE* p = popen(call.c_str(), "r");
-  if (p == nullptr)
-    throw ToolError(fmt::format("{} --submit: cannot run {}", cmd, call));
+  if (p == nullptr) throw ToolError(fmt::format("{} --submit: cannot run {}", cmd, call));
   std::string ids;
   char buf[256];
   while (std::fgets(buf, sizeof buf, p) != nullptr) ids += buf;
@@ -223,8 +225,8 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
         "{}/submit.sh (sbatch comes with Debian's slurm-client)",
         cmd, WIFEXITED(status) ? WEXITSTATUS(status) : -1, ids.empty() ? "" : ": " + ids,
         dir.string(), dir.string()));
-  WriteStdout(fmt::format("{}: submitted job array {} ({} tasks) and merge job {} (into {})\n",
-                          cmd, ids.substr(0, space), tasks, ids.substr(space + 1), plan.out));
+  WriteStdout(fmt::format("{}: submitted job array {} ({} tasks) and merge job {} (into {})\n", cmd,
+                          ids.substr(0, space), tasks, ids.substr(space + 1), plan.out));
 }
 
 }  // namespace tcpfinger::cli

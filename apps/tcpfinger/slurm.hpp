@@ -15,12 +15,12 @@ namespace tcpfinger::cli {
 inline constexpr int kMaxSlurmTasks = 1000;
 
 struct SlurmArgs {
-  std::string dir;        ///< --slurm DIR: where the scripts, shards and logs go
-  int tasks = 0;          ///< --tasks K (0: min(runs, 100))
-  int max_running = 0;    ///< --max-running M (0: no limit)
-  std::string partition;  ///< --partition P
-  std::string time;       ///< --time HH:MM:SS (or D-HH:MM:SS)
-  bool submit = false;    ///< --submit: sbatch the scripts and print the job ids
+  std::string dir;                    ///< --slurm DIR: where the scripts, shards and logs go
+  int tasks = 0;                      ///< --tasks K (0: min(runs, 100))
+  int max_running = 0;                ///< --max-running M (0: no limit)
+  std::string partition;              ///< --partition P
+  std::string time;                   ///< --time HH:MM:SS (or D-HH:MM:SS)
+  bool submit = false;                ///< --submit: sbatch the scripts and print the job ids
   std::vector<CLI::Option*> options;  ///< the options above but --slurm, for "needs --slurm"
   void Add(CLI::App* cmd);
   bool enabled() const { return !dir.empty(); }
