@@ -1,7 +1,9 @@
 // Fuzz target: the config loader with its checks. Any bytes as a TOML config: ParseConfig either
 // throws InputError or gives a config that ValidateConfig accepts, whose plausibility warnings
 // can be made, and whose record (ToToml, as the run record holds it) loads again to the same
-// record: a config that loads must write a record that loads.
+// record: a config that loads must write a record that loads. Its analysis tables ([fit],
+// [sweep], [sensitivity], [tune]) as resolved (AnalysisTableToml, as the commands' records and
+// reports hold them) read back to the same tables.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -68,5 +70,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::Broken(std::string("the run record of a config that loads does not load: ") + e.what());
   }
   fuzz::Check(RecordedCsvHash(run_record).has_value(), "the run record's csv_sha256 is not found");
+  for (const char* table : {"fit", "sweep", "sensitivity", "tune"}) {
+    const std::string written = AnalysisTableToml(config, table);
+    if (written.empty()) continue;
+    try {
+      again = WithAnalysisTable(ModelOnly(config), table, written, g_source);
+    } catch (const InputError& e) {
+      fuzz::Broken(std::string("the [") + table + "] table as written does not load: " + e.what() +
+                   "\n--- table:\n" + written);
+    }
+    const std::string written2 = AnalysisTableToml(again, table);
+    if (written2 != written)
+      fuzz::Broken(std::string("the [") + table + "] table's record differs from the record\n" +
+                   "--- record:\n" + written + "\n--- again:\n" + written2);
+  }
   return 0;
 }

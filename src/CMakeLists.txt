@@ -13,9 +13,12 @@ add_library(tcpfinger_core
   params/schema_contact.cpp
   params/schema_controller.cpp
   params/schema_finger.cpp
+  params/schema_fit.cpp
   params/schema_input.cpp
   params/schema_muscle.cpp
+  params/schema_plan.cpp
   params/schema_simulation.cpp
+  params/schema_tune.cpp
   params/toml_reader.cpp
   params/config_files.cpp
   model/finger_model.cpp

@@ -83,6 +83,8 @@ tcpfinger_add_test(test_sensitivity test_sensitivity.cpp)
 tcpfinger_add_test(test_gsa test_gsa.cpp)
 tcpfinger_add_test(test_sweep test_sweep.cpp)
 tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
+# the analysis tables in the config schema: typos, ranges, --set, records
+tcpfinger_add_test(test_analysis_tables test_analysis_tables.cpp)
 # file safety: no output overwrites an input, devices and symlinks, bounded reads, stale temporaries
 tcpfinger_add_test(test_file_safety test_file_safety.cpp)
 # MAT and CSV outputs on a full file system, the outputs of a command as a set (signals, a failed

@@ -159,6 +159,59 @@ TEST(Architecture, TheCheckerFindsAForbiddenIncludeAndACycle) {
       has("integration/b.hpp (room integration) includes"));  // allowed: integration -> model
 }
 
+// every include of a private header of params (src/params/*.hpp: the schema engine, the TOML
+// reader) by a file outside src/params, in any of the project's C++ files (the library, the
+// CLI, Python, tests, fuzzers, benchmarks), as messages
+std::vector<std::string> PrivateParamsIncludes(const fs::path& root) {
+  const fs::path params = fs::weakly_canonical(root / "src" / "params");
+  auto inside = [&](const fs::path& p) {
+    const auto rel = fs::relative(p, params);
+    return !rel.empty() && *rel.begin() != "..";
+  };
+  std::vector<std::string> out;
+  for (const char* top : {"include", "src", "apps", "python", "tests", "fuzz", "bench"}) {
+    const fs::path start = root / top;
+    if (!fs::exists(start)) continue;
+    for (const auto& e : fs::recursive_directory_iterator(start)) {
+      const fs::path f = fs::weakly_canonical(e.path());
+      if (!e.is_regular_file() || (f.extension() != ".hpp" && f.extension() != ".cpp") || inside(f))
+        continue;
+      for (const fs::path& inc : Includes(root, f))
+        if (inside(inc))
+          out.push_back(fs::relative(f, root).string() + " includes params' private " +
+                        fs::relative(inc, root).string());
+    }
+  }
+  return out;
+}
+
+// the analysis tables are in the config schema, which analysis reaches through params' public
+// headers (tcpfinger/params/config.hpp): nothing outside params includes its private headers
+TEST(Architecture, NoFileOutsideParamsIncludesItsPrivateHeaders) {
+  for (const std::string& v : PrivateParamsIncludes(kRoot)) ADD_FAILURE() << v;
+  // negative control: an analysis file and a test that include the TOML reader are caught
+  const fs::path root =
+      fs::temp_directory_path() / ("tcpfinger_private_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "src" / "params");
+  fs::create_directories(root / "src" / "analysis");
+  fs::create_directories(root / "tests");
+  std::ofstream(root / "src" / "params" / "toml_reader.hpp") << "#pragma once\n";
+  std::ofstream(root / "src" / "params" / "config.cpp") << "#include \"toml_reader.hpp\"\n";
+  std::ofstream(root / "src" / "analysis" / "fit.cpp")
+      << "#include \"../params/toml_reader.hpp\"\n";
+  std::ofstream(root / "tests" / "t.cpp") << "#include \"../src/params/toml_reader.hpp\"\n";
+  const std::vector<std::string> v = PrivateParamsIncludes(root);
+  fs::remove_all(root);
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_NE(v[0].find("includes params' private src/params/toml_reader.hpp"), std::string::npos)
+      << v[0];
+  const bool both =
+      (v[0].find("src/analysis/fit.cpp") == 0 || v[1].find("src/analysis/fit.cpp") == 0) &&
+      (v[0].find("tests/t.cpp") == 0 || v[1].find("tests/t.cpp") == 0);
+  EXPECT_TRUE(both) << v[0] << "; " << v[1];
+}
+
 // the project's files stand alone: none cites the development notes outside the repository
 // (the folder beside it that holds the seed paper and research notes), which users never see
 TEST(Architecture, NoFileCitesTheNotesOutsideTheRepository) {
@@ -260,7 +313,10 @@ std::vector<NameUse> NameLiterals(const fs::path& root, const fs::path& file,
                (i == 0 ||
                 !(std::isalnum(static_cast<unsigned char>(s[i - 1])) || s[i - 1] == '_'))) {
       const std::size_t open = s.find('(', i);
-      const std::string close = ")" + s.substr(i + 2, open - i - 2) + "\"";
+      // built by appends: GCC 12's -Wrestrict misjudges ")" + substr + "\"" here when inlined
+      std::string close = ")";
+      close.append(s, i + 2, open - i - 2);
+      close += '"';
       const std::size_t e = s.find(close, open);
       for (std::size_t k = i; k < std::min(e, s.size()); ++k)
         if (s[k] == '\n') ++line, line_start = k + 1;
@@ -306,12 +362,7 @@ std::vector<NameUse> NamesSpelledOutsideNamesHpp(const fs::path& root) {
       const std::string rel = fs::relative(f, root).generic_string();
       if (rel.rfind("src/output/", 0) == 0 || rel.rfind("include/tcpfinger/output/", 0) == 0)
         continue;
-      for (NameUse& u : NameLiterals(root, f, names)) {
-        // "linear" in analysis: a fit parameter's scale and a sweep's spacing, enums of the
-        // analysis tables (log | linear) whose names are not names.hpp's
-        if (u.name == "linear" && rel.rfind("src/analysis/", 0) == 0) continue;
-        out.push_back(std::move(u));
-      }
+      for (NameUse& u : NameLiterals(root, f, names)) out.push_back(std::move(u));
     }
   }
   return out;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "tcpfinger/errors.hpp"
@@ -17,6 +18,7 @@ namespace tcpfinger {
 namespace {
 
 const std::string kDocs = std::string(TCPFINGER_SOURCE_DIR) + "/docs/config.md";
+const std::string kDocsDir = std::string(TCPFINGER_SOURCE_DIR) + "/docs/";
 
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
@@ -34,26 +36,75 @@ std::pair<std::size_t, std::size_t> Section(const std::string& doc, const std::s
   return {a + open.size(), b};
 }
 
+// every table's key table, on its docs page: the run config's in docs/config.md, the analysis
+// tables' ([fit], [sweep], [sensitivity], [tune] and their arrays of tables) on their commands'
+// pages
 TEST(ConfigDocs, KeyTablesAreTheSchemas) {
-  std::string doc = ReadFile(kDocs);
-  ASSERT_FALSE(doc.empty()) << kDocs;
+  std::map<std::string, std::string> pages;
   const bool update = std::getenv("TCPFINGER_UPDATE_DOCS") != nullptr;
-  for (const std::string& table : ConfigTableNames()) {
-    const auto [a, b] = Section(doc, table);
+  for (const TableDescription& t : DescribeConfig()) {
+    if (!pages.count(t.page)) pages[t.page] = ReadFile(kDocsDir + t.page);
+    std::string& doc = pages[t.page];
+    ASSERT_FALSE(doc.empty()) << "docs/" << t.page;
+    const auto [a, b] = Section(doc, t.name);
     ASSERT_NE(a, std::string::npos)
-        << "docs/config.md has no <!-- keys:" << table << " --> section";
+        << "docs/" << t.page << " has no <!-- keys:" << t.name << " --> section";
     ASSERT_NE(b, std::string::npos)
-        << "docs/config.md: the keys:" << table << " section is not closed";
-    const std::string want = KeyTableMarkdown(table);
+        << "docs/" << t.page << ": the keys:" << t.name << " section is not closed";
+    const std::string want = KeyTableMarkdown(t.name);
     if (update) {
       doc.replace(a, b - a, want);
     } else {
       EXPECT_EQ(doc.substr(a, b - a), want)
-          << "docs/config.md's [" << table << "] table differs from the schema; regenerate it with "
-          << "TCPFINGER_UPDATE_DOCS=1 build/tests/test_schema";
+          << "docs/" << t.page << "'s [" << t.name << "] table differs from the schema; "
+          << "regenerate it with TCPFINGER_UPDATE_DOCS=1 build/tests/test_schema";
     }
   }
-  if (update) std::ofstream(kDocs) << doc;
+  if (update)
+    for (const auto& [page, doc] : pages) std::ofstream(kDocsDir + page) << doc;
+}
+
+// the generated docs cover the analysis tables: each of [fit], [sweep], [sensitivity] and
+// [tune] and their arrays of tables, every key with its meaning, on the command's page
+TEST(ConfigDocs, TheAnalysisTablesAreDescribed) {
+  const std::map<std::string, std::string> want = {{"fit", "fit.md"},
+                                                   {"fit.parameters", "fit.md"},
+                                                   {"fit.experiment", "fit.md"},
+                                                   {"sweep", "analysis.md"},
+                                                   {"sweep.parameters", "analysis.md"},
+                                                   {"sensitivity", "analysis.md"},
+                                                   {"tune", "control.md"},
+                                                   {"tune.parameters", "control.md"},
+                                                   {"tune.reference", "control.md"}};
+  std::map<std::string, const TableDescription*> got;
+  const std::vector<TableDescription> all = DescribeConfig();
+  for (const auto& t : all) got[t.name] = &t;
+  for (const auto& [name, page] : want) {
+    ASSERT_TRUE(got.count(name)) << name;
+    EXPECT_EQ(got[name]->page, page) << name;
+    EXPECT_FALSE(got[name]->keys.empty()) << name;
+    for (const auto& k : got[name]->keys) {
+      EXPECT_EQ(k.path.rfind(name, 0), 0u) << k.path;
+      EXPECT_FALSE(k.settable) << k.path << ": an analysis key is no model parameter";
+    }
+  }
+  // a few keys as the users know them
+  auto key = [&](const std::string& table, const std::string& name) -> const KeyDescription* {
+    for (const auto& k : got.at(table)->keys)
+      if (k.name == name) return &k;
+    return nullptr;
+  };
+  ASSERT_NE(key("fit", "max_iterations"), nullptr);
+  EXPECT_EQ(key("fit", "max_iterations")->default_text, "`100`");
+  EXPECT_EQ(key("fit", "max_iterations")->range, "in [1, 1000000]");
+  ASSERT_NE(key("sweep", "samples"), nullptr);
+  EXPECT_EQ(key("sweep", "samples")->applies, "method = random, lhs");
+  ASSERT_NE(key("sweep.parameters", "levels"), nullptr);
+  EXPECT_EQ(key("sweep.parameters", "levels")->path, "sweep.parameters[i].levels");
+  ASSERT_NE(key("sensitivity", "percent"), nullptr);
+  EXPECT_EQ(key("sensitivity", "percent")->unit, "%");
+  ASSERT_NE(key("tune.reference", "type"), nullptr);  // the [controller.reference] keys
+  ASSERT_NE(key("tune", "max_evaluations"), nullptr);
 }
 
 TEST(ConfigDocs, EveryKeyHasAMeaningAndAUnit) {
@@ -122,6 +173,40 @@ TEST(Schema, TheRecordReadsBackToItself) {
     const Config back = ParseConfig(ToToml(changed), "record.toml");
     EXPECT_EQ(GetConfigValue(back, path), nv) << path;
   }
+}
+
+// each analysis table of the examples as resolved reads back to itself, a value set by path is
+// in it, and the run record (ToToml) of the config leaves the analysis tables out
+TEST(Schema, EachAnalysisTableReadsBackThroughItsRecord) {
+  const std::string ex = std::string(TCPFINGER_SOURCE_DIR) + "/examples/";
+  struct Case {
+    std::string file, table, path;
+  };
+  for (const Case& c : std::vector<Case>{{"sweep.toml", "sweep", "sweep.samples"},
+                                         {"sensitivity.toml", "sensitivity", "sensitivity.percent"},
+                                         {"fit/fit_power.toml", "fit", "fit.max_iterations"},
+                                         {"control_tune.toml", "tune", "tune.max_evaluations"}}) {
+    Config config = LoadConfig(ex + c.file);
+    const std::string table = AnalysisTableToml(config, c.table);
+    ASSERT_EQ(table.rfind("[" + c.table + "]\n", 0), 0u) << table;
+    EXPECT_EQ(ToToml(config).find("[" + c.table), std::string::npos) << c.table;
+    const Config back = WithAnalysisTable(ModelOnly(config), c.table, table, ex + c.file);
+    EXPECT_EQ(AnalysisTableToml(back, c.table), table) << c.table;
+    EXPECT_EQ(AnalysisTableToml(ModelOnly(config), c.table), "") << c.table;
+    SetConfigValue(config, c.path, 7);
+    EXPECT_EQ(GetConfigValue(config, c.path), 7);
+    const std::string key = c.path.substr(c.path.find('.') + 1);
+    EXPECT_NE(AnalysisTableToml(config, c.table).find("\n" + key + " = 7\n"), std::string::npos)
+        << c.path;
+    EXPECT_FALSE(UnusedConfigValue(config, c.path)) << c.path;
+    EXPECT_TRUE(UnusedConfigValue(ModelOnly(config), c.path)) << c.path << ": no table";
+    // analysis values are no model parameters
+    const std::vector<std::string> model = ConfigValuePaths();
+    EXPECT_EQ(std::find(model.begin(), model.end(), c.path), model.end()) << c.path;
+    EXPECT_TRUE(IsAnalysisPath(c.path));
+  }
+  EXPECT_FALSE(IsAnalysisPath("finger.stiffness[0]"));
+  EXPECT_TRUE(IsAnalysisPath("sweep.parameters[0].min"));
 }
 
 // a negative zero keeps its sign through the record (fuzz/fuzz_config found "value = -0.0"

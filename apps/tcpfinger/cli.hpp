@@ -25,6 +25,9 @@ struct ConfigArgs {
   std::string path;
   std::vector<std::string> sets;
   bool strict = false;  ///< --strict: implausible values are errors, not warnings
+  /// the analysis table the command reads ("sweep", "sensitivity", "tune"; "" for none): a --set
+  /// of another analysis table's key has no effect (WarnUnused says so)
+  std::string reads_table;
   void Add(CLI::App* cmd);
   /// The --set overrides as (path, value); throws InputError for one that is not key=number.
   std::vector<std::pair<std::string, double>> Overrides() const;

@@ -35,6 +35,11 @@ struct FitArgs {
 // experiment's config
 std::optional<std::string> UnseenByFit(const analysis::FitProblem& pb, const std::string& key,
                                        double value) {
+  // a key of the [fit] table itself (fit.max_iterations) sets the fit, not its models
+  if (IsAnalysisPath(key))
+    return key.rfind("fit", 0) == 0 && (key.size() == 3 || key[3] == '.' || key[3] == '[')
+               ? std::nullopt
+               : std::optional<std::string>("the fit does not read that table");
   if (key == "simulation.rtol" || key == "simulation.atol")
     return "the fit's simulations use [fit] rtol and atol";
   for (const auto& p : pb.parameters)

@@ -37,7 +37,7 @@ void AddSensitivity(CLI::App& app, Action& action) {
       const MatFormat mat_format = ParseMatFormat(run->mat_format, "--mat-format");
       const Config base = args->Load();
       args->WarnUnused(base);
-      const SensitivitySpec spec = ReadSensitivitySpec(args->path, base);
+      const SensitivitySpec spec = MakeSensitivitySpec(base);
       WarnMeasured(spec.warnings, args->strict);
       WarnUnusedParameters("sensitivity", base, spec.parameters);
       std::vector<FileUse> inputs;

@@ -40,7 +40,7 @@ void AddSweep(CLI::App& app, Action& action) {
       const MatFormat mat_format = ParseMatFormat(run->mat_format, "--mat-format");
       const Config base = args->Load();
       args->WarnUnused(base);
-      SweepSpec spec = ReadSweepSpec(args->path, base);
+      SweepSpec spec = MakeSweepSpec(base);
       WarnMeasured(spec.warnings, args->strict);
       std::vector<std::string> paths;
       for (const auto& sp : spec.parameters) paths.push_back(sp.path);

@@ -151,10 +151,15 @@ int TuneByOptimiser(const ConfigArgs& args, const analysis::TuneSpec& spec, cons
   WriteStdout(text + fmt::format("  ({:.1f} s)\n", seconds));
   const std::string toml = fmt::format(
       "# written by tcpfinger {}: controller gains from `tcpfinger tune` (the [tune] table of "
-      "the source, which is not copied here)\n# command: {}\n# source config: {}\n",
+      "the source, as resolved, is in the comments below, not in this config)\n# command: "
+      "{}\n# source config: {}\n",
       kVersion, EscapeControl(CommandLine()), EscapeControl(args.path));
+  Config tuning = spec.base;
+  tuning.tune = spec;  // the table as it ran: starts and references resolved
+  const std::string table = AnalysisTableToml(tuning, "tune");
   OutputSet outputs;  // -o and --report: both new or both as they were
-  outputs.Add(out, toml + Commented(text) + "\n" + ToToml(r.tuned));
+  outputs.Add(out, toml + Commented(text) + "# the [tune] table it ran, as resolved:\n" +
+                       Commented(table) + "\n" + ToToml(r.tuned));
   if (!report.empty()) {
     std::string j = "{\n";
     j += fmt::format(
@@ -167,6 +172,7 @@ int TuneByOptimiser(const ConfigArgs& args, const analysis::TuneSpec& spec, cons
         limits_met ? "true" : "false");
     j += fmt::format("  \"cost_start\": {},\n  \"cost_tuned\": {},\n", JsonNumber(r.start.cost),
                      JsonNumber(r.best.cost));
+    j += fmt::format("  \"tune_table\": {},\n", JsonString(table));
     j += "  \"notes\": [";
     for (std::size_t i = 0; i < r.notes.size(); ++i) j += (i ? ", " : "") + JsonString(r.notes[i]);
     j += "],\n";
@@ -210,6 +216,7 @@ void AddTune(CLI::App& app, Action& action) {
     int threads = 0;
   };
   auto args = std::make_shared<ConfigArgs>();
+  args->reads_table = "tune";
   auto a = std::make_shared<Args>();
   args->Add(cmd);
   cmd->add_option("-o,--output", a->out, "Write the config with the tuned gains (TOML)")
@@ -239,7 +246,7 @@ void AddTune(CLI::App& app, Action& action) {
       args->WarnUnused(config);
       std::vector<FileUse> inputs;
       AddConfigInputs(inputs, args->path, config);
-      const bool has_tune = analysis::HasTuneTable(args->path);
+      const bool has_tune = config.tune.given;
       const std::string method = a->method.empty() ? (has_tune ? "optimize" : "simc") : a->method;
       if (method == "optimize") {
         for (const char* o : {"--tau-c", "--step", "--step-duration"})
@@ -248,7 +255,7 @@ void AddTune(CLI::App& app, Action& action) {
                 fmt::format("tune: {} applies to --method simc or zn, not to the "
                             "optimiser",
                             o));
-        analysis::TuneSpec spec = analysis::LoadTuneSpec(args->path, config);
+        analysis::TuneSpec spec = analysis::MakeTuneSpec(config);
         if (cmd->count("--threads") > 0) spec.threads = a->threads;
         for (const analysis::TuneReference& ref : spec.references)
           if (ref.reference.profile.kind == ProfileKind::kCsv)

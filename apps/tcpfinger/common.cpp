@@ -83,7 +83,14 @@ Config ConfigArgs::Load() const {
 }
 
 void ConfigArgs::WarnUnused(const Config& final_config) const {
-  WarnUnused([&](const std::string& key, double) { return UnusedConfigValue(final_config, key); });
+  WarnUnused([&](const std::string& key, double) -> std::optional<std::string> {
+    if (IsAnalysisPath(key)) {
+      const std::string table = key.substr(0, key.find_first_of(".["));
+      if (table != reads_table)
+        return fmt::format("this command does not read the [{}] table", table);
+    }
+    return UnusedConfigValue(final_config, key);
+  });
 }
 
 void ConfigArgs::WarnUnused(

@@ -16,6 +16,7 @@ void WarnUnusedParameters(const char* what, const Config& base,
 PlanCommand AddPlanCommand(CLI::App& app, const char* name, const char* description) {
   PlanCommand p{app.add_subcommand(name, description), std::make_shared<ConfigArgs>(),
                 std::make_shared<RunArgs>()};
+  p.args->reads_table = name;  // [sweep] or [sensitivity]
   p.args->Add(p.cmd);
   p.run->Add(p.cmd);
   return p;

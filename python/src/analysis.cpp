@@ -20,15 +20,20 @@ namespace {
 
 using namespace tcpfinger::analysis;
 
-// --- the table of an analysis: from the config's text, or from a dict ----------------------
+// --- the table of an analysis: the config's own, or a dict ---------------------------------
 
-// TOML text holding the [<name>] table, and whether it was made here (messages then show no
-// line:column). With `table` given: that dict; else the config's own text.
-std::pair<std::string, bool> TableText(const PyConfig& cfg, const char* name, py::object table) {
-  if (table.is_none()) return {cfg.text, cfg.generated};
+// The config whose [<name>] table an analysis runs, and whether that table's text was made here
+// (messages then show no line:column): the config as it is (its table read with it, with its
+// set() values), or, with `table` given (a dict), that table in its place.
+std::pair<Config, bool> TableConfig(const PyConfig& cfg, const char* name, py::object table) {
+  if (table.is_none()) return {*cfg.config, cfg.generated};
   py::dict doc;
   doc[name] = table;
-  return {TomlDocument(doc, cfg.name()), true};
+  const std::string text = TomlDocument(doc, cfg.name());
+  return {WithoutPosition(
+              cfg.name(), cfg.name(),
+              [&] { return WithAnalysisTable(*cfg.config, name, text, cfg.config->source); }),
+          true};
 }
 
 template <class F>
@@ -164,23 +169,11 @@ std::shared_ptr<PyFit> RunFit(const PyConfigPtr& cfg, py::object table, py::obje
                               py::object threads, py::object callback) {
   auto out = std::make_shared<PyFit>();
   out->command = std::string(kCommandPrefix) + "tcpfinger.fit";
-  const std::filesystem::path source = cfg->config->source;
-  if (table.is_none() && !cfg->edited) {
-    // as `tcpfinger fit FILE --set ...`: the file's text with the set() values
-    out->problem = Parse(*cfg, cfg->generated,
-                         [&] { return ParseFitProblem(cfg->text, source, cfg->overrides); });
-  } else {
-    // the model as it is now (ToToml reads back to the same values), with the [fit] table
-    if (table.is_none()) {
-      const py::dict doc = ParseTomlText(cfg->text);
-      if (doc.contains("fit")) table = doc["fit"];
-    }
-    std::string text = ToToml(*cfg->config);
-    if (!table.is_none()) text += TableText(*cfg, "fit", table).first;
-    out->problem = Parse(*cfg, true, [&] { return ParseFitProblem(text, source); });
-  }
+  // as `tcpfinger fit FILE --set ...`: the config with its set() values and its [fit] table
+  const auto with = TableConfig(*cfg, "fit", table);
+  out->problem = Parse(*cfg, with.second, [&] { return MakeFitProblem(with.first); });
   out->inputs.cwd = cfg->cwd;
-  AddFitInputs(out->inputs.uses, source, out->problem);
+  AddFitInputs(out->inputs.uses, cfg->config->source, out->problem);
   if (!starts.is_none())
     out->problem.options.starts = static_cast<int>(
         Integer(starts, "starts", 1, kMaxStarts, fmt::format("1 to {}", kMaxStarts)));
@@ -303,10 +296,9 @@ runs["run"] and runs["status"] give columns.
       "sweep",
       [](const PyConfigPtr& cfg, py::object table, py::object seed, py::object threads,
          py::object shard) {
-        const auto [text, generated] = TableText(*cfg, "sweep", table);
+        const auto with = TableConfig(*cfg, "sweep", table);
         const Config& base = *cfg->config;
-        SweepSpec spec =
-            Parse(*cfg, generated, [&] { return ParseSweepSpec(text, base.source, base); });
+        SweepSpec spec = Parse(*cfg, with.second, [&] { return MakeSweepSpec(with.first); });
         std::vector<std::string> paths;
         for (const auto& p : spec.parameters) paths.push_back(p.path);
         WarnUnusedParameters("sweep", base, paths);
@@ -452,10 +444,10 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
   m.def(
       "sensitivity",
       [](const PyConfigPtr& cfg, py::object table, py::object threads) {
-        const auto [text, generated] = TableText(*cfg, "sensitivity", table);
+        const auto with = TableConfig(*cfg, "sensitivity", table);
         const Config& base = *cfg->config;
         const SensitivitySpec spec =
-            Parse(*cfg, generated, [&] { return ParseSensitivitySpec(text, base.source, base); });
+            Parse(*cfg, with.second, [&] { return MakeSensitivitySpec(with.first); });
         WarnUnusedParameters("sensitivity", base, spec.parameters);
         const ParallelOptions options = Options(threads, py::none());
         auto out = std::make_shared<PySensitivity>();
@@ -585,9 +577,9 @@ file), "measured", "simulated" (SI units and rad, at the measured times), "rmse"
           "fitted",
           [](const PyFit& f) {
             auto c = std::make_shared<PyConfig>();
-            c->text = FittedConfigToml(f.problem, f.result, f.command);
+            const std::string text = FittedConfigToml(f.problem, f.result, f.command);
             const std::filesystem::path name = f.problem.source.string() + " (fitted)";
-            c->Replace(ParseGenerated(c->text, name, name.string()));
+            c->Replace(ParseGenerated(text, name, name.string()));
             return c;
           },
           "The fitted config, as `fit -o` writes it (the first experiment's input and duration): "

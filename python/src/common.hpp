@@ -41,16 +41,12 @@ void CheckWrites(const std::string& what, const InputFiles& inputs,
                  const std::vector<FileUse>& outputs);
 
 /// tcpfinger.Config: a validated config, held as an immutable snapshot that every change
-/// replaces (so a run that goes on with the GIL released never sees a change made meanwhile),
-/// with the text it was read from (for the [fit], [sweep] and [sensitivity] tables).
+/// replaces (so a run that goes on with the GIL released never sees a change made meanwhile).
+/// Its analysis tables ([fit], [sweep], [sensitivity], [tune]) are read with it, into the
+/// snapshot's structs: fit(), sweep() and sensitivity() run those.
 struct PyConfig {
   std::shared_ptr<const Config> config;
-  std::string text;        ///< the TOML it was read from: the file's, or made from a dict
-  bool generated = false;  ///< `text` was made here (a dict): messages show no line:column
-  /// the set() values in order, as --set on the command line (fit re-reads the file with them)
-  std::vector<std::pair<std::string, double>> overrides;
-  /// changed by set_input, model or solver: `text` plus `overrides` no longer give `config`
-  bool edited = false;
+  bool generated = false;  ///< made from a dict or a record here: messages show no line:column
   /// the current folder when it was read: its relative paths (the file, its CSVs) are from there
   std::filesystem::path cwd = CurrentFolder();
 
@@ -121,7 +117,7 @@ std::string Text(py::handle v, const std::string& what);
 /// The text of a file (for load()); InputError as LoadConfig gives it if it cannot be read.
 std::string ReadConfigText(const std::filesystem::path& path);
 
-/// The tomllib.loads of a TOML text (for to_dict and the tables of an edited config).
+/// The tomllib.loads of a TOML text (for to_dict).
 py::dict ParseTomlText(const std::string& text);
 
 /// Makes `cls` (a class the module's functions return, with no constructor) refuse to be made

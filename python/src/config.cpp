@@ -236,7 +236,6 @@ namespace {
 PyConfigPtr FromText(std::string text, const std::filesystem::path& source, bool generated) {
   auto c = std::make_shared<PyConfig>();
   c->Replace(generated ? ParseGenerated(text, source, source.string()) : ParseConfig(text, source));
-  c->text = std::move(text);
   c->generated = generated;
   return c;
 }
@@ -268,7 +267,6 @@ PyConfigPtr Set(const PyConfigPtr& self, py::object path, py::object value) {
     if (const auto why = UnusedConfigValue(c, k))
       unused.push_back(fmt::format("set {} = {} has no effect: {}", k, FormatNumber(v), *why));
   self->Replace(std::move(c));
-  self->overrides.insert(self->overrides.end(), sets.begin(), sets.end());
   for (const auto& w : unused) Warn(w, "NoEffectWarning");
   return self;
 }
@@ -303,31 +301,34 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
   // electric input) are the config file's
   if (c.input.quantity == Quantity::kForce) c.muscle.model = MuscleKind::kNone;
   Config checked = ParseGenerated(ToToml(c), c.source, context);
+  // the analysis tables are no part of the model's record: as they were, where the file gave
+  // them
+  checked.fit = c.fit;
+  checked.sweep = c.sweep;
+  checked.sensitivity = c.sensitivity;
+  checked.tune = c.tune;
+  checked.key_positions = c.key_positions;
   self->Replace(std::move(checked));
-  self->edited = true;
   return self;
 }
 
 py::tuple ConfigState(const PyConfig& c) {
-  py::list overrides;
-  for (const auto& [k, v] : c.overrides) overrides.append(py::make_tuple(k, v));
-  return py::make_tuple(ToToml(*c.config), c.name(), c.text, c.generated, overrides, c.edited);
+  // the record with the analysis tables as resolved: it reads back to the same snapshot
+  std::string text = ToToml(*c.config);
+  for (const char* t : {"fit", "sweep", "sensitivity", "tune"})
+    if (const std::string table = AnalysisTableToml(*c.config, t); !table.empty())
+      text += "\n" + table;
+  return py::make_tuple(text, c.name(), c.generated);
 }
 
 PyConfigPtr ConfigFromState(py::handle state) {
-  if (!py::isinstance<py::tuple>(state) || py::len(state) != 6)
-    throw py::type_error("Config state: expected the 6-tuple of Config.__getstate__()");
+  if (!py::isinstance<py::tuple>(state) || py::len(state) != 3)
+    throw py::type_error("Config state: expected the 3-tuple of Config.__getstate__()");
   const auto s = py::reinterpret_borrow<py::tuple>(state);
   auto c = std::make_shared<PyConfig>();
   const std::string name = Text(s[1], "Config state: name");
   c->Replace(ParseGenerated(Text(s[0], "Config state: TOML"), name, name));
-  c->text = Text(s[2], "Config state: text");
-  c->generated = s[3].cast<bool>();
-  for (const auto& o : s[4]) {
-    const auto kv = o.cast<std::pair<std::string, double>>();
-    c->overrides.emplace_back(kv.first, Number(py::float_(kv.second), "Config state: a value"));
-  }
-  c->edited = s[5].cast<bool>();
+  c->generated = s[2].cast<bool>();
   return c;
 }
 
@@ -344,7 +345,6 @@ void SetChoice(const PyConfigPtr& self, const NamedValue<E> (&names)[N], const s
   assign(c, *v);
   ValidateConfig(c, self->name() + " (after --model/--solver)");
   self->Replace(std::move(c));
-  self->edited = true;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/json.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -227,9 +228,10 @@ std::string ControlMetricsJson(const ControlMetrics& m) {
   num("overshoot_percent", m.overshoot);
   num("settling_time_s", m.settling_time);
   num("steady_state_error", m.steady_state_error);
-  num("iae", m.iae);
-  num("ise", m.ise);
-  num("itae", m.itae);
+  // the integral metrics under the names of the [tune] costs that are made of them
+  num(NameIn(kTuneCostNames, TuneCost::kIae), m.iae);
+  num(NameIn(kTuneCostNames, TuneCost::kIse), m.ise);
+  num(NameIn(kTuneCostNames, TuneCost::kItae), m.itae);
   num("peak_power_W", m.peak_power);
   num("mean_power_W", m.mean_power);
   num("energy_J", m.energy);

@@ -1,20 +1,21 @@
-// The [fit] table of a config -> FitProblem: every key type- and range-checked, every error one
-// line naming the file, line, column and key (docs/fit.md lists the keys).
+// The [fit] table of a config -> FitProblem. The config schema has read the table and checked
+// its own values (src/params/schema_fit.cpp); here is what needs the model or the measured
+// data: the parameter paths and starts, the signals, each experiment's model and CSV. Every
+// error is one line naming the file, line, column and key (docs/fit.md lists the keys).
 #include <fmt/format.h>
 
-#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <set>
 
-#include "../params/toml_reader.hpp"
 #include "plan_reader.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/config_files.hpp"
@@ -63,258 +64,168 @@ int SignalActuator(const std::string& s, const Config& base) {
   return -1;
 }
 
-using detail::DescribeNode;
-using detail::TableReader;
-using tcpfinger::detail::Where;
+using detail::FailAt;
 
-// every key of the [fit] tables not read is an error
-void Finish(const TableReader& r) { r.Finish({}, "", "unknown key (docs/fit.md lists the keys)"); }
-
-// "file:line:col: key: " + message of an InputError thrown below a key, unless it already
-// starts with the config file's name (then it carries its own position)
+// "<at>: key: " + message of an InputError thrown below a key, unless it already starts with
+// the config file's name (then it carries its own position)
 [[noreturn]] void Rethrow(const InputError& e, const std::string& file, const std::string& at,
                           const std::string& key) {
   const std::string what = e.what();
-  if (what.rfind(file + ":", 0) == 0) throw;
+  if (!file.empty() && what.rfind(file + ":", 0) == 0) throw;
   throw InputError(fmt::format("{}: {}: {}", at, key, what));
 }
 
-// signal name -> weight, from a `weights = { q1 = 1.0, ... }` table
-void ReadWeights(TableReader& parent, const std::string& key, const Config& base,
-                 std::map<std::string, double>& weights) {
-  const toml::table* t = parent.Table(key);
-  if (!t) return;
-  for (auto&& [k, v] : *t) {
-    const std::string name(k.str());
-    const std::string path = parent.Path(key) + "." + name;
+// every signal name of `weights` (a table at `key`) is one of the config's
+void CheckWeights(const Config& config, const std::string& key,
+                  const std::map<std::string, double>& weights, const Config& base) {
+  for (const auto& [name, w] : weights)
     if (SignalActuator(name, base) < 0)
-      parent.Fail(v, path, fmt::format("unknown signal (signals: {})", SignalList(base)));
-    if (!v.is_number() || !(tcpfinger::detail::NumberValue(v) > 0) ||
-        !std::isfinite(tcpfinger::detail::NumberValue(v)))
-      parent.Fail(v, path,
-                  fmt::format("expected a positive weight in 1/(signal unit, SI), got {}",
-                              DescribeNode(v)));
-    weights[name] = tcpfinger::detail::NumberValue(v);
-  }
+      FailAt(config, EntryPath(key, name),
+             fmt::format("unknown signal (signals: {})", SignalList(base)));
 }
 
-FitParameter ReadParameter(const toml::node& node, std::size_t i, const std::string& file,
-                           const Config& base) {
+FitParameter ResolveParameter(const Config& config, const FitParameter& given, std::size_t i,
+                              const Config& base) {
   const std::string prefix = fmt::format("fit.parameters[{}]", i);
-  if (!node.is_table())
-    throw InputError(
-        fmt::format("{}: {}: expected a table {{ name = \"finger.stiffness[0]\", start = ..., min "
-                    "= ..., max = ... }}, got {}",
-                    Where(file, node), prefix, DescribeNode(node)));
-  TableReader r(*node.as_table(), prefix, file);
-  FitParameter p;
-  p.origin = r.At();
-  p.name = r.RequiredString("name", "a config path, e.g. \"finger.stiffness[0]\"");
-  double current = 0.0;
-  try {
-    current = GetConfigValue(base, p.name);
-  } catch (const InputError& e) {
-    Rethrow(e, file, r.At(*r.table().get("name")), r.Path("name"));
-  }
-  bool has_start = false;
-  p.start = r.Number("start", current, "the parameter's unit", &has_start);
-  p.min = r.RequiredNumber("min", "the parameter's unit");
-  p.max = r.RequiredNumber("max", "the parameter's unit");
-  const std::string scale = r.Choice("scale", p.min > 0 ? "log" : "linear", {"log", "linear"});
-  p.scale = scale == "log" ? FitScale::kLog : FitScale::kLinear;
-  const toml::node& at_min = *r.table().get("min");
-  const toml::node& at_max = *r.table().get("max");
-  if (!(p.min < p.max))
-    r.Fail(
-        at_max, r.Path("max"),
-        fmt::format("expected max > min = {}, got {}", FormatNumber(p.min), FormatNumber(p.max)));
+  FitParameter p = given;
+  detail::CheckParameterPath(config, prefix + ".name", p.name);
+  const double current = GetConfigValue(base, p.name);
+  const bool has_start = std::isfinite(p.start);
+  if (!has_start) p.start = current;
   const std::string start_what = has_start ? "start" : "the config's value (no start given)";
   if (p.start < p.min)
-    r.Fail(at_min, r.Path("min"),
+    FailAt(config, prefix + ".min",
            fmt::format("bound above the start: min = {} > {} = {}", FormatNumber(p.min), start_what,
                        FormatNumber(p.start)));
   if (p.start > p.max)
-    r.Fail(at_max, r.Path("max"),
+    FailAt(config, prefix + ".max",
            fmt::format("bound below the start: max = {} < {} = {}", FormatNumber(p.max), start_what,
                        FormatNumber(p.start)));
-  if (p.scale == FitScale::kLog && !(p.min > 0))
-    r.Fail(at_min, r.Path("min"),
-           fmt::format("scale = \"log\" needs min > 0, got {}; use scale = \"linear\"",
-                       FormatNumber(p.min)));
-  Finish(r);
   return p;
 }
 
-FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::string& file,
-                             const std::filesystem::path& source, const Config& base,
-                             const std::vector<FitParameter>& params,
+FitExperiment ReadExperiment(const Config& config, const FitExperimentTable& t, std::size_t i,
+                             const Config& base, const std::vector<FitParameter>& params,
                              const std::map<std::string, double>& default_weights,
                              std::vector<std::string>& warnings) {
   const std::string prefix = fmt::format("fit.experiment[{}]", i);
-  if (!node.is_table())
-    throw InputError(fmt::format("{}: {}: expected a table ([[fit.experiment]]), got {}",
-                                 Where(file, node), prefix, DescribeNode(node)));
-  TableReader r(*node.as_table(), prefix, file);
+  const std::string file = config.source.string();
+  auto key = [&](const std::string& k) { return prefix + "." + k; };
   FitExperiment e;
-  e.origin = r.At();
-  const std::string rel = r.RequiredString("file", "the measured CSV (relative to the config)");
-  std::filesystem::path f(rel);
-  if (f.is_relative())
-    f = (source.has_parent_path() ? source.parent_path() : std::filesystem::path(".")) / f;
-  e.file = std::filesystem::absolute(f).lexically_normal().string();
-  // the name is a field of the residual CSV and of comment lines: no commas, quotes or control
-  // characters (a default from a file name has them replaced by '_')
-  auto plain = [](char ch) {
-    return ch != ',' && ch != '"' && static_cast<unsigned char>(ch) >= 0x20 && ch != 0x7f;
-  };
-  std::string stem = std::filesystem::path(rel).stem().string();
-  for (char& ch : stem)
-    if (!plain(ch)) ch = '_';
-  e.name = r.String("name", stem.empty() ? std::string("experiment") : stem);
-  if (e.name.empty() || !std::all_of(e.name.begin(), e.name.end(), plain))
-    r.FailKey("name",
-              fmt::format(
-                  "expected a non-empty name without commas, quotes or control characters, got {}",
-                  TomlQuote(e.name)));
-  const std::string time_column = r.String("time_column", "t");
-  const bool unit_given = r.Has("angle_unit");  // else the header's ("q1 [deg]"), else rad
-  std::string angle_unit = r.Choice("angle_unit", "rad", {"rad", "deg"});
+  e.origin = t.origin.empty() ? WhereGiven(config, prefix) : t.origin;
+  e.file = t.file_resolved;
+  e.name = t.name;
+  const std::string& time_column = t.time_column;
+  const bool unit_given = !t.angle_unit.empty();  // else the header's ("q1 [deg]"), else rad
+  std::string angle_unit = unit_given ? t.angle_unit : "rad";
 
   // signals and their columns
-  const toml::array* sig = r.Array("signals", "an array of signal names");
-  if (!sig || sig->empty()) {
-    if (sig)
-      r.Fail(*r.table().get("signals"), r.Path("signals"),
-             fmt::format("expected at least one signal ({})", SignalList(base)));
-    r.Missing("signals", fmt::format("an array of the signals to compare ({})", SignalList(base)));
-  }
-  std::vector<std::string> names;
-  std::vector<const toml::node*> name_nodes;
-  for (std::size_t k = 0; k < sig->size(); ++k) {
-    const toml::node& n = (*sig)[k];
-    const std::string path = fmt::format("{}[{}]", r.Path("signals"), k);
-    if (!n.is_string()) r.Fail(n, path, "expected a signal name, got " + DescribeNode(n));
-    const std::string s = n.as_string()->get();
+  const std::vector<std::string>& names = t.signals;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const std::string path = fmt::format("{}[{}]", key("signals"), k);
+    const std::string& s = names[k];
     if (SignalActuator(s, base) < 0)
-      r.Fail(n, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList(base)));
-    if (std::find(names.begin(), names.end(), s) != names.end())
-      r.Fail(n, path, fmt::format("signal \"{}\" is listed twice", s));
-    names.push_back(s);
-    name_nodes.push_back(&n);
+      FailAt(config, path, fmt::format("unknown signal \"{}\" (signals: {})", s, SignalList(base)));
+    if (std::find(names.begin(), names.begin() + static_cast<long>(k), s) !=
+        names.begin() + static_cast<long>(k))
+      FailAt(config, path, fmt::format("signal \"{}\" is listed twice", s));
   }
-  std::map<std::string, std::string> columns;
-  std::map<std::string, const toml::node*> column_nodes;
-  if (const toml::table* ct = r.Table("columns")) {
-    for (auto&& [k, v] : *ct) {
-      const std::string s(k.str());
-      const std::string path = r.Path("columns") + "." + s;
-      if (std::find(names.begin(), names.end(), s) == names.end())
-        r.Fail(v, path, fmt::format("\"{}\" is not one of this experiment's signals", s));
-      if (!v.is_string()) r.Fail(v, path, "expected a CSV column name, got " + DescribeNode(v));
-      columns[s] = v.as_string()->get();
-      column_nodes[s] = &v;
-    }
-  }
+  const std::map<std::string, std::string>& columns = t.columns;
   std::map<std::string, double> weights = default_weights;
-  ReadWeights(r, "weights", base, weights);
+  CheckWeights(config, key("weights"), t.weights, base);
+  for (const auto& [name, w] : t.weights) weights[name] = w;
 
   // the model of this experiment
   e.config = base;
-  if (const toml::table* in = r.Table("input")) {
-    try {
-      e.config.input = tcpfinger::detail::ReadInputTable(*in, r.Path("input"), source);
-    } catch (const InputError& err) {
-      Rethrow(err, file, r.At(*in), r.Path("input"));
-    }
+  if (t.has_input) {
+    e.config.input = t.input;
     // as ParseConfig: electric inputs drive the muscle model, a force input needs none
     if (e.config.input.quantity == Quantity::kForce)
       e.config.muscle.model = MuscleKind::kNone;
     else if (e.config.muscle.model == MuscleKind::kNone)
       e.config.muscle.model = MuscleKind::kThermal;
   }
-  if (const toml::table* st = r.Table("set")) {
-    for (auto&& [k, v] : *st) {
-      const std::string key(k.str());
-      const std::string path = r.Path("set") + ".\"" + key + "\"";
-      if (!v.is_number() || !std::isfinite(tcpfinger::detail::NumberValue(v)))
-        r.Fail(v, path, "expected a number, got " + DescribeNode(v));
-      for (const auto& p : params)
-        if (ConfigPathsOverlap(p.name, key))
-          r.Fail(v, path, fmt::format("'{}' is a free parameter of the fit", p.name));
-      try {
-        SetConfigValue(e.config, key, tcpfinger::detail::NumberValue(v));
-      } catch (const InputError& err) {
-        Rethrow(err, file, r.At(v), path);
-      }
+  for (const auto& [k, v] : t.set) {
+    const std::string path = EntryPath(key("set"), k);
+    for (const auto& p : params)
+      if (ConfigPathsOverlap(p.name, k))
+        FailAt(config, path, fmt::format("'{}' is a free parameter of the fit", p.name));
+    if (IsAnalysisPath(k))
+      FailAt(
+          config, path,
+          fmt::format("'{}' is a value of an analysis table, not of this experiment's model", k));
+    try {
+      SetConfigValue(e.config, k, v);
+    } catch (const InputError& err) {
+      Rethrow(err, file, WhereGiven(config, path), path);
     }
   }
-  Finish(r);
   if (auto v = FindViolation(e.config))
     throw InputError(fmt::format("{}: {}: this experiment's model is invalid: {}: {}", e.origin,
                                  prefix, v->key, v->message));
 
   // the measured data
-  const toml::node& file_node = *r.table().get("file");
-  const std::string file_key = r.Path("file");
+  const std::string file_key = key("file");
+  const std::string at_file = WhereGiven(config, file_key);
   try {
     const CsvTable csv = CsvTable::Read(e.file);
     auto have = [&]() {
-      std::string s;
-      for (const auto& c : csv.columns()) s += (s.empty() ? "" : ", ") + c;
-      return s;
+      std::string c;
+      for (const auto& col : csv.columns()) c += (c.empty() ? "" : ", ") + col;
+      return c;
     };
     if (!csv.Has(time_column)) {
-      const toml::node* tn = r.table().get("time_column");
-      r.Fail(tn ? *tn : file_node, r.Path("time_column"),
-             fmt::format("{} has no time column '{}' (columns: {})", e.file, time_column, have()));
+      const std::string tc = key("time_column");
+      const bool given = config.key_positions && config.key_positions->count(tc);
+      throw InputError(fmt::format("{}: {}: {} has no time column '{}' (columns: {})",
+                                   given ? WhereGiven(config, tc) : at_file, tc, e.file,
+                                   time_column, have()));
     }
     if (!unit_given) {
       if (const auto h = HeaderAngleUnit(csv)) {
         angle_unit = *h == AngleUnit::kDeg ? "deg" : "rad";
       } else {
-        const auto w =
-            DegreeWarnings(csv, columns, fmt::format("{} = \"deg\"", r.Path("angle_unit")));
+        const auto w = DegreeWarnings(csv, columns, fmt::format("{} = \"deg\"", key("angle_unit")));
         warnings.insert(warnings.end(), w.begin(), w.end());
       }
     }
     e.times = csv.Numbers(time_column);
+    auto fail = [&](const std::string& what) {
+      throw InputError(fmt::format("{}: {}: {}", at_file, file_key, what));
+    };
     if (e.times.size() < 2)
-      r.Fail(file_node, file_key,
-             fmt::format("{}: expected at least 2 data rows, got {}", e.file, e.times.size()));
+      fail(fmt::format("{}: expected at least 2 data rows, got {}", e.file, e.times.size()));
     for (std::size_t k = 0; k < e.times.size(); ++k) {
       if (e.times[k] < 0)
-        r.Fail(file_node, file_key,
-               fmt::format("{}:{}: column '{}': expected times >= 0 s (the simulation starts at t "
-                           "= 0), got {}",
-                           e.file, csv.LineOf(k), time_column, FormatNumber(e.times[k])));
+        fail(
+            fmt::format("{}:{}: column '{}': expected times >= 0 s (the simulation starts at t "
+                        "= 0), got {}",
+                        e.file, csv.LineOf(k), time_column, FormatNumber(e.times[k])));
       if (k > 0 && !(e.times[k] > e.times[k - 1]))
-        r.Fail(file_node, file_key,
-               fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", e.file,
-                           csv.LineOf(k), time_column, FormatNumber(e.times[k]),
-                           FormatNumber(e.times[k - 1])));
+        fail(fmt::format("{}:{}: column '{}': time must increase: {} s follows {} s", e.file,
+                         csv.LineOf(k), time_column, FormatNumber(e.times[k]),
+                         FormatNumber(e.times[k - 1])));
     }
     // a run of this experiment simulates from t = 0 to its last sample, at every sample: its
     // duration and sample count within limits before any simulation (a last time of 1e300 s
     // would run for minutes), and the model's checks that depend on the duration (rk4 step
     // count, max_step, periods of the input) for that duration, not the config's
     if (e.times.size() > kMaxExperimentSamples)
-      r.Fail(file_node, file_key,
-             fmt::format("{}: expected at most {:.0e} samples, got {}", e.file,
-                         static_cast<double>(kMaxExperimentSamples), e.times.size()));
+      fail(fmt::format("{}: expected at most {:.0e} samples, got {}", e.file,
+                       static_cast<double>(kMaxExperimentSamples), e.times.size()));
     if (!e.times.empty() && e.times.back() > kMaxExperimentSeconds)
-      r.Fail(file_node, file_key,
-             fmt::format("{}:{}: column '{}': expected the last sample at most {:.0e} s after "
-                         "t = 0 (the run simulates up to it), got {} s",
-                         e.file, csv.LineOf(e.times.size() - 1), time_column, kMaxExperimentSeconds,
-                         FormatNumber(e.times.back())));
+      fail(
+          fmt::format("{}:{}: column '{}': expected the last sample at most {:.0e} s after "
+                      "t = 0 (the run simulates up to it), got {} s",
+                      e.file, csv.LineOf(e.times.size() - 1), time_column, kMaxExperimentSeconds,
+                      FormatNumber(e.times.back())));
     if (!e.times.empty() && e.times.back() > 0) {
       Config run = e.config;
       run.simulation.duration = e.times.back();
       run.simulation.output_dt = std::min(run.simulation.output_dt, run.simulation.duration);
       if (auto v = FindViolation(run))
-        r.Fail(file_node, file_key,
-               fmt::format("{}: a run to its last sample ({} s) is invalid: {}: {}", e.file,
-                           FormatNumber(e.times.back()), v->key, v->message));
+        fail(fmt::format("{}: a run to its last sample ({} s) is invalid: {}: {}", e.file,
+                         FormatNumber(e.times.back()), v->key, v->message));
     }
     // the signals a run of this experiment has (T: a muscle temperature, P: an electric input)
     const FingerSystem run_system(e.config);
@@ -326,15 +237,15 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
     for (std::size_t k = 0; k < names.size(); ++k) {
       FitSignal s;
       s.name = names[k];
-      s.column = columns.count(s.name) ? columns[s.name] : s.name;
-      const toml::node& at = column_nodes.count(s.name) ? *column_nodes[s.name] : *name_nodes[k];
-      const std::string at_key = column_nodes.count(s.name)
-                                     ? r.Path("columns") + "." + s.name
-                                     : fmt::format("{}[{}]", r.Path("signals"), k);
+      s.column = columns.count(s.name) ? columns.at(s.name) : s.name;
+      const std::string at_key = columns.count(s.name) ? EntryPath(key("columns"), s.name)
+                                                       : fmt::format("{}[{}]", key("signals"), k);
+      auto fail_at = [&](const std::string& what) {
+        throw InputError(fmt::format("{}: {}: {}", WhereGiven(config, at_key), at_key, what));
+      };
       if (!csv.Has(s.column))
-        r.Fail(at, at_key,
-               fmt::format("signal '{}' needs column '{}', which {} does not have (columns: {})",
-                           s.name, s.column, e.file, have()));
+        fail_at(fmt::format("signal '{}' needs column '{}', which {} does not have (columns: {})",
+                            s.name, s.column, e.file, have()));
       s.actuator = SignalActuator(s.name, e.config);
       const char quantity = MuscleSignalQuantity(s.name);
       // the run's own column of it (with several actuators each one's carries its name)
@@ -345,14 +256,13 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
               ? ""
               : fmt::format(" of actuator '{}'", run_system.actuator(s.actuator).name);
       if (quantity == 'T' && !has_column(run_column))
-        r.Fail(at, at_key,
-               fmt::format("signal '{}' needs a muscle temperature{}: a thermal muscle model or a "
-                           "temperature input",
-                           s.name, whose));
+        fail_at(
+            fmt::format("signal '{}' needs a muscle temperature{}: a thermal muscle model or "
+                        "a temperature input",
+                        s.name, whose));
       if (quantity == 'P' && !has_column(run_column))
-        r.Fail(at, at_key,
-               fmt::format("signal '{}' needs an electric input{} (power, voltage or current)",
-                           s.name, whose));
+        fail_at(fmt::format("signal '{}' needs an electric input{} (power, voltage or current)",
+                            s.name, whose));
       const double deg = std::numbers::pi / 180.0;
       if (IsAngle(s.name)) {
         s.unit = angle_unit;
@@ -369,7 +279,7 @@ FitExperiment ReadExperiment(const toml::node& node, std::size_t i, const std::s
       e.signals.push_back(std::move(s));
     }
   } catch (const InputError& err) {
-    Rethrow(err, file, r.At(file_node), file_key);
+    Rethrow(err, file, at_file, file_key);
   }
   return e;
 }
@@ -382,100 +292,40 @@ char MuscleSignalQuantity(std::string_view name) {
   return name.size() > 2 && name[1] == '_' ? name[0] : 0;
 }
 
-FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
-                           const std::vector<std::pair<std::string, double>>& overrides) {
-  FitProblem p;
-  p.source = source;
-  p.base = ParseConfig(text, source);  // the model, and TOML syntax errors
-  for (const auto& [path, value] : overrides) SetConfigValue(p.base, path, value);
-  if (!overrides.empty()) ValidateConfig(p.base, source.string() + " (after --set)");
-  const std::string file = source.string();
-  const toml::table root = detail::ParseToml(text, file);
-  const toml::node* fit_node = root.get("fit");
-  if (!fit_node || !fit_node->is_table())
+FitProblem MakeFitProblem(const Config& config) {
+  if (!config.fit.given)
     throw InputError(
         fmt::format("{}: fit: missing [fit] table: `tcpfinger fit` needs fit.parameters and "
                     "[[fit.experiment]] tables (docs/fit.md)",
-                    file));
-  TableReader fit(*fit_node->as_table(), "fit", file);
-  FitOptions& o = p.options;
-  o.starts = static_cast<int>(fit.Integer("starts", o.starts, 1, kMaxStarts, "a number of starts"));
-  o.seed = static_cast<unsigned long>(fit.IntegerAtLeast("seed", static_cast<long>(o.seed), 0));
-  o.max_iterations = static_cast<int>(
-      fit.Integer("max_iterations", o.max_iterations, 1, 1000000, "a number of iterations"));
-  o.threads =
-      static_cast<int>(fit.Integer("threads", o.threads, 0, kMaxThreads, "a number of threads"));
-  auto positive = [&](const std::string& key, double& v, const char* unit, double upper) {
-    bool present = false;
-    v = fit.Number(key, v, unit, &present);
-    if (present && !(v > 0 && v < upper))
-      fit.Fail(*fit.table().get(key), fit.Path(key),
-               fmt::format("expected a number in (0, {}), got {}", FormatNumber(upper),
-                           FormatNumber(v)));
-  };
-  positive("function_tolerance", o.function_tolerance, "1 (relative)", 1.0);
-  positive("gradient_tolerance", o.gradient_tolerance, "cost units", 1e300);
-  positive("parameter_tolerance", o.parameter_tolerance, "1 (relative)", 1.0);
-  positive("fd_step", o.fd_step, "scaled parameter units", 1.0);
-  positive("rtol", o.rtol, "1 (relative)", 1.0);
-  positive("atol", o.atol, "state units", 1.0);  // an atol of 1 rad or more controls nothing
-  positive("sensitivity_rtol", o.sensitivity_rtol, "1 (relative)", 1.0);
-  positive("confidence", o.confidence, "1 (fraction)", 1.0);
-  const std::string derivatives =
-      fit.Choice("derivatives", "sensitivities", {"sensitivities", "central", "forward"});
-  o.sensitivities = derivatives == "sensitivities";
-  o.forward_differences = derivatives == "forward";
-  std::vector<std::string> solvers = NamesOf(kSolverNames);
-  solvers.insert(solvers.begin(), "");  // "": the base config's solver
-  const std::string solver = fit.Choice("solver", "", solvers);
-  if (!solver.empty()) p.base.simulation.solver = *ValueIn(kSolverNames, solver);
-
-  // free parameters
-  const toml::array* params =
-      fit.Array("parameters", "an array of { name, start, min, max } tables");
-  if (!params || params->empty()) {
-    const std::string what =
-        "no free parameters: list at least one, e.g. parameters = "
-        "[{ name = \"finger.stiffness[0]\", start = 0.005, min = 1e-4, max = 0.1 }]";
-    if (params) fit.Fail(*fit.table().get("parameters"), fit.Path("parameters"), what);
-    throw InputError(fmt::format("{}: fit.parameters: {}", fit.At(), what));
-  }
-  for (std::size_t i = 0; i < params->size(); ++i) {
-    FitParameter par = ReadParameter((*params)[i], i, file, p.base);
-    for (const auto& q : p.parameters)
-      if (ConfigPathsOverlap(q.name, par.name))
-        throw InputError(
-            fmt::format("{}: fit.parameters[{}].name: '{}' overlaps '{}', listed before",
-                        par.origin, i, par.name, q.name));
-    p.parameters.push_back(par);
-  }
+                    config.source.string()));
+  const FitTable& t = config.fit;
+  FitProblem p;
+  p.source = config.source;
+  p.base = ModelOnly(config);  // every simulation of the fit copies it
+  p.options = t.options;
+  if (!t.solver.empty()) p.base.simulation.solver = *ValueIn(kSolverNames, t.solver);
+  // free parameters (the table's own checks, and that no two overlap, are the schema's)
+  for (std::size_t i = 0; i < t.parameters.size(); ++i)
+    p.parameters.push_back(ResolveParameter(config, t.parameters[i], i, p.base));
+  p.table = t;
+  for (std::size_t i = 0; i < p.parameters.size(); ++i)
+    p.table.parameters[i].start = p.parameters[i].start;
   for (const auto& par : p.parameters) SetConfigValue(p.base, par.name, par.start);
   if (auto v = FindViolation(p.base))
     throw InputError(
         fmt::format("{}: fit.parameters: the start values give an invalid config: {}: {}",
-                    Where(file, *fit.table().get("parameters")), v->key, v->message));
-
-  std::map<std::string, double> weights;
-  ReadWeights(fit, "weights", p.base, weights);
-
+                    WhereGiven(config, "fit.parameters"), v->key, v->message));
+  CheckWeights(config, "fit.weights", t.weights, p.base);
   // experiments
-  const toml::node* ex = fit.Node("experiment");
-  if (!ex)
-    throw InputError(
-        fmt::format("{}: fit.experiment: missing: add at least one [[fit.experiment]] table with "
-                    "file and signals",
-                    fit.At()));
-  if (!ex->is_array() || ex->as_array()->empty())
-    fit.Fail(*ex, "fit.experiment", "expected [[fit.experiment]] tables (an array of tables)");
   std::set<std::string> used_names;
-  for (std::size_t i = 0; i < ex->as_array()->size(); ++i) {
-    FitExperiment e = ReadExperiment((*ex->as_array())[i], i, file, source, p.base, p.parameters,
-                                     weights, p.warnings);
+  for (std::size_t i = 0; i < t.experiments.size(); ++i) {
+    FitExperiment e =
+        ReadExperiment(config, t.experiments[i], i, p.base, p.parameters, t.weights, p.warnings);
     if (used_names.count(e.name)) e.name = fmt::format("{}_{}", e.name, i);
     used_names.insert(e.name);
+    p.table.experiments[i].name = e.name;
     p.experiments.push_back(std::move(e));
   }
-  Finish(fit);
   return p;
 }
 
@@ -488,9 +338,23 @@ void AddFitInputs(std::vector<FileUse>& inputs, const std::filesystem::path& con
   }
 }
 
+std::string FitTableToml(const FitProblem& problem) {
+  Config c;
+  c.fit = problem.table;
+  return AnalysisTableToml(c, "fit");
+}
+
+FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
+                           const std::vector<std::pair<std::string, double>>& overrides) {
+  Config c = ParseConfig(text, source);
+  for (const auto& [path, value] : overrides) SetConfigValue(c, path, value);
+  if (!overrides.empty()) ValidateConfig(c, source.string() + " (after --set)");
+  return MakeFitProblem(c);
+}
+
 FitProblem LoadFitProblem(const std::filesystem::path& path,
                           const std::vector<std::pair<std::string, double>>& overrides) {
-  return ParseFitProblem(detail::ReadText(path), path, overrides);
+  return ParseFitProblem(ReadInputFile(path, "config file"), path, overrides);
 }
 
 }  // namespace tcpfinger::analysis

@@ -8,6 +8,7 @@
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/json.hpp"
+#include "tcpfinger/params/names.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger::analysis {
@@ -27,7 +28,7 @@ std::string JMat(const Eigen::MatrixXd& m, const std::string& indent) {
   return s + "]";
 }
 
-const char* ScaleName(FitScale s) { return s == FitScale::kLog ? "log" : "linear"; }
+const char* ScaleName(FitScale s) { return NameIn(kFitScaleNames, s); }
 
 std::string Pct(double c) { return FormatNumber(100.0 * c); }
 
@@ -46,6 +47,7 @@ std::string FitReportJson(const FitProblem& pb, const FitResult& r, const std::s
     << "  \"tcpfinger_version\": " << JsonString(kVersion) << ",\n"
     << "  \"command\": " << JsonString(command) << ",\n"
     << "  \"config\": " << JsonString(pb.source.string()) << ",\n"
+    << "  \"fit_table\": " << JsonString(FitTableToml(pb)) << ",\n"
     << "  \"parameters\": [\n";
   for (int j = 0; j < n; ++j) {
     const auto& p = pb.parameters[static_cast<std::size_t>(j)];
@@ -173,6 +175,14 @@ std::string FittedConfigToml(const FitProblem& pb, const FitResult& r, const std
                      FormatNumber(r.start[i]));
   }
   for (const auto& w : r.warnings) o << "# warning: " << EscapeControl(w) << "\n";
+  // the [fit] table it ran (comments: this file is a model, `simulate` runs it)
+  o << "# the [fit] table it ran, as resolved:\n";
+  const std::string table = FitTableToml(pb);
+  for (std::size_t at = 0; at < table.size();) {
+    const std::size_t end = std::min(table.find('\n', at), table.size());
+    o << "#   " << EscapeControl(table.substr(at, end - at)) << "\n";
+    at = end + 1;
+  }
   o << "\n" << ToToml(c);
   return o.str();
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "tcpfinger/params/names.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger::analysis {
@@ -102,7 +103,7 @@ void WriteFitReportMat(OutputSet& outputs, const std::filesystem::path& path, co
   Eigen::VectorXd lo(static_cast<Eigen::Index>(n)), hi(static_cast<Eigen::Index>(n));
   for (std::size_t j = 0; j < n; ++j) {
     const FitParameter& p = pb.parameters[j];
-    scale[j] = p.scale == FitScale::kLog ? "log" : "linear";
+    scale[j] = NameIn(kFitScaleNames, p.scale);
     lo[static_cast<Eigen::Index>(j)] = p.min;
     hi[static_cast<Eigen::Index>(j)] = p.max;
   }
@@ -117,6 +118,7 @@ void WriteFitReportMat(OutputSet& outputs, const std::filesystem::path& path, co
     w.String("tcpfinger_version", kVersion);
     w.String("command", command);
     w.String("config", pb.source.string());
+    w.String("fit_table", FitTableToml(pb));
     w.Strings("parameter_names", r.names);
     w.Strings("scale", scale);
     w.Vector("start", Span(r.start));

@@ -1,18 +1,18 @@
 #pragma once
-// Internal: the parts the [sweep] and [sensitivity] tables share (experiment and outputs keys,
-// parameter paths, plan identity), on top of the strict TOML reading of
-// src/params/toml_reader.hpp. Errors are InputError "file:line:col: key: what was expected".
+// Internal: what the [sweep] and [sensitivity] plans share once the config schema has read and
+// checked their tables (params/plan_table.hpp): the checks that need the model (parameter
+// paths, outputs, the experiment's data), the plan's identity. Errors are InputError
+// "file:line:col: key: what was expected", at the key the config's file gave (WhereGiven).
 
 #include <fmt/format.h>
 
-#include <toml++/toml.h>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "../params/toml_reader.hpp"
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -20,21 +20,18 @@
 
 namespace tcpfinger::analysis::detail {
 
-using tcpfinger::detail::DescribeNode;
-using tcpfinger::detail::ParseToml;
-using tcpfinger::detail::ReadText;
-using tcpfinger::detail::TableReader;
+/// InputError "<where the config gave key>: <key>: <what>".
+[[noreturn]] inline void FailAt(const Config& c, const std::string& key, const std::string& what) {
+  throw InputError(fmt::format("{}: {}: {}", WhereGiven(c, key), key, what));
+}
 
-/// The [name] table of a parsed config; InputError "<file>: missing [name] table: expected
-/// <expected> (docs/analysis.md)" if there is none, "file:line:col: name: expected a table, ..."
-/// if it is not a table.
-inline const toml::table& PlanTable(const toml::table& root, const std::string& name,
-                                    const std::string& file, const std::string& expected) {
-  const toml::table* t = TableReader(root, "", file).Table(name);
-  if (!t)
-    throw InputError(fmt::format("{}: missing [{}] table: expected {} (docs/analysis.md)", file,
-                                 name, expected));
-  return *t;
+/// InputError "<file>: missing [name] table: expected <expected> (docs/analysis.md)" unless the
+/// config has the table.
+inline void NeedTable(const Config& c, bool given, const std::string& name,
+                      const std::string& expected) {
+  if (!given)
+    throw InputError(fmt::format("{}: missing [{}] table: expected {} (docs/analysis.md)",
+                                 c.source.string(), name, expected));
 }
 
 /// 64-bit FNV-1a of a text (identifies a plan in run-table metadata).
@@ -47,17 +44,14 @@ inline std::uint64_t Fnv1a(const std::string& s) {
   return h;
 }
 
-/// outputs: a non-empty array of output names, each checked against the columns of a run of
+/// The outputs of `table` (sweep or sensitivity), each checked against the columns of a run of
 /// `base` and the experiment.
-inline std::vector<std::string> ReadOutputs(TableReader& r, const Config& base,
-                                            const std::shared_ptr<const Experiment>& experiment) {
-  if (!r.Has("outputs"))
-    r.Missing("outputs", "an array of output names such as [\"peak_q1\", \"t90_q1\"]");
-  std::vector<toml::source_region> where;
-  std::vector<std::string> names = r.Strings("outputs", &where);
-  if (names.empty()) r.FailKey("outputs", "expected at least one output name such as \"peak_q1\"");
+inline void CheckOutputs(const Config& base, const std::string& table,
+                         const std::vector<std::string>& names,
+                         const std::shared_ptr<const Experiment>& experiment) {
   std::vector<OutputSpec> all;
   for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string key = fmt::format("{}.outputs[{}]", table, i);
     try {
       all.push_back(ParseOutput(names[i]));
       const OutputEvaluator check(base, {all.back()}, experiment);
@@ -65,51 +59,39 @@ inline std::vector<std::string> ReadOutputs(TableReader& r, const Config& base,
         if (names[j] == names[i])
           throw InputError(fmt::format("output '{}' is listed twice", names[i]));
     } catch (const InputError& e) {
-      r.Fail(where[i], fmt::format("{}[{}]", r.Path("outputs"), i), e.what());
+      FailAt(base, key, e.what());
     }
   }
-  return names;
 }
 
-/// The keys experiment, experiment_time_column, experiment_angle_unit and outputs of a [sweep]
-/// or [sensitivity] table into `spec`. The experiment path is relative to the config file's
-/// folder; the file is loaded here so that a bad table is reported now.
+/// The keys experiment, experiment_time_column, experiment_angle_unit, outputs and step_budget of
+/// a [sweep] or [sensitivity] table into `spec`. The experiment is loaded here so that a bad
+/// file is reported now.
 template <class Spec>
-void ReadExperimentAndOutputs(TableReader& r, const std::filesystem::path& source,
-                              const Config& base, Spec& spec) {
+void ExperimentAndOutputs(const Config& base, const std::string& table, const PlanOutputs& t,
+                          Spec& spec) {
   std::shared_ptr<const Experiment> experiment;
-  const std::string file = r.String("experiment", "");
-  spec.experiment_time_column = r.String("experiment_time_column", "t");
-  std::optional<AngleUnit> unit;  // none: as the header says, else rad (with a warning for degrees)
-  if (r.Has("experiment_angle_unit"))
-    unit = r.Choice("experiment_angle_unit", "rad", {"rad", "deg"}) == "deg" ? AngleUnit::kDeg
-                                                                             : AngleUnit::kRad;
-  if (file.empty()) {
-    if (r.Has("experiment")) r.FailKey("experiment", "expected a CSV file path, got \"\"");
-    for (const char* key : {"experiment_time_column", "experiment_angle_unit"})
-      if (r.Has(key)) r.FailKey(key, "does not apply without experiment (a measured CSV)");
-  } else {
-    std::filesystem::path f(file);
-    if (f.is_relative())
-      f = (source.has_parent_path() ? source.parent_path() : std::filesystem::path(".")) / f;
-    spec.experiment = f.lexically_normal();
+  spec.experiment_time_column = t.experiment_time_column;
+  if (!t.experiment.empty()) {
+    // none: as the header says, else rad (with a warning for degrees)
+    std::optional<AngleUnit> unit;
+    if (!t.experiment_angle_unit.empty())
+      unit = t.experiment_angle_unit == "deg" ? AngleUnit::kDeg : AngleUnit::kRad;
+    spec.experiment = std::filesystem::path(t.experiment_resolved);
     try {
       Experiment e = LoadExperiment(spec.experiment, spec.experiment_time_column, unit,
-                                    fmt::format("{} = \"deg\"", r.Path("experiment_angle_unit")));
+                                    fmt::format("{}.experiment_angle_unit = \"deg\"", table));
       spec.experiment_angle_unit = e.angle_unit;
       spec.warnings.insert(spec.warnings.end(), e.warnings.begin(), e.warnings.end());
       experiment = std::make_shared<const Experiment>(std::move(e));
       spec.experiment_data = experiment;
     } catch (const InputError& e) {
-      r.FailKey("experiment", e.what());
+      FailAt(base, table + ".experiment", e.what());
     }
   }
-  spec.outputs = ReadOutputs(r, base, experiment);
-  spec.step_budget =
-      r.Number("step_budget", spec.step_budget, "x the nominal run's steps per simulated second");
-  if (!(spec.step_budget == 0 || (spec.step_budget >= 1 && spec.step_budget <= 1e6)))
-    r.FailKey("step_budget", fmt::format("expected 0 (off) or a factor in [1, 1e6], got {}",
-                                         FormatNumber(spec.step_budget)));
+  CheckOutputs(base, table, t.outputs, experiment);
+  spec.outputs = t.outputs;
+  spec.step_budget = t.step_budget;
 }
 
 /// The evaluator of a plan's outputs, with the plan's experiment (if any) loaded.
@@ -138,14 +120,19 @@ inline std::string ConfigFingerprint(const Config& c) {
   return s;
 }
 
-/// Checks a parameter path against `base`; fails at `where` with the reason.
-inline void CheckParameterPath(const TableReader& r, const toml::source_region& where,
-                               const std::string& key, const std::string& path,
-                               const Config& base) {
+/// Checks that the parameter path `path`, given at `key`, names a value of the model of `base`.
+inline void CheckParameterPath(const Config& base, const std::string& key,
+                               const std::string& path) {
+  if (IsAnalysisPath(path))
+    FailAt(base, key,
+           fmt::format("parameter '{}': a value of the [{}] table, not of the model (parameter "
+                       "paths name the model's values: finger.stiffness[0], muscle.heat_loss, "
+                       "...)",
+                       path, path.substr(0, path.find_first_of(".["))));
   try {
     (void)GetConfigValue(base, path);
   } catch (const InputError& e) {
-    r.Fail(where, key, e.what());
+    FailAt(base, key, e.what());
   }
 }
 

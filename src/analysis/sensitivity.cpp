@@ -12,6 +12,7 @@
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/json.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/config_files.hpp"
@@ -42,50 +43,31 @@ std::vector<std::string> Elements(const Config& c, const std::string& path) {
 
 }  // namespace
 
-SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
-                                     const Config& base) {
-  const std::string file = source.string();
-  const toml::table root = detail::ParseToml(text, file);
-  detail::TableReader r(detail::PlanTable(root, "sensitivity", file, "parameters and outputs"),
-                        "sensitivity", file);
+SensitivitySpec MakeSensitivitySpec(const Config& config) {
+  detail::NeedTable(config, config.sensitivity.given, "sensitivity", "parameters and outputs");
+  const SensitivityTable& t = config.sensitivity;
   SensitivitySpec spec;
-  if (!r.Has("parameters"))
-    r.Missing("parameters",
-              "an array of config paths such as [\"finger.stiffness[0]\", \"tendon.offset\"]");
-  std::vector<toml::source_region> where;
-  spec.parameters = r.Strings("parameters", &where);
-  if (spec.parameters.empty()) r.FailKey("parameters", "expected at least one config path");
+  spec.parameters = t.parameters;
   for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
     const std::string key = fmt::format("sensitivity.parameters[{}]", i);
     const std::string& p = spec.parameters[i];
-    detail::CheckParameterPath(r, where[i], key, p, base);
-    for (std::size_t j = 0; j < i; ++j)
-      if (ConfigPathsOverlap(spec.parameters[j], p))
-        r.Fail(where[i], key,
-               fmt::format("\"{}\" overlaps sensitivity.parameters[{}] (\"{}\")", p, j,
-                           spec.parameters[j]));
-    const double p0 = GetConfigValue(base, Elements(base, p).front());
+    detail::CheckParameterPath(config, key, p);
+    const double p0 = GetConfigValue(config, Elements(config, p).front());
     if (!std::isfinite(p0))
-      r.Fail(where[i], key,
-             fmt::format("{} has no nominal number in the config (not given, or given as a "
-                         "table such as muscle.thermal_strain's): a relative perturbation needs "
-                         "one (give a number, or sweep it)",
-                         Elements(base, p).front()));
+      detail::FailAt(config, key,
+                     fmt::format("{} has no nominal number in the config (not given, or given as "
+                                 "a table such as muscle.thermal_strain's): a relative "
+                                 "perturbation needs one (give a number, or sweep it)",
+                                 Elements(config, p).front()));
     if (p0 == 0)
-      r.Fail(where[i], key,
-             fmt::format("the nominal value of {} is 0: a relative perturbation of +/- percent "
-                         "is undefined (sweep it instead)",
-                         Elements(base, p).front()));
+      detail::FailAt(config, key,
+                     fmt::format("the nominal value of {} is 0: a relative perturbation of +/- "
+                                 "percent is undefined (sweep it instead)",
+                                 Elements(config, p).front()));
   }
-  spec.exact =
-      r.Choice("derivatives", "differences", {"differences", "sensitivities"}) == "sensitivities";
-  spec.percent = r.Number("percent", 5.0, "%");
-  // below 1e-6 % the perturbation drowns in rounding (1e-320 % gave 0/0)
-  if (!(spec.percent >= 1e-6 && spec.percent < 100))
-    r.FailKey("percent", fmt::format("expected a perturbation in [1e-6, 100) %, got {}",
-                                     FormatNumber(spec.percent)));
-  detail::ReadExperimentAndOutputs(r, source, base, spec);
-  r.Finish();
+  spec.exact = t.exact;
+  spec.percent = t.percent;
+  detail::ExperimentAndOutputs(config, "sensitivity", t.plan, spec);
   return spec;
 }
 
@@ -95,8 +77,13 @@ void AddSensitivityInputs(std::vector<FileUse>& inputs, const std::filesystem::p
   inputs.push_back({spec.experiment, "the experiment file", "(sensitivity.experiment)"});
 }
 
+SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
+                                     const Config& base) {
+  return MakeSensitivitySpec(WithAnalysisTable(base, "sensitivity", text, source));
+}
+
 SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, const Config& base) {
-  return ParseSensitivitySpec(detail::ReadText(config_file), config_file, base);
+  return ParseSensitivitySpec(ReadInputFile(config_file, "config file"), config_file, base);
 }
 
 long SensitivityRunCount(const SensitivitySpec& spec) {
@@ -152,9 +139,10 @@ std::string PlanMetadata(const Config& base, const SensitivitySpec& spec) {
 RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
                             const ParallelOptions& options, const std::string& context) {
   const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
+  const Config model = ModelOnly(base);  // each run copies it
   return RunPlan(
       "sensitivity", PlanMetadata(base, spec), SensitivityRunCount(spec), spec.parameters,
-      [&](long i) { return SensitivityConfig(base, spec, i); },
+      [&](long i) { return SensitivityConfig(model, spec, i); },
       [&](long i) { return RecordedParameters(SensitivityConfig(base, spec, i), spec); }, evaluator,
       context + ": [sensitivity]", options,
       NominalStepBudget(base, spec.step_budget, context + ": [sensitivity]"));

@@ -7,13 +7,13 @@
 #include <limits>
 
 #include "plan_reader.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/params/config_files.hpp"
+#include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::analysis {
 
 namespace {
-
-constexpr long kMaxRuns = 1'000'000'000;
 
 double ToUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
 
@@ -76,98 +76,27 @@ std::string PlanMetadata(const Config& base, const SweepSpec& spec) {
 
 }  // namespace
 
-const char* SweepMethodName(SweepMethod m) {
-  switch (m) {
-    case SweepMethod::kGrid:
-      return "grid";
-    case SweepMethod::kRandom:
-      return "random";
-    case SweepMethod::kLhs:
-      return "lhs";
-  }
-  return "?";
+const char* SweepMethodName(SweepMethod m) { return NameIn(kSweepMethodNames, m); }
+
+SweepSpec MakeSweepSpec(const Config& config) {
+  detail::NeedTable(config, config.sweep.given, "sweep",
+                    "method, [[sweep.parameters]] and outputs");
+  const SweepTable& t = config.sweep;
+  SweepSpec spec;
+  spec.method = t.method;
+  spec.samples = t.samples;
+  spec.seed = t.seed;
+  spec.parameters = t.parameters;
+  for (std::size_t i = 0; i < spec.parameters.size(); ++i)
+    detail::CheckParameterPath(config, fmt::format("sweep.parameters[{}].path", i),
+                               spec.parameters[i].path);
+  detail::ExperimentAndOutputs(config, "sweep", t.plan, spec);
+  return spec;
 }
 
 SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source,
                          const Config& base) {
-  const std::string file = source.string();
-  const toml::table root = detail::ParseToml(text, file);
-  detail::TableReader r(
-      detail::PlanTable(root, "sweep", file, "method, [[sweep.parameters]] and outputs"), "sweep",
-      file);
-  SweepSpec spec;
-  const std::string method = r.Choice("method", "", {"grid", "random", "lhs"}, true);
-  spec.method = method == "grid"     ? SweepMethod::kGrid
-                : method == "random" ? SweepMethod::kRandom
-                                     : SweepMethod::kLhs;
-  const bool grid = spec.method == SweepMethod::kGrid;
-  if (!grid) {
-    if (!r.Has("samples"))
-      r.Missing("samples",
-                fmt::format("the number of runs for method \"{}\" (an integer >= 1)", method));
-    spec.samples = r.Integer("samples", 0, 1, kMaxRuns, "a number of runs");
-    spec.seed = static_cast<std::uint64_t>(
-        r.Integer("seed", 1, 0, std::numeric_limits<long>::max(), "a seed"));
-  }
-  detail::ReadExperimentAndOutputs(r, source, base, spec);
-
-  const toml::node* pn = r.Node("parameters");
-  if (!pn) r.Missing("parameters", "one or more [[sweep.parameters]] tables with path, min, max");
-  const toml::array* arr = pn->as_array();
-  if (!arr || arr->empty() || !arr->is_array_of_tables())
-    r.Fail(
-        pn->source(), "sweep.parameters",
-        "expected one or more [[sweep.parameters]] tables (path = \"...\", min = ..., max = ...)");
-  long total = 1;
-  for (std::size_t i = 0; i < arr->size(); ++i) {
-    const toml::table& t = *(*arr)[i].as_table();
-    const std::string key = fmt::format("sweep.parameters[{}]", i);
-    detail::TableReader pr(t, key, file);
-    SweepParameter p;
-    p.path = pr.RequiredString("path", "a numeric config path such as \"finger.stiffness[0]\"");
-    detail::CheckParameterPath(pr, t.get("path")->source(), pr.Path("path"), p.path, base);
-    for (std::size_t j = 0; j < spec.parameters.size(); ++j)
-      if (ConfigPathsOverlap(spec.parameters[j].path, p.path))
-        pr.FailKey("path",
-                   fmt::format("\"{}\" sets the same value as sweep.parameters[{}] (\"{}\")",
-                               p.path, j, spec.parameters[j].path));
-    p.spacing = pr.Choice("spacing", "linear", {"linear", "log"}) == "log" ? Spacing::kLog
-                                                                           : Spacing::kLinear;
-    if (grid && pr.Has("values")) {
-      p.values = pr.Numbers("values", "the parameter's unit");
-      if (p.values.empty()) pr.FailKey("values", "expected at least one value");
-      pr.Finish({"min", "max", "levels", "spacing"},
-                "together with values (give values, or min, max and levels)");
-    } else {
-      p.min = pr.RequiredNumber("min", "the parameter's unit");
-      p.max = pr.RequiredNumber("max", "the parameter's unit");
-      if (!(p.max > p.min))
-        pr.FailKey("max", fmt::format("expected a value above min = {}, got {}",
-                                      FormatNumber(p.min), FormatNumber(p.max)));
-      if (p.spacing == Spacing::kLog && !(p.min > 0))
-        pr.FailKey("min", fmt::format("expected min > 0 for spacing = \"log\", got {}",
-                                      FormatNumber(p.min)));
-      if (grid) {
-        if (!pr.Has("levels"))
-          pr.Missing(
-              "levels",
-              "the number of grid levels from min to max (an integer >= 2), or values = [...]");
-        p.levels = pr.Integer("levels", 0, 2, kMaxRuns, "a number of levels");
-        pr.Finish();
-      } else {
-        pr.Finish({"levels", "values"}, fmt::format("to method \"{}\" (grid only)", method));
-      }
-    }
-    if (grid) {
-      if (total > kMaxRuns / Levels(p))
-        pr.Fail(t.source(), key, fmt::format("the grid has more than {} runs", kMaxRuns));
-      total *= Levels(p);
-    }
-    spec.parameters.push_back(std::move(p));
-  }
-  r.Finish(grid ? std::set<std::string>{"samples", "seed"} : std::set<std::string>{},
-           "to method \"grid\" (the grid has one run per combination of levels)");
-  return spec;
+  return MakeSweepSpec(WithAnalysisTable(base, "sweep", text, source));
 }
 
 void AddSweepInputs(std::vector<FileUse>& inputs, const std::filesystem::path& config_path,
@@ -177,7 +106,7 @@ void AddSweepInputs(std::vector<FileUse>& inputs, const std::filesystem::path& c
 }
 
 SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& base) {
-  return ParseSweepSpec(detail::ReadText(config_file), config_file, base);
+  return ParseSweepSpec(ReadInputFile(config_file, "config file"), config_file, base);
 }
 
 SweepDesign::SweepDesign(const SweepSpec& spec) : spec_(spec) {
@@ -263,9 +192,10 @@ RunTable RunSweep(const Config& base, const SweepSpec& spec, const ParallelOptio
   const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
   std::vector<std::string> names;
   for (const auto& p : spec.parameters) names.push_back(p.path);
+  const Config model = ModelOnly(base);  // each run copies it
   return RunPlan(
       "sweep", PlanMetadata(base, spec), design.size(), names,
-      [&](long i) { return ApplySample(base, spec, design.Sample(i)); },
+      [&](long i) { return ApplySample(model, spec, design.Sample(i)); },
       [&](long i) { return design.Sample(i); }, evaluator, context + ": [sweep]", options,
       PlanStepBudget(base, spec.step_budget));
 }

@@ -4,13 +4,11 @@
 #include <nlopt.h>
 #include <omp.h>
 
-#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <set>
 
-#include "../params/toml_reader.hpp"
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
@@ -18,6 +16,7 @@
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
+#include "tcpfinger/io/files.hpp"
 #include "tcpfinger/model/controller.hpp"
 #include "tcpfinger/model/system.hpp"
 
@@ -188,12 +187,6 @@ ControlMetrics ClosedLoopMetrics(const Config& config, const std::string& label)
 
 namespace {
 
-using detail::TableReader;
-
-const std::vector<std::string> kTunable = {"kp", "ki", "kd", "derivative_filter",
-                                           "feedforward_gain"};
-const std::vector<std::string> kAlgorithms = {"neldermead", "bobyqa", "sbplx", "cobyla"};
-
 nlopt_algorithm AlgorithmOf(const std::string& name) {
   if (name == "bobyqa") return NLOPT_LN_BOBYQA;
   if (name == "sbplx") return NLOPT_LN_SBPLX;
@@ -219,127 +212,62 @@ double& GainOf(ControllerParams& c, const std::string& name) {
 
 }  // namespace
 
-bool HasTuneTable(const std::filesystem::path& path) {
-  const toml::table root = detail::ParseToml(detail::ReadText(path), path.string());
-  return root.get("tune") != nullptr;
-}
-
-TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base) {
-  const std::string file = path.string();
-  const toml::table root = detail::ParseToml(detail::ReadText(path), file);
-  const toml::node* node = root.get("tune");
-  if (!node || !node->is_table())
+TuneSpec MakeTuneSpec(const Config& config) {
+  const std::string file = config.source.string();
+  if (!config.tune.given)
     throw InputError(fmt::format(
         "{}: tune: missing [tune] table: the optimiser needs tune.parameters (docs/control.md, "
         "\"Tuning\"); --method simc or zn needs none",
         file));
-  if (!base.controller.enabled())
+  if (!config.controller.enabled())
     throw InputError(fmt::format("{}: no [controller] table: nothing to tune", file));
+  const Config base = ModelOnly(config);  // every run of the tuning copies it
   TuneSpec s;
+  static_cast<TuneTable&>(s) = config.tune;
   s.base = base;
-  TableReader r(*node->as_table(), "tune", file);
-  const std::string cost = r.Choice("cost", "iae", {"iae", "ise", "itae"});
-  s.cost = cost == "ise" ? TuneCost::kIse : cost == "itae" ? TuneCost::kItae : TuneCost::kIae;
-  s.algorithm = r.Choice("algorithm", s.algorithm, kAlgorithms);
-  s.max_evaluations = static_cast<int>(
-      r.Integer("max_evaluations", s.max_evaluations, 2, 100000, "a number of evaluations"));
-  s.threads =
-      static_cast<int>(r.Integer("threads", s.threads, 0, kMaxThreads, "a number of threads"));
-  auto number = [&](const std::string& key, double& v, const char* unit, bool positive) {
-    bool present = false;
-    v = r.Number(key, v, unit, &present);
-    if (present && !(positive ? v > 0 : v >= 0))
-      r.FailKey(key, fmt::format("expected a number {} 0 ({}), got {}", positive ? ">" : ">=", unit,
-                                 FormatNumber(v)));
+  auto fail = [&](const std::string& key, const std::string& what) {
+    throw InputError(fmt::format("{}: {}: {}", WhereGiven(config, key), key, what));
   };
-  number("tolerance", s.tolerance, "1, a fraction of each parameter's range", true);
-  if (s.tolerance >= 1.0)
-    r.FailKey("tolerance",
-              fmt::format("expected a fraction below 1, got {}", FormatNumber(s.tolerance)));
-  number("overshoot_limit", s.overshoot_limit, "%", false);
-  number("overshoot_weight", s.overshoot_weight, "cost per %", false);
-  number("temperature_limit", s.temperature_limit, "deg C", false);
-  number("temperature_weight", s.temperature_weight, "cost per K", false);
-  number("energy_weight", s.energy_weight, "1 (cost per start energy)", false);
   if (std::isfinite(s.temperature_limit) && base.muscle.model != MuscleKind::kThermal)
-    r.FailKey("temperature_limit", "expected a thermal muscle: the limit is on its temperature");
-
-  // the free gains
-  const toml::array* params = r.Array("parameters", "an array of { name, min, max } tables");
-  if (!params || params->empty()) {
-    const std::string what =
-        "no free gains: list at least one, e.g. parameters = [{ name = \"kp\", min = 0.1, max = "
-        "50 }]";
-    if (params) r.FailKey("parameters", what);
-    throw InputError(fmt::format("{}: tune.parameters: {}", r.At(), what));
-  }
-  std::set<std::string> seen;
-  for (std::size_t i = 0; i < params->size(); ++i) {
-    const toml::node& pn = (*params)[i];
-    const std::string prefix = fmt::format("tune.parameters[{}]", i);
-    if (!pn.is_table())
-      throw InputError(
-          fmt::format("{}: {}: expected a table {{ name = \"kp\", min = ..., max = ... }}, got {}",
-                      detail::Where(file, pn), prefix, detail::DescribeNode(pn)));
-    TableReader pr(*pn.as_table(), prefix, file);
-    TuneParameter par;
-    par.name = pr.Choice("name", "", kTunable, true);
-    if (!seen.insert(par.name).second)
-      pr.FailKey("name", fmt::format("'{}' is listed twice", par.name));
+    fail("tune.temperature_limit", "expected a thermal muscle: the limit is on its temperature");
+  // the free gains: the start defaults to the controller's, within the bounds
+  for (std::size_t i = 0; i < s.parameters.size(); ++i) {
+    TuneParameter& par = s.parameters[i];
     ControllerParams c = base.controller;
-    bool has_start = false;
-    par.start = pr.Number("start", GainOf(c, par.name), "the gain's unit", &has_start);
-    par.min = pr.RequiredNumber("min", "the gain's unit");
-    par.max = pr.RequiredNumber("max", "the gain's unit");
-    if (!(par.min < par.max))
-      pr.FailKey("max", fmt::format("expected max > min = {}, got {}", FormatNumber(par.min),
-                                    FormatNumber(par.max)));
-    if (par.name == "derivative_filter" && par.min < 0)
-      pr.FailKey("min",
-                 fmt::format("expected a filter time >= 0 s, got {}", FormatNumber(par.min)));
+    const bool has_start = std::isfinite(par.start);
+    if (!has_start) par.start = GainOf(c, par.name);
     const std::string start_what =
         has_start ? "start" : fmt::format("controller.{} (no start given)", par.name);
     if (par.start < par.min || par.start > par.max)
-      pr.FailKey(par.start < par.min ? "min" : "max",
-                 fmt::format("the bounds [{}, {}] do not hold {} = {}", FormatNumber(par.min),
-                             FormatNumber(par.max), start_what, FormatNumber(par.start)));
-    pr.Finish({}, "", "unknown key (name, start, min, max)");
-    s.parameters.push_back(par);
+      fail(fmt::format("tune.parameters[{}].{}", i, par.start < par.min ? "min" : "max"),
+           fmt::format("the bounds [{}, {}] do not hold {} = {}", FormatNumber(par.min),
+                       FormatNumber(par.max), start_what, FormatNumber(par.start)));
   }
   // the references: [[tune.reference]] tables, or the controller's own
-  if (const toml::node* refs = r.Node("reference")) {
-    if (!refs->is_array_of_tables() || refs->as_array()->empty())
-      r.Fail(*refs, "tune.reference",
-             "expected [[tune.reference]] tables (a profile like [controller.reference], with an "
-             "optional name and duration)");
-    for (std::size_t i = 0; i < refs->as_array()->size(); ++i) {
-      const toml::table& rt = *(*refs->as_array())[i].as_table();
-      TableReader rr(rt, fmt::format("tune.reference[{}]", i), file);
-      TuneReference ref;
-      ref.name = rr.String("name", fmt::format("reference {}", i));
-      bool has_duration = false;
-      ref.duration = rr.Number("duration", base.simulation.duration, "s", &has_duration);
-      if (has_duration && !(ref.duration > 0 && ref.duration <= 1e6))
-        rr.FailKey("duration", fmt::format("expected a run length in (0, 1e6] s, got {}",
-                                           FormatNumber(ref.duration)));
-      ref.reference = detail::ReadReferenceTable(rr, path);
-      if (auto v = FindViolation(ForReference(base, ref)))
-        throw InputError(
-            fmt::format("{}: tune.reference[{}]: {}: {}", rr.At(), i, v->key, v->message));
-      s.references.push_back(std::move(ref));
-    }
-  } else {
+  if (s.references.empty())
     s.references.push_back(
         {"controller.reference", base.controller.reference, base.simulation.duration});
-  }
-  r.Finish({}, "", "unknown key (docs/control.md lists the [tune] keys)");
+  else
+    for (std::size_t i = 0; i < s.references.size(); ++i) {
+      TuneReference& ref = s.references[i];
+      if (ref.name.empty()) ref.name = fmt::format("reference {}", i);
+      if (std::isnan(ref.duration)) ref.duration = base.simulation.duration;
+      const std::string key = fmt::format("tune.reference[{}]", i);
+      if (auto v = FindViolation(ForReference(base, ref)))
+        throw InputError(
+            fmt::format("{}: {}: {}: {}", WhereGiven(config, key), key, v->key, v->message));
+    }
   // the start must be a valid controller
   Config c = base;
   for (const auto& par : s.parameters) GainOf(c.controller, par.name) = par.start;
   if (auto v = FindViolation(c))
     throw InputError(fmt::format("{}: tune.parameters: the start gives an invalid config: {}: {}",
-                                 r.At(), v->key, v->message));
+                                 WhereGiven(config, "tune"), v->key, v->message));
   return s;
+}
+
+TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base) {
+  return MakeTuneSpec(WithAnalysisTable(base, "tune", ReadInputFile(path, "config file"), path));
 }
 
 namespace {

@@ -31,6 +31,43 @@ const BoundGroup& GroupNamed(const std::string& table) {
   throw std::out_of_range("no config table " + table);
 }
 
+// the analysis tables (BoundGroup::analysis), in the read order
+const std::vector<std::string>& AnalysisTables() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const std::string& t : schema::ReadOrder())
+      if (GroupNamed(t).analysis) out.push_back(t);
+    return out;
+  }();
+  return names;
+}
+
+bool IsAnalysisTable(const std::string& table) {
+  const auto& t = AnalysisTables();
+  return std::find(t.begin(), t.end(), table) != t.end();
+}
+
+// the analysis table `table` as absent
+void ClearTable(Config& c, const std::string& table) {
+  if (table == "fit") c.fit = FitTable{};
+  if (table == "sweep") c.sweep = SweepTable{};
+  if (table == "sensitivity") c.sensitivity = SensitivityTable{};
+  if (table == "tune") c.tune = TuneTable{};
+}
+
+// the positions as "file:line:col" texts (Config::key_positions)
+std::shared_ptr<const std::map<std::string, std::string>> PositionTexts(const Positions& p,
+                                                                        const std::string& file) {
+  auto out = std::make_shared<std::map<std::string, std::string>>();
+  for (const auto& [k, pos] : p) (*out)[k] = detail::Where(file, pos);
+  return out;
+}
+
+// a violation found after reading, at the key if it was written, else at its table
+[[noreturn]] void ThrowAt(const Config& c, const Violation& v) {
+  throw InputError(fmt::format("{}: {}: {}", WhereGiven(c, v.key), v.key, v.message));
+}
+
 const BoundKey* KeyAt(const std::string& path) {
   for (const auto& g : ConfigSchema())
     for (const auto& k : g.keys)
@@ -39,25 +76,6 @@ const BoundKey* KeyAt(const std::string& path) {
 }
 
 }  // namespace
-
-// used by the fit command for the inline input tables of its experiments (toml_reader.hpp)
-namespace detail {
-InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix,
-                         const std::filesystem::path& source) {
-  InputSpec in;
-  TableReader r(table, key_prefix, source.string());
-  schema::ReadGroup(schema::InputGroup(), in, schema::Context{nullptr, &in}, r,
-                    source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
-  return in;
-}
-
-InputSpec ReadReferenceTable(TableReader& r, const std::filesystem::path& source) {
-  InputSpec in;
-  schema::ReadGroup(schema::ReferenceGroup(), in, schema::Context{nullptr, nullptr}, r,
-                    source.has_parent_path() ? source.parent_path() : std::filesystem::path("."));
-  return in;
-}
-}  // namespace detail
 
 const char* QuantityName(Quantity q) { return NameIn(kQuantityNames, q); }
 
@@ -118,8 +136,7 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   TableReader top(root, "", source.string(), &positions);
   // an unknown table first: a misspelt [simulaton] is that, not a missing [simulation]
   std::vector<std::string> tables = schema::ReadOrder();
-  const std::vector<std::string> others = {"fit", "sweep", "sensitivity", "plot",
-                                           "tune"};  // read by those commands
+  const std::vector<std::string> others = {"plot"};  // read by that command
   for (auto&& [k, v] : root) {
     const std::string key(k.str());
     if (std::find(tables.begin(), tables.end(), key) != tables.end() ||
@@ -168,8 +185,7 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
       g.on_absent(c);
     }
   }
-  // tables that other commands read (fit, sweep, sensitivity, plot, tune) are checked by them
-  for (const char* k : {"fit", "sweep", "sensitivity", "plot", "tune"}) top.MarkUsed(k);
+  for (const std::string& k : others) top.MarkUsed(k);
   top.Finish();
   // a muscle given by its geometry has its resistance per metre of fibre instead of R0
   const bool geometry =
@@ -187,21 +203,65 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
                     geometry ? "resistance per metre of fibre in ohm/m" : "resistance R0 in ohm"));
   }
   for (const auto& [key, _] : positions) c.keys_given.insert(ConfigKeyOf(key));
-  if (auto v = FindViolation(c)) {
-    // point at the key if it was written, else at its table
-    std::string k = v->key;
-    auto it = positions.find(k);
-    // up the path one component at a time: "actuator[1].muscle.x" -> "actuator[1].muscle"
-    while (it == positions.end() && (k.find('.') != std::string::npos || k.back() == ']')) {
-      k = k.back() == ']' ? k.substr(0, k.rfind('[')) : k.substr(0, k.rfind('.'));
-      it = positions.find(k);
-    }
-    const toml::source_position pos =
-        it != positions.end() ? it->second : toml::source_position{1, 1};
-    throw InputError(
-        fmt::format("{}: {}: {}", detail::Where(source.string(), pos), v->key, v->message));
-  }
+  c.key_positions = PositionTexts(positions, source.string());
+  if (auto v = FindViolation(c)) ThrowAt(c, *v);
   return c;
+}
+
+std::string WhereGiven(const Config& c, const std::string& path) {
+  if (c.key_positions) {
+    const auto& at = *c.key_positions;
+    std::string k = path;
+    auto it = at.find(k);
+    // up the path one component at a time: "actuator[1].muscle.x" -> "actuator[1].muscle"
+    while (it == at.end() && !k.empty() && (k.find('.') != std::string::npos || k.back() == ']')) {
+      k = k.back() == ']' ? k.substr(0, k.rfind('[')) : k.substr(0, k.rfind('.'));
+      it = at.find(k);
+    }
+    if (it != at.end()) return it->second;
+  }
+  return c.source.empty() ? std::string("config") : c.source.string() + ":1:1";
+}
+
+std::string AnalysisTableToml(const Config& c, const std::string& table) {
+  if (!IsAnalysisTable(table)) throw std::out_of_range("no analysis table " + table);
+  return GroupNamed(table).write(c, true);
+}
+
+Config WithAnalysisTable(const Config& base, const std::string& table, const std::string& text,
+                         const std::filesystem::path& source) {
+  if (!IsAnalysisTable(table)) throw std::out_of_range("no analysis table " + table);
+  const toml::table root = detail::ParseToml(text, source.string());
+  Positions positions;
+  TableReader top(root, "", source.string(), &positions);
+  Config c = base;
+  ClearTable(c, table);
+  if (const toml::table* t = top.Table(table)) {
+    TableReader r = top.Sub(*t, table);
+    GroupNamed(table).read(c, r, source.has_parent_path() ? source.parent_path() : ".");
+  }
+  auto at = std::make_shared<std::map<std::string, std::string>>();
+  if (base.key_positions) *at = *base.key_positions;
+  const auto read = PositionTexts(positions, source.string());
+  for (const auto& [k, v] : *read) (*at)[k] = v;
+  c.key_positions = std::move(at);
+  if (auto v = GroupNamed(table).validate(c)) ThrowAt(c, *v);
+  return c;
+}
+
+std::string EntryPath(const std::string& path, const std::string& name) {
+  return detail::MapEntryPath(path, name);
+}
+
+Config ModelOnly(const Config& config) {
+  Config c = config;
+  for (const std::string& t : AnalysisTables()) ClearTable(c, t);
+  return c;
+}
+
+bool IsAnalysisPath(const std::string& path) {
+  const std::string table = path.substr(0, path.find_first_of(".["));
+  return IsAnalysisTable(table);
 }
 
 std::vector<std::string> PlausibilityWarnings(const Config& c) {
@@ -253,6 +313,7 @@ std::string TomlQuote(const std::string& s) {
 std::string ToToml(const Config& c, bool file_paths) {
   std::string out;
   for (const BoundGroup& g : ConfigSchema()) {
+    if (g.analysis) continue;  // AnalysisTableToml
     const std::string table = g.write(c, file_paths);
     if (table.empty()) continue;
     out += (out.empty() ? "" : "\n") + table;
@@ -289,7 +350,8 @@ std::pair<std::string, int> SplitIndex(const std::string& text, const std::strin
 }
 
 bool Settable(KeyType t) {
-  return t == KeyType::kNumber || t == KeyType::kVector2 || t == KeyType::kVector3;
+  return t == KeyType::kNumber || t == KeyType::kVector2 || t == KeyType::kVector3 ||
+         t == KeyType::kInteger;
 }
 
 int SizeOf(KeyType t) { return t == KeyType::kVector2 ? 2 : t == KeyType::kVector3 ? 3 : 0; }
@@ -380,6 +442,7 @@ double GetConfigValue(const Config& config, const std::string& path) {
   const Resolved r = Resolve(path);
   CheckActuatorForm(config, r, path);
   schema::Value v = ValueOf(config, r, path);
+  if (const auto* n = std::get_if<std::int64_t>(&v)) return static_cast<double>(*n);
   return *Element(v, std::max(r.index, 0));
 }
 
@@ -392,6 +455,18 @@ void SetConfigValue(Config& config, const std::string& path, double value) {
         fmt::format("parameter '{}': expected a finite number, got {}", path, FormatNumber(value)));
   CheckActuatorForm(config, r, path);
   schema::Value v = ValueOf(config, r, path);
+  if (r.key->type == KeyType::kInteger) {
+    // a count or a seed: a whole number that an int64 holds (2^63 is the first that does not)
+    if (!(value == std::floor(value) && std::abs(value) < 9.2233720368547758e18))
+      throw InputError(
+          fmt::format("parameter '{}': expected an integer, got {}", path, FormatNumber(value)));
+    v = static_cast<std::int64_t>(value);
+    if (r.element < 0)
+      r.key->set(config, v);
+    else
+      r.key->set_at(config, static_cast<std::size_t>(r.element), v);
+    return;
+  }
   const int n = std::max(SizeOf(r.key->type), 1);
   for (int i = 0; i < n; ++i)
     if (r.index < 0 || r.index == i) *Element(v, i) = value;

@@ -58,16 +58,46 @@ std::string FormatValue(KeyType type, const Value& v) {
         s += fmt::format("{}[{}, {}]", i ? ", " : "", TomlNum(x[i][0]), TomlNum(x[i][1]));
       return s + "]";
     }
+    case KeyType::kInteger:
+      return std::to_string(std::get<std::int64_t>(v));
+    case KeyType::kStrings: {
+      std::string s = "[";
+      const auto& x = std::get<std::vector<std::string>>(v);
+      for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + TomlQuote(x[i]);
+      return s + "]";
+    }
+    case KeyType::kNumberMap:
+    case KeyType::kStringMap: {
+      // { name = value, ... }: a name that is no bare key in quotes (MapEntryPath's rule)
+      auto name = [](const std::string& n) {
+        const std::string p = detail::MapEntryPath("", n);
+        return p.substr(1);
+      };
+      std::string s;
+      if (type == KeyType::kNumberMap) {
+        for (const auto& [n, x] : std::get<std::map<std::string, double>>(v))
+          s += (s.empty() ? "" : ", ") + name(n) + " = " + TomlNum(x);
+      } else {
+        for (const auto& [n, x] : std::get<std::map<std::string, std::string>>(v))
+          s += (s.empty() ? "" : ", ") + name(n) + " = " + TomlQuote(x);
+      }
+      return s.empty() ? "{}" : "{ " + s + " }";
+    }
+    case KeyType::kTables:
+    case KeyType::kTable:
+      break;
   }
   return "";
 }
 
 const std::vector<BoundGroup>& ConfigSchema() {
   static const std::vector<BoundGroup> schema = {
-      Bind(FingerGroup()),      Bind(TendonGroup()),      Bind(InitialGroup()),
-      Bind(InputGroup()),       Bind(ControllerGroup()),  Bind(ReferenceGroup()),
-      Bind(FeedforwardGroup()), Bind(MuscleGroup()),      BindActuators(),
-      Bind(SimulationGroup()),  BindArray(ObjectGroup()), Bind(ContactGroup())};
+      Bind(FingerGroup()), Bind(TendonGroup()), Bind(InitialGroup()), Bind(InputGroup()),
+      Bind(ControllerGroup()), Bind(ReferenceGroup()), Bind(FeedforwardGroup()),
+      Bind(MuscleGroup()), BindActuators(), Bind(SimulationGroup()), BindArray(ObjectGroup()),
+      Bind(ContactGroup()),
+      // the analysis tables (not in the run record)
+      Bind(FitGroup()), Bind(SweepGroup()), Bind(SensitivityGroup()), Bind(TuneGroup())};
   return schema;
 }
 
@@ -75,9 +105,9 @@ const std::vector<std::string>& ReadOrder() {
   // [simulation] and [input] are required and reported in this order; [muscle] needs the input,
   // which a [controller] replaces (read before [input]); [controller.reference] is read with
   // [controller]
-  static const std::vector<std::string> order = {"finger",     "tendon", "initial", "simulation",
-                                                 "controller", "input",  "muscle",  "actuator",
-                                                 "object",     "contact"};
+  static const std::vector<std::string> order = {
+      "finger",   "tendon", "initial", "simulation", "controller", "input",       "muscle",
+      "actuator", "object", "contact", "fit",        "sweep",      "sensitivity", "tune"};
   return order;
 }
 
@@ -87,20 +117,27 @@ namespace tcpfinger {
 
 std::vector<TableDescription> DescribeConfig() {
   std::vector<TableDescription> out;
-  for (const auto& g : schema::ConfigSchema()) out.push_back(g.describe());
+  for (const auto& g : schema::ConfigSchema()) {
+    out.push_back(g.describe());
+    out.back().page = g.page;
+    if (!g.describe_nested) continue;
+    for (auto& t : g.describe_nested()) {
+      t.page = g.page;
+      out.push_back(std::move(t));
+    }
+  }
   return out;
 }
 
 std::vector<std::string> ConfigTableNames() {
   std::vector<std::string> out;
-  for (const auto& g : schema::ConfigSchema()) out.push_back(g.table);
+  for (const auto& t : DescribeConfig()) out.push_back(t.name);
   return out;
 }
 
 std::string KeyTableMarkdown(const std::string& table) {
-  for (const auto& g : schema::ConfigSchema()) {
-    if (g.table != table) continue;
-    const TableDescription t = g.describe();
+  for (const TableDescription& t : DescribeConfig()) {
+    if (t.name != table) continue;
     std::string md =
         "| key | unit | default | source | range | plausible | applies when | meaning |\n"
         "| --- | --- | --- | --- | --- | --- | --- | --- |\n";

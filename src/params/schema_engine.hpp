@@ -32,13 +32,22 @@ inline std::string RequiredWhat(KeyType type, const std::string& unit, std::stri
   return what;
 }
 
-// an array key with no elements (the record leaves it out when the key says so)
+// an array key with no elements, a table of names without names, a string or an optional choice
+// not given (the record leaves it out when the key says so)
 inline bool IsEmpty(KeyType type, const Value& v) {
   if (type == KeyType::kNumbers) return std::get<std::vector<double>>(v).empty();
   if (type == KeyType::kPoints || type == KeyType::kRanges)
     return std::get<std::vector<Eigen::Vector2d>>(v).empty();
+  if (type == KeyType::kStrings) return std::get<std::vector<std::string>>(v).empty();
+  if (type == KeyType::kNumberMap) return std::get<std::map<std::string, double>>(v).empty();
+  if (type == KeyType::kStringMap) return std::get<std::map<std::string, std::string>>(v).empty();
+  if (type == KeyType::kChoice || type == KeyType::kString || type == KeyType::kFile)
+    return std::get<std::string>(v).empty();
   return false;
 }
+
+// an array of tables or a sub-table: its keys hold its values
+inline bool IsNested(KeyType type) { return type == KeyType::kTables || type == KeyType::kTable; }
 
 // joint ranges: [[lo1, hi1], [lo2, hi2], [lo3, hi3]] (lo < hi is the key's own check)
 inline std::vector<Eigen::Vector2d> ReadRanges(detail::TableReader& r, const std::string& name,
@@ -105,10 +114,20 @@ inline std::vector<Eigen::Vector2d> ReadPoints(detail::TableReader& r, const std
 
 template <class Owner>
 void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
-             const std::filesystem::path& base) {
+             const std::filesystem::path& base, const Context& ctx = {}) {
   const std::string unit = UnitOf(k, o);
+  if (!k.missing_message.empty() && (k.required || k.min_elements > 0) && !r.Has(k.name))
+    r.Fail(r.table().source(), r.Path(k.name), k.missing_message);
   if (k.required && !r.Has(k.name) && k.type != KeyType::kChoice)
     r.Missing(k.name, RequiredWhat(k.type, unit, k.required_what));
+  if (IsNested(k.type)) {
+    if (!r.Has(k.name)) return;
+    const toml::array* a = r.table().get(k.name)->as_array();
+    if (a && a->size() < k.min_elements)
+      r.FailKey(k.name, k.missing_message.empty() ? "expected " + k.empty_what : k.missing_message);
+    k.nested->read(o, r, ctx, base);
+    return;
+  }
   const Value def = k.default_of ? k.default_of(o) : k.get(o);
   switch (k.type) {
     case KeyType::kNumber:
@@ -145,6 +164,10 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
       break;
     case KeyType::kChoice: {
       const std::string& d = std::get<std::string>(def);
+      if (k.optional_choice && !r.Has(k.name)) {
+        k.set(o, def);
+        break;
+      }
       const bool known = std::find(k.choices.begin(), k.choices.end(), d) != k.choices.end();
       k.set(o, r.Choice(k.name, known ? d : k.choices.front(), k.choices, k.required));
       break;
@@ -155,12 +178,23 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
     case KeyType::kFile: {
       const std::string written = r.String(k.name, std::get<std::string>(def));
       k.set(o, written);
+      if (written.empty()) {  // none
+        k.resolved(o).clear();
+        break;
+      }
       std::filesystem::path f(written);
       if (f.is_relative()) f = base / f;
       k.resolved(o) = std::filesystem::absolute(f).lexically_normal().string();
       break;
     }
     case KeyType::kNumbers:
+      if (k.max_size == 0) {  // any number of elements, at least min_elements
+        std::vector<double> v = r.Numbers(k.name, unit);
+        if (r.Has(k.name) && v.size() < k.min_elements)
+          r.FailKey(k.name, "expected " + k.empty_what);
+        k.set(o, std::move(v));
+        break;
+      }
       k.set(o, r.Numbers(k.name, k.min_size, k.max_size, unit));
       break;
     case KeyType::kPoints:
@@ -168,6 +202,27 @@ void ReadKey(const Key<Owner>& k, Owner& o, detail::TableReader& r,
       break;
     case KeyType::kRanges:
       if (r.Has(k.name)) k.set(o, ReadRanges(r, k.name, unit));
+      break;
+    case KeyType::kInteger:
+      k.set(o, r.Integer64(k.name, std::get<std::int64_t>(def), k.integer_what));
+      break;
+    case KeyType::kStrings: {
+      if (!r.Has(k.name)) break;
+      std::vector<std::string> v = r.Strings(k.name);
+      if (v.size() < k.min_elements)
+        r.FailKey(k.name,
+                  k.missing_message.empty() ? "expected " + k.empty_what : k.missing_message);
+      k.set(o, std::move(v));
+      break;
+    }
+    case KeyType::kNumberMap:
+      if (r.Has(k.name)) k.set(o, r.NumberMap(k.name, k.entry_what));
+      break;
+    case KeyType::kStringMap:
+      if (r.Has(k.name)) k.set(o, r.StringMap(k.name, k.entry_what));
+      break;
+    case KeyType::kTables:
+    case KeyType::kTable:
       break;
   }
 }
@@ -193,6 +248,8 @@ inline std::vector<double> Elements(KeyType type, const Value& v) {
         out.insert(out.end(), {p[0], p[1]});
       return out;
     }
+    case KeyType::kInteger:
+      return {static_cast<double>(std::get<std::int64_t>(v))};
     default:
       return {};
   }
@@ -209,7 +266,7 @@ void ReadGroup(const Group<Owner>& group, Owner& owner, const Context& ctx, deta
       if (r.Has(k.name)) not_applicable.emplace(k.name, na->refuse);
       continue;
     }
-    engine::ReadKey(k, owner, r, base);
+    engine::ReadKey(k, owner, r, base, ctx);
   }
   if (group.after_read) group.after_read(owner, r, base);
   std::set<std::string> names;
@@ -221,9 +278,24 @@ void ReadGroup(const Group<Owner>& group, Owner& owner, const Context& ctx, deta
 template <class Owner>
 std::optional<Violation> ValidateGroup(const Group<Owner>& group, const Owner& owner,
                                        const Context& ctx, const std::string& prefix) {
-  // ranges first, in key order, then the checks that look at other keys
+  // ranges first, in key order, then the checks that look at other keys, then the tables of
+  // the arrays of tables
   for (const Key<Owner>& k : group.keys) {
     if (!k.range || engine::Refused(k, owner, ctx)) continue;
+    if (k.type == KeyType::kInteger) {
+      const std::int64_t v = std::get<std::int64_t>(k.get(owner));
+      if (!k.range->Contains(static_cast<double>(v)))
+        return Violation{prefix + k.name, fmt::format("expected {}, got {}", k.range->what, v)};
+      continue;
+    }
+    if (k.type == KeyType::kNumberMap) {
+      const Value all = k.get(owner);
+      for (const auto& [name, v] : std::get<std::map<std::string, double>>(all))
+        if (!k.range->Contains(v))
+          return Violation{detail::MapEntryPath(prefix + k.name, name),
+                           fmt::format("expected {}, got {}", k.range->what, FormatNumber(v))};
+      continue;
+    }
     const std::vector<double> v = engine::Elements(k.type, k.get(owner));
     const bool scalar = k.type == KeyType::kNumber;
     for (std::size_t i = 0; i < v.size(); ++i)
@@ -234,6 +306,10 @@ std::optional<Violation> ValidateGroup(const Group<Owner>& group, const Owner& o
   for (const Key<Owner>& k : group.keys) {
     if (!k.check || engine::Refused(k, owner, ctx)) continue;
     if (auto v = k.check(owner, ctx, prefix + k.name)) return v;
+  }
+  for (const Key<Owner>& k : group.keys) {
+    if (!engine::IsNested(k.type) || engine::Refused(k, owner, ctx)) continue;
+    if (auto v = k.nested->validate(owner, ctx, prefix + k.name)) return v;
   }
   if (group.check) return group.check(owner, ctx);
   return std::nullopt;
@@ -255,7 +331,7 @@ std::vector<std::string> ImplausibleGroup(const Group<Owner>& group, const Owner
                                           const Context& ctx, const std::string& prefix) {
   std::vector<std::string> out;
   for (const Key<Owner>& k : group.keys) {
-    if (!k.plausible || engine::Refused(k, owner, ctx)) continue;
+    if (!k.plausible || engine::IsNested(k.type) || engine::Refused(k, owner, ctx)) continue;
     // given as its table form: there is no number to judge
     if (k.points_form && !k.points_form(const_cast<Owner&>(owner)).empty()) continue;
     const std::optional<Plausibility> p = k.plausible(owner);
@@ -296,6 +372,8 @@ std::string WriteGroup(const Group<Owner>& group, const Owner& owner, const Cont
   std::string out = header.empty() ? fmt::format("[{}]\n", group.table) : header + "\n";
   for (const Key<Owner>& k : group.keys) {
     if (engine::Refused(k, owner, ctx) || (!file_paths && k.type == KeyType::kFile)) continue;
+    if (engine::IsNested(k.type)) continue;  // its tables after the table's own keys
+    if (k.type == KeyType::kFile && k.omit_empty && engine::IsEmpty(k.type, k.get(owner))) continue;
     Value v = k.get(owner);
     if (k.type == KeyType::kFile) v = k.resolved(const_cast<Owner&>(owner));
     if (k.points_form && !k.points_form(const_cast<Owner&>(owner)).empty()) {
@@ -306,7 +384,13 @@ std::string WriteGroup(const Group<Owner>& group, const Owner& owner, const Cont
     if (k.omit_nonfinite && !std::isfinite(std::get<double>(v))) continue;
     if (k.omit_empty && engine::IsEmpty(k.type, v)) continue;
     if (k.omit_default && FormatValue(k.type, v) == FormatValue(k.type, k.get(Owner{}))) continue;
+    if (k.optional_choice && engine::IsEmpty(k.type, v)) continue;
     out += k.name + " = " + FormatValue(k.type, v) + "\n";
+  }
+  for (const Key<Owner>& k : group.keys) {
+    if (!engine::IsNested(k.type) || engine::Refused(k, owner, ctx)) continue;
+    if (k.nested->empty(owner)) continue;
+    out += k.nested->write(owner, ctx, file_paths, group.table + "." + k.name);
   }
   return out;
 }
@@ -326,10 +410,12 @@ TableDescription DescribeGroup(const Group<Owner>& group) {
       d.default_text = "required";
     } else if (!k.default_doc.empty()) {
       d.default_text = k.default_doc;
+    } else if (engine::IsNested(k.type)) {
+      d.default_text = "-";
     } else {
       const Value v = k.get(defaults);
       const bool none = (k.type == KeyType::kNumber && !std::isfinite(std::get<double>(v))) ||
-                        (k.omit_empty && engine::IsEmpty(k.type, v));
+                        ((k.omit_empty || k.optional_choice) && engine::IsEmpty(k.type, v));
       d.default_text = none ? "-" : "`" + FormatValue(k.type, v) + "`";
     }
     d.source = k.source;
@@ -349,11 +435,21 @@ TableDescription DescribeGroup(const Group<Owner>& group) {
       }
       d.meaning += (d.meaning.empty() ? "" : ": ") + list;
     }
-    d.settable =
-        k.type == KeyType::kNumber || k.type == KeyType::kVector2 || k.type == KeyType::kVector3;
+    d.settable = !group.analysis && (k.type == KeyType::kNumber || k.type == KeyType::kVector2 ||
+                                     k.type == KeyType::kVector3);
     t.keys.push_back(std::move(d));
   }
   return t;
+}
+
+/// The docs' tables of `group`'s arrays of tables (and theirs), each named by its path.
+template <class Owner>
+std::vector<TableDescription> DescribeNested(const Group<Owner>& group) {
+  std::vector<TableDescription> out;
+  for (const Key<Owner>& k : group.keys)
+    if (k.type == KeyType::kTables)
+      for (auto& t : k.nested->describe(group.table + "." + k.name)) out.push_back(std::move(t));
+  return out;
 }
 
 /// The group as a table of the whole Config.
@@ -361,6 +457,8 @@ template <class Owner>
 BoundGroup Bind(const Group<Owner>& group) {
   BoundGroup b;
   b.table = group.table;
+  b.analysis = group.analysis;
+  b.page = group.page;
   b.required = group.required;
   b.required_what = group.required_what;
   auto owner = group.owner;
@@ -380,16 +478,29 @@ BoundGroup Bind(const Group<Owner>& group) {
     return ValidateGroup(group, owner(const_cast<Config&>(c)), context(c), group.table + ".");
   };
   b.describe = [group]() { return DescribeGroup(group); };
+  b.describe_nested = [group]() { return DescribeNested(group); };
   b.implausible = [group, owner, context, present](const Config& c) -> std::vector<std::string> {
     if (!present(c)) return {};
     return ImplausibleGroup(group, owner(const_cast<Config&>(c)), context(c), group.table + ".");
   };
   for (const Key<Owner>& k : group.keys) {
+    if (engine::IsNested(k.type)) {
+      // its elements' keys by path ("sweep.parameters[i].min"), where the table is present
+      if (!k.nested->bind) continue;
+      for (BoundKey& bk : k.nested->bind(owner, context, group.table + "." + k.name)) {
+        bk.present = present;
+        bk.absent_why = group.absent_why;
+        bk.analysis = group.analysis;
+        b.keys.push_back(std::move(bk));
+      }
+      continue;
+    }
     BoundKey bk;
     bk.table = group.table;
     bk.name = k.name;
     bk.path = group.table + "." + k.name;
     bk.type = k.type;
+    bk.analysis = group.analysis;
     bk.get = [k, owner](const Config& c) { return k.get(owner(const_cast<Config&>(c))); };
     // a number set by path replaces the key's table form (thermal_strain = a number again)
     bk.set = [k, owner](Config& c, const Value& v) {

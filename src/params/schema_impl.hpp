@@ -7,9 +7,11 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -21,9 +23,12 @@
 
 namespace tcpfinger::schema {
 
-/// A key's value, whatever its type (a choice is held as its name).
-using Value = std::variant<double, Eigen::Vector2d, Eigen::Vector3d, bool, std::string,
-                           std::vector<double>, std::vector<Eigen::Vector2d>>;
+/// A key's value, whatever its type (a choice is held as its name; an array of tables and a
+/// sub-table have none: their keys have their own values).
+using Value =
+    std::variant<double, Eigen::Vector2d, Eigen::Vector3d, bool, std::string, std::vector<double>,
+                 std::vector<Eigen::Vector2d>, std::int64_t, std::vector<std::string>,
+                 std::map<std::string, double>, std::map<std::string, std::string>>;
 
 /// What a table's conditions may look at besides the table's own struct.
 struct Context {
@@ -78,6 +83,63 @@ struct Plausibility {
   std::function<std::string(const std::vector<double>&)> what;
 };
 
+/// A key bound to the whole Config, for the engines that do not care about its table's type.
+struct BoundKey {
+  std::string table, name, path;
+  KeyType type;
+  std::function<Value(const Config&)> get;
+  std::function<void(Config&, const Value&)> set;
+  std::function<std::optional<NotApplicable>(const Config&)> refused;
+  std::function<std::optional<std::string>(const Config&)> unused;
+  std::function<bool(const Config&)> present;
+  std::string absent_why;
+  /// a key of an array of tables (path "object[i].radius"): get, set, refused and unused are
+  /// not set; get_at and set_at reach element i ("object[0].radius" by path), count says how
+  /// many elements the config has
+  bool element = false;
+  std::function<Value(const Config&, std::size_t)> get_at;
+  std::function<void(Config&, std::size_t, const Value&)> set_at;
+  std::function<std::size_t(const Config&)> count;
+  /// an element key's "does not apply" or "cannot change the run" reason in element i (the
+  /// --set warning), when its table has one ([[actuator]]: the muscle's or input's own rules)
+  std::function<std::optional<std::string>(const Config&, std::size_t)> unused_at;
+  /// a key of an analysis table ([fit], [sweep], ...): --set reaches it, but fit, sweep and
+  /// sensitivity do not vary it (ConfigValuePaths leaves it out)
+  bool analysis = false;
+  bool settable() const {
+    return !element && !analysis &&
+           (type == KeyType::kNumber || type == KeyType::kVector2 || type == KeyType::kVector3 ||
+            type == KeyType::kInteger);
+  }
+  int size() const { return type == KeyType::kVector2 ? 2 : type == KeyType::kVector3 ? 3 : 0; }
+};
+
+/// What an array of tables or a sub-table key does (Tables, SubTable in schema_declare.hpp): it
+/// reads, checks, writes and describes its tables with their own group.
+template <class Owner>
+struct Nested {
+  /// reads the key's tables from the table reader of its owner (the key is present)
+  std::function<void(Owner&, detail::TableReader&, const Context&, const std::filesystem::path&)>
+      read;
+  /// the first violation of its tables; `path` is the key's path ("sweep.parameters")
+  std::function<std::optional<Violation>(const Owner&, const Context&, const std::string& path)>
+      validate;
+  /// its tables for the run record, after the owner's keys; `table` is their TOML name
+  /// ("sweep.parameters": [[sweep.parameters]] sections)
+  std::function<std::string(const Owner&, const Context&, bool file_paths,
+                            const std::string& table)>
+      write;
+  /// the docs' tables of its elements (and theirs), named `table` ("sweep.parameters")
+  std::function<std::vector<TableDescription>(const std::string& table)> describe;
+  /// its elements' keys by path ("sweep.parameters[i].min"), reached through `owner`
+  std::function<std::vector<BoundKey>(std::function<Owner&(Config&)> owner,
+                                      std::function<Context(const Config&)> context,
+                                      const std::string& table)>
+      bind;
+  /// no tables given
+  std::function<bool(const Owner&)> empty;
+};
+
 /// One key of a table whose values live in an `Owner` struct.
 template <class Owner>
 struct Key {
@@ -125,6 +187,20 @@ struct Key {
   std::string source = "-";  ///< seed | lit | derived | est | -
   std::string applies_doc;   ///< docs: when it applies
   std::string meaning;
+  /// kInteger: what it counts, for "expected <what> (an integer), got 8.5" ("a number of runs")
+  std::string integer_what = "a number";
+  /// kNumberMap, kStringMap: what each value must be ("a positive weight in 1/(signal unit)")
+  std::string entry_what;
+  /// kStrings, kTables: at least this many elements, else "expected <empty_what>"
+  std::size_t min_elements = 0;
+  std::string empty_what;
+  /// the whole message when the key is missing or empty ("no free parameters: list at least
+  /// one, e.g. ..."), instead of "missing required key: expected ..."
+  std::string missing_message;
+  /// kChoice: may be absent (held as ""), then the record leaves it out
+  bool optional_choice = false;
+  /// kTables, kTable: their reading, checks, record and docs
+  std::shared_ptr<const Nested<Owner>> nested;
 
   // builder: Key<O>(...).Unit("m").Source("est").Means("...")
   Key& Unit(std::string u) {
@@ -174,6 +250,12 @@ struct Key {
     required_what = std::move(what);
     return *this;
   }
+  /// the docs' default text of a key whose default is no value of its own (a sub-table: "the
+  /// config's [input]")
+  Key& DocDefault(std::string doc) {
+    default_doc = std::move(doc);
+    return *this;
+  }
   Key& DefaultOf(std::function<Value(const Owner&)> f, std::string doc) {
     default_of = std::move(f);
     default_doc = std::move(doc);
@@ -217,6 +299,19 @@ struct Key {
     omit_default = true;
     return *this;
   }
+  Key& AtLeast(std::size_t n, std::string what) {
+    min_elements = n;
+    empty_what = std::move(what);
+    return *this;
+  }
+  Key& MissingMessage(std::string m) {
+    missing_message = std::move(m);
+    return *this;
+  }
+  Key& Entries(std::string what) {
+    entry_what = std::move(what);
+    return *this;
+  }
 };
 
 /// A table of the config: its keys, where they live in Config, and how it is read.
@@ -238,6 +333,9 @@ struct Group {
   std::string required_what;
   /// checks of the whole table after every key's own checks
   std::function<std::optional<Violation>(const Owner&, const Context&)> check;
+  /// an analysis table (BoundGroup::analysis) and the docs page of its key tables
+  bool analysis = false;
+  std::string page = "config.md";
 };
 
 /// An array of tables ([[object]]): the keys of one element as a Group (its `table` is the
@@ -250,36 +348,13 @@ struct ArrayGroup {
   std::size_t max_elements = 0;
 };
 
-/// A key bound to the whole Config, for the engines that do not care about its table's type.
-struct BoundKey {
-  std::string table, name, path;
-  KeyType type;
-  std::function<Value(const Config&)> get;
-  std::function<void(Config&, const Value&)> set;
-  std::function<std::optional<NotApplicable>(const Config&)> refused;
-  std::function<std::optional<std::string>(const Config&)> unused;
-  std::function<bool(const Config&)> present;
-  std::string absent_why;
-  /// a key of an array of tables (path "object[i].radius"): get, set, refused and unused are
-  /// not set; get_at and set_at reach element i ("object[0].radius" by path), count says how
-  /// many elements the config has
-  bool element = false;
-  std::function<Value(const Config&, std::size_t)> get_at;
-  std::function<void(Config&, std::size_t, const Value&)> set_at;
-  std::function<std::size_t(const Config&)> count;
-  /// an element key's "does not apply" or "cannot change the run" reason in element i (the
-  /// --set warning), when its table has one ([[actuator]]: the muscle's or input's own rules)
-  std::function<std::optional<std::string>(const Config&, std::size_t)> unused_at;
-  bool settable() const {
-    return !element &&
-           (type == KeyType::kNumber || type == KeyType::kVector2 || type == KeyType::kVector3);
-  }
-  int size() const { return type == KeyType::kVector2 ? 2 : type == KeyType::kVector3 ? 3 : 0; }
-};
-
 /// A table bound to the whole Config.
 struct BoundGroup {
   std::string table;
+  /// an analysis table ([fit], [sweep], [sensitivity], [tune]): read with the config, but not
+  /// part of its run record (ToToml); AnalysisTableToml writes it
+  bool analysis = false;
+  std::string page = "config.md";  ///< the docs page of its key tables
   bool required = false;
   std::string required_what;
   /// an array of tables ([[object]]): read by read_array, written as one [[table]] per element
@@ -297,6 +372,8 @@ struct BoundGroup {
   /// the implausible values of the table, one line each ("key: value unit is ...; mm? use ...")
   std::function<std::vector<std::string>(const Config&)> implausible;
   std::function<TableDescription()> describe;
+  /// the tables of its arrays of tables (sweep.parameters, ...), for the docs
+  std::function<std::vector<TableDescription>()> describe_nested;
   std::vector<BoundKey> keys;
 };
 

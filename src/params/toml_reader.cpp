@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -144,6 +145,15 @@ long TableReader::IntegerAtLeast(const std::string& key, long def, long min) {
   return static_cast<long>(n->as_integer()->get());
 }
 
+std::int64_t TableReader::Integer64(const std::string& key, std::int64_t def,
+                                    const std::string& what) {
+  const toml::node* n = Node(key);
+  if (!n) return def;
+  if (!n->is_integer())
+    Fail(*n, Path(key), fmt::format("expected {} (an integer), got {}", what, DescribeNode(*n)));
+  return n->as_integer()->get();
+}
+
 bool TableReader::Bool(const std::string& key, bool def) {
   const toml::node* n = Node(key);
   if (!n) return def;
@@ -186,7 +196,46 @@ std::vector<std::string> TableReader::Strings(const std::string& key,
     if (!e.is_string())
       Fail(e, fmt::format("{}[{}]", Path(key), i), "expected a string, got " + DescribeNode(e));
     out.push_back(e.as_string()->get());
+    Record(fmt::format("{}[{}]", Path(key), i), e);
     if (where) where->push_back(e.source());
+  }
+  return out;
+}
+
+std::string MapEntryPath(const std::string& path, const std::string& name) {
+  const bool bare = !name.empty() && std::all_of(name.begin(), name.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+  });
+  return path + "." + (bare ? name : "\"" + name + "\"");
+}
+
+std::map<std::string, double> TableReader::NumberMap(const std::string& key,
+                                                     const std::string& what) {
+  std::map<std::string, double> out;
+  const toml::table* t = Table(key);
+  if (!t) return out;
+  for (auto&& [k, v] : *t) {
+    const std::string name(k.str());
+    const std::string path = MapEntryPath(Path(key), name);
+    Record(path, v);
+    if (!v.is_number() || !std::isfinite(NumberValue(v)))
+      Fail(v, path, fmt::format("expected {}, got {}", what, DescribeNode(v)));
+    out[name] = NumberValue(v);
+  }
+  return out;
+}
+
+std::map<std::string, std::string> TableReader::StringMap(const std::string& key,
+                                                          const std::string& what) {
+  std::map<std::string, std::string> out;
+  const toml::table* t = Table(key);
+  if (!t) return out;
+  for (auto&& [k, v] : *t) {
+    const std::string name(k.str());
+    const std::string path = MapEntryPath(Path(key), name);
+    Record(path, v);
+    if (!v.is_string()) Fail(v, path, fmt::format("expected {}, got {}", what, DescribeNode(v)));
+    out[name] = v.as_string()->get();
   }
   return out;
 }

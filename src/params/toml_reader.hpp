@@ -1,11 +1,12 @@
 #pragma once
-// Private to the library (not installed): strict reading of TOML tables with toml++, shared by
-// the config (src/params/config.cpp), the [fit] table (src/analysis/fit_config.cpp) and the
-// [sweep] / [sensitivity] tables (src/analysis/sweep.cpp, sensitivity.cpp). Every error is an
-// InputError "file:line:col: key: what was expected". Keeps toml++ out of the public headers.
+// Private to params (not installed; tests/test_architecture.cpp keeps every other file out):
+// strict reading of TOML tables with toml++, under the config schema's engine (every table of
+// a config, the analysis tables [fit], [sweep], [sensitivity] and [tune] too). Every error is
+// an InputError "file:line:col: key: what was expected". Keeps toml++ out of the public headers.
 
 #include <toml++/toml.h>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -83,6 +84,9 @@ class TableReader {
   long Integer(const std::string& key, long def, long min, long max, const std::string& what);
   /// An integer >= min ("expected an integer >= min, got ...").
   long IntegerAtLeast(const std::string& key, long def, long min);
+  /// Any integer; `what` names it in messages ("expected a number of runs (an integer), got
+  /// 8.5").
+  std::int64_t Integer64(const std::string& key, std::int64_t def, const std::string& what);
   bool Bool(const std::string& key, bool def);
   std::string String(const std::string& key, const std::string& def);
   std::string RequiredString(const std::string& key, const std::string& what);
@@ -92,6 +96,15 @@ class TableReader {
   /// An array of strings; `where` receives each element's position.
   std::vector<std::string> Strings(const std::string& key,
                                    std::vector<toml::source_region>* where = nullptr);
+  /// A table of names and finite numbers, or of names and strings; `what` is the value's
+  /// expectation in messages ("expected <what>, got ..."). Each entry's position is recorded
+  /// at MapEntryPath(Path(key), name).
+  std::map<std::string, double> NumberMap(const std::string& key, const std::string& what);
+  std::map<std::string, std::string> StringMap(const std::string& key, const std::string& what);
+  /// Records where `path` (a key path, "sweep.parameters[1]") was written.
+  void Record(const std::string& path, const toml::node& n) {
+    if (positions_) (*positions_)[path] = n.source().begin;
+  }
   /// A sub-table (nullptr if absent).
   const toml::table* Table(const std::string& key);
   /// An array (nullptr if absent); `what` names the expected value in messages.
@@ -121,23 +134,14 @@ class TableReader {
   std::set<std::string> known_;
 };
 
+/// The path of an entry of a table of names (`weights.q1`; a name that is no bare TOML key in
+/// quotes: `set."finger.damping[0]"`).
+std::string MapEntryPath(const std::string& path, const std::string& name);
+
 /// Edit distance (insertions, deletions, substitutions, swapped neighbours) of two names.
 std::size_t EditDistance(const std::string& a, const std::string& b);
 /// The candidate closest to `name` if it is close enough to be a typo of it (at most 1 edit
 /// for short names, up to 3 for long ones), else "".
 std::string Closest(const std::string& name, const std::vector<std::string>& candidates);
-
-/// Reads an [input]-style table (quantity, type, value, file, ...) with exactly the checks of
-/// ParseConfig's [input]. `key_prefix` names the keys in messages ("fit.experiment[0].input");
-/// `source` is the config file (for messages; relative CSV paths are resolved beside it).
-/// Throws InputError "<source>:<line>:<col>: <key_prefix>.<key>: ...". The range checks of
-/// FindViolation (e.g. a force profile >= 0) are the caller's: validate the resulting Config.
-InputSpec ReadInputTable(const toml::table& table, const std::string& key_prefix,
-                         const std::filesystem::path& source);
-
-/// Reads a [controller.reference]-style profile table (type, value, points, ...; no quantity)
-/// from `r`, with exactly the checks of the config's [controller.reference]; keys `r` has
-/// already read (tune's `duration`) are allowed. Throws InputError like ReadInputTable.
-InputSpec ReadReferenceTable(TableReader& r, const std::filesystem::path& source);
 
 }  // namespace tcpfinger::detail

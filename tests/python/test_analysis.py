@@ -49,7 +49,17 @@ def test_sweep_threads_seed_shard_and_dict(cli, tmp_path):
 
 
 def test_sweep_error_same_message_as_cli(cli, tmp_path):
+    # a bad key of the [sweep] table: read (and refused) with the config, as the CLI reads it
     text = (EXAMPLES / "sweep.toml").read_text().replace('method = "lhs"', 'method = "sobol"')
+    (tmp_path / "bad.toml").write_text(text)
+    p = cli("sweep", "bad.toml", cwd=tmp_path, check=False)
+    assert p.returncode == 2
+    with pytest.raises(tcpfinger.InputError) as e:
+        tcpfinger.parse(text, source="bad.toml")
+    assert "error: " + str(e.value) == p.stderr.strip().splitlines()[-1]
+    # a bad output (checked against the model's runs): refused by sweep(), as by the CLI's sweep
+    text = (EXAMPLES / "sweep.toml").read_text().replace('"peak_q1"', '"peak_q9"')
+    text = text.replace('experiment = "fit/', f'experiment = "{EXAMPLES}/fit/')
     (tmp_path / "bad.toml").write_text(text)
     p = cli("sweep", "bad.toml", cwd=tmp_path, check=False)
     assert p.returncode == 2
@@ -145,3 +155,29 @@ def test_fit_callback_exception_is_raised():
     with pytest.raises(KeyboardInterrupt, match="enough"):
         cfg = tcpfinger.load(EXAMPLES / "fit" / "fit_power.toml")
         tcpfinger.fit(cfg, callback=stop, threads=2)
+
+
+def test_analysis_tables_are_the_configs_structs(cli, tmp_path):
+    # the [sweep] table is read with the config: set() reaches its numbers as --set does, and a
+    # change of the model (set_input) keeps it
+    cfg = tcpfinger.load(EXAMPLES / "sweep.toml").set({"sweep.samples": 4,
+                                                       "sweep.parameters[0].max": 0.01})
+    assert cfg.get("sweep.samples") == 4
+    cli("sweep", EXAMPLES / "sweep.toml", "--set", "sweep.samples=4",
+        "--set", "sweep.parameters[0].max=0.01", "-o", tmp_path / "cli.csv")
+    assert tcpfinger.sweep(cfg).to_csv() == (tmp_path / "cli.csv").read_text()
+    with pytest.raises(tcpfinger.InputError, match=r"sweep\.samples: expected a number of runs"):
+        cfg.copy().set("sweep.samples", 0)
+    changed = cfg.copy().set_input(t=[0.0, 2.0, 2.01, 4.0], u=[1.0, 1.0, 0.0, 0.0])
+    assert len(tcpfinger.sweep(changed)) == 4
+    # a pickled config keeps its tables
+    import pickle
+    again = pickle.loads(pickle.dumps(cfg))
+    assert tcpfinger.sweep(again).to_csv() == (tmp_path / "cli.csv").read_text()
+    # the [fit] table too: set() of fit.max_iterations as `fit --set`
+    fit_cfg = tcpfinger.load(EXAMPLES / "fit" / "fit_power.toml").set("fit.max_iterations", 1)
+    assert fit_cfg.get("fit.max_iterations") == 1
+    cli("fit", EXAMPLES / "fit" / "fit_power.toml", "--set", "fit.max_iterations=1", "-q",
+        "--report", tmp_path / "fit.json")
+    report = json.loads((tmp_path / "fit.json").read_text())
+    assert list(tcpfinger.fit(fit_cfg).values) == [p["value"] for p in report["parameters"]]

@@ -222,7 +222,7 @@ CRASH_CASES = {
     "set a string": "cfg.set('finger.stiffness[0]', 'x')",
     "set a non-string key": "cfg.set({1: 0.01})",
     "bad pickle state": "tcpfinger._tcpfinger._config_from_state((1, 2))",
-    "bad pickle state types": "tcpfinger._tcpfinger._config_from_state((1, 2, 3, 4, 5, 6))",
+    "bad pickle state types": "tcpfinger._tcpfinger._config_from_state((1, 2, 3))",
 }
 
 

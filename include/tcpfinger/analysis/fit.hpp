@@ -29,6 +29,7 @@
 
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/params/config.hpp"
+#include "tcpfinger/params/fit_table.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -59,55 +60,17 @@ struct FitExperiment {
   std::string origin;  ///< "file:line:col" of its [[fit.experiment]] table (messages)
 };
 
-enum class FitScale {
-  kLog,     ///< z = ln p (needs min > 0)
-  kLinear,  ///< z = p / s
-};
-
-/// A free parameter: a numeric config path (GetConfigValue) with start and bounds.
-struct FitParameter {
-  std::string name;  ///< e.g. "finger.stiffness[0]" (kt1) or "finger.damping" (all three)
-  double start = 0.0;
-  double min = 0.0;
-  double max = 0.0;
-  FitScale scale = FitScale::kLog;
-  std::string origin;  ///< "file:line:col" of its entry in fit.parameters (messages)
-};
-
-/// The most starts a fit may be given (fit.starts, --starts, Python's starts=).
-inline constexpr int kMaxStarts = 10000;
-
-struct FitOptions {
-  int starts = 1;            ///< 1 = the given start; more: seeded random starts within bounds
-  unsigned long seed = 1;    ///< seed of the extra starts
-  int max_iterations = 100;  ///< Levenberg-Marquardt iterations per start
-  double function_tolerance = 1e-10;   ///< Ceres: stop when |d cost| / cost is below
-  double gradient_tolerance = 1e-14;   ///< Ceres: stop when the max-norm of the gradient is below
-  double parameter_tolerance = 1e-10;  ///< Ceres: stop when |dz| / (|z| + tol) is below
-  double fd_step = 1e-3;               ///< finite-difference step in the scaled variable z
-  /// Jacobians by forward sensitivities (integration/sensitivities.hpp: one CVODES run per
-  /// experiment integrates the state and all n sensitivities) for the guard, the iterations
-  /// and the covariance; the default. Falls back to central differences, with a warning, where
-  /// they do not apply (a controller, joint limits, contact, a parameter that moves the input's
-  /// breakpoints).
-  bool sensitivities = true;
-  /// Without sensitivities: Jacobians during the iterations by central (2n simulations per
-  /// experiment) or forward (n) differences; the guard at the start and the covariance at the
-  /// optimum always use central differences
-  bool forward_differences = false;
-  double rtol = 1e-10;  ///< simulation tolerances of the fit runs
-  double atol = 1e-12;
-  /// rtol of the sensitivity runs (their atol: atol * sensitivity_rtol / rtol). CVODES' BDF
-  /// needs about 10x the steps at 1e-10 than at 1e-8, and the Jacobians agree with central
-  /// differences alike at both (to 1e-7, the differences' own error): only the residuals need
-  /// the tight rtol.
-  double sensitivity_rtol = 1e-8;
-  double confidence = 0.95;  ///< level of the reported intervals
-  int threads = 0;           ///< OpenMP threads for the simulations; 0 = all cores
-};
+// the [fit] table's types (params/fit_table.hpp), as analysis names them
+using tcpfinger::FitOptions;
+using tcpfinger::FitParameter;
+using tcpfinger::FitScale;
+using tcpfinger::kMaxStarts;
 
 struct FitProblem {
   Config base;  ///< the model the parameters are written into (start values applied)
+  /// the [fit] table as it runs: the config's, with every start and experiment name resolved
+  /// (FitTableToml writes it into the reports)
+  FitTable table;
   std::vector<FitParameter> parameters;
   std::vector<FitExperiment> experiments;
   FitOptions options;
@@ -117,10 +80,15 @@ struct FitProblem {
   std::vector<std::string> warnings;
 };
 
-/// Reads a config file with a [fit] table (and the experiment CSVs it names). Throws InputError
-/// "<file>:<line>:<col>: fit.<key>: <what is wrong>" for a bad table.
-/// `overrides` (config path, value) are applied to the model config before the [fit] table is
-/// read (the command line's --set).
+/// The fit problem of a config's [fit] table (read and checked with the config, with any
+/// --set): checks what needs the model or the measured data (the parameter paths and their
+/// starts, the signals, each experiment's model) and reads the experiment CSVs. A parameter
+/// without a start starts from the config's value. Throws InputError "<file>:<line>:<col>:
+/// fit.<key>: <what is wrong>", or "<file>: fit: missing [fit] table: ..." without one.
+FitProblem MakeFitProblem(const Config& config);
+/// MakeFitProblem of a config file (or TOML text) with `overrides` (config path, value: the
+/// command line's --set, which may name the [fit] table's own keys, fit.max_iterations) applied
+/// and checked first.
 FitProblem LoadFitProblem(const std::filesystem::path& path,
                           const std::vector<std::pair<std::string, double>>& overrides = {});
 /// As LoadFitProblem from TOML text; `source` names it and anchors relative paths.
@@ -221,7 +189,12 @@ Eigen::MatrixXd FitJacobian(const FitProblem& problem, const Eigen::VectorXd& va
 /// of a second instead of after 2e7 steps.
 double FitStepBudget(const FitProblem& problem);
 
-/// Outputs. `command` is recorded in the files.
+/// The problem's [fit] table as resolved (TOML that a config reads back to the same fit: paths
+/// absolute, starts and defaults written out), for the reports.
+std::string FitTableToml(const FitProblem& problem);
+
+/// Outputs. `command` is recorded in the files; the JSON and MAT reports hold FitTableToml
+/// (`fit_table`), FITTED.toml a copy of it in comments.
 std::string FitReportJson(const FitProblem& problem, const FitResult& result,
                           const std::string& command);
 /// Long format, one row per sample and signal:

@@ -14,6 +14,7 @@
 
 #include "tcpfinger/analysis/metrics.hpp"
 #include "tcpfinger/analysis/run_table.hpp"
+#include "tcpfinger/params/plan_table.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -21,10 +22,9 @@ namespace tcpfinger::analysis {
 /// last = floor(K T / N), so the N slices cover 0 .. T-1 exactly once.
 std::pair<long, long> ShardRange(long total, Shard shard);
 
-/// The most worker threads a sweep, sensitivity, fit or tune may be given (--threads,
-/// fit.threads, tune.threads, Python's threads=): OMP_NUM_THREADS=100000 crashed the OpenMP
-/// runtime, and ResolveThreads never gives more.
-inline constexpr int kMaxThreads = 4096;
+// the most worker threads (params/plan_table.hpp, where the [fit] and [tune] tables' threads
+// keys are declared)
+using tcpfinger::kMaxThreads;
 
 struct ParallelOptions {
   int threads = 0;  ///< 0 = every core (omp_get_num_procs); at most kMaxThreads

@@ -46,8 +46,14 @@ struct SensitivitySpec {
                                ///< simulated second; 0 = off
 };
 
-/// Reads the [sensitivity] table; throws InputError "file:line:col: sensitivity.<key>: ...".
-/// A parameter whose nominal value is 0 is an error (a relative perturbation is undefined).
+/// The plan of a config's [sensitivity] table (read and checked with the config, with any
+/// --set): checks what needs the model (every parameter path names a value of it with a
+/// nominal number other than 0: a relative perturbation is undefined at 0; the outputs are
+/// columns of its runs) and loads the experiment. Throws InputError "file:line:col:
+/// sensitivity.<key>: ...", or "<file>: missing [sensitivity] table: ..." without one.
+SensitivitySpec MakeSensitivitySpec(const Config& config);
+/// MakeSensitivitySpec of `base` with the [sensitivity] table of the config file `config_file`,
+/// or of the TOML text `text` (`source` names it and anchors a relative experiment path).
 SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, const Config& base);
 SensitivitySpec ParseSensitivitySpec(const std::string& text, const std::filesystem::path& source,
                                      const Config& base);

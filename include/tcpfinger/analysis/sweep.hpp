@@ -19,20 +19,15 @@
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/measured.hpp"
+#include "tcpfinger/params/plan_table.hpp"
 #include "tcpfinger/random.hpp"
 
 namespace tcpfinger::analysis {
 
-enum class SweepMethod { kGrid, kRandom, kLhs };
-enum class Spacing { kLinear, kLog };
-
-struct SweepParameter {
-  std::string path;                    ///< config path, e.g. "finger.stiffness[0]"
-  double min = 0.0, max = 0.0;         ///< range (in the parameter's unit)
-  long levels = 0;                     ///< grid: evenly spaced levels from min to max (>= 2)
-  std::vector<double> values;          ///< grid: explicit levels instead of min/max/levels
-  Spacing spacing = Spacing::kLinear;  ///< log: even in log(value) (min > 0)
-};
+// the [sweep] table's types (params/plan_table.hpp), as analysis names them
+using tcpfinger::Spacing;
+using tcpfinger::SweepMethod;
+using tcpfinger::SweepParameter;
 
 struct SweepSpec {
   SweepMethod method = SweepMethod::kLhs;
@@ -56,11 +51,14 @@ struct SweepSpec {
 
 const char* SweepMethodName(SweepMethod m);
 
-/// Reads the [sweep] table of a config file (the rest is LoadConfig's); `base` is the loaded
-/// config, used to check that every parameter path exists. Throws InputError
-/// "file:line:col: sweep.<key>: what was expected".
+/// The sweep of a config's [sweep] table (read and checked with the config, with any --set):
+/// checks what needs the model (every parameter path names a value of it, the outputs are
+/// columns of its runs) and loads the experiment. Throws InputError "file:line:col:
+/// sweep.<key>: what was expected", or "<file>: missing [sweep] table: ..." without one.
+SweepSpec MakeSweepSpec(const Config& config);
+/// MakeSweepSpec of `base` with the [sweep] table of the config file `config_file`, or of the
+/// TOML text `text` (`source` names it and anchors a relative experiment path).
 SweepSpec ReadSweepSpec(const std::filesystem::path& config_file, const Config& base);
-/// As above from TOML text; `source` names the file and anchors a relative experiment path.
 SweepSpec ParseSweepSpec(const std::string& text, const std::filesystem::path& source,
                          const Config& base);
 

@@ -14,6 +14,7 @@
 
 #include "tcpfinger/analysis/control_metrics.hpp"
 #include "tcpfinger/params/config.hpp"
+#include "tcpfinger/params/tune_table.hpp"
 
 namespace tcpfinger::analysis {
 
@@ -73,46 +74,25 @@ ControlMetrics ClosedLoopMetrics(const Config& config, const std::string& label)
 
 // --- the optimiser: `tcpfinger tune` with a [tune] table (docs/control.md, "Tuning") --------
 
-enum class TuneCost { kIae, kIse, kItae };
+// the [tune] table's types (params/tune_table.hpp), as analysis names them
+using tcpfinger::TuneCost;
+using tcpfinger::TuneParameter;
+using tcpfinger::TuneReference;
 
-/// A free controller gain: `name` is a [controller] key (kp, ki, kd, derivative_filter or
-/// feedforward_gain), searched in [min, max] from `start`.
-struct TuneParameter {
-  std::string name;
-  double start = 0.0, min = 0.0, max = 0.0;
+/// The [tune] table (its references resolved: by default the [controller.reference] itself)
+/// and the config whose [controller] is tuned (its gains: the default start).
+struct TuneSpec : TuneTable {
+  Config base;
 };
 
-/// One closed-loop test: the controller follows `reference` for `duration` s.
-struct TuneReference {
-  std::string name;
-  InputSpec reference;  ///< a [controller.reference] profile (measured signal's unit)
-  double duration = 0.0;
-};
-
-struct TuneSpec {
-  Config base;  ///< the config whose [controller] is tuned (its gains: the default start)
-  TuneCost cost = TuneCost::kIae;
-  std::vector<TuneParameter> parameters;
-  std::vector<TuneReference> references;  ///< default: the [controller.reference] itself
-  /// penalties, per reference: weight x (overshoot - limit) per % above the limit, weight x
-  /// (peak temperature - limit) per K above the limit, weight x energy / the start's energy
-  double overshoot_limit = std::numeric_limits<double>::infinity();    ///< %
-  double overshoot_weight = 10.0;                                      ///< per %
-  double temperature_limit = std::numeric_limits<double>::infinity();  ///< deg C
-  double temperature_weight = 10.0;                                    ///< per K
-  double energy_weight = 0.0;                                          ///< 1
-  std::string algorithm = "neldermead";  ///< NLopt LN_ algorithm: neldermead, bobyqa, sbplx, cobyla
-  int max_evaluations = 200;
-  double tolerance = 1e-3;  ///< stop when a step moves every parameter by less (x (max - min))
-  int threads = 0;          ///< references simulated at once (0: all cores)
-};
-
-/// Reads the [tune] table of the config file `path` (already loaded, with any --set, as
-/// `base`). Keys and checks: docs/control.md; every error an InputError naming the file, line
-/// and key.
+/// The tuning of a config's [tune] table (read and checked with the config, with any --set):
+/// checks what needs the model (a [controller], a thermal muscle for temperature_limit, each
+/// reference's run, the start gains: by default the controller's, within the bounds) and
+/// resolves the references' defaults. Every error an InputError naming the file, line and key
+/// (docs/control.md, "Tuning").
+TuneSpec MakeTuneSpec(const Config& config);
+/// MakeTuneSpec of `base` with the [tune] table of the config file `path`.
 TuneSpec LoadTuneSpec(const std::filesystem::path& path, const Config& base);
-/// Whether the config file's text has a [tune] table.
-bool HasTuneTable(const std::filesystem::path& path);
 
 /// One evaluation of the cost at `values` (one per TuneSpec::parameters).
 struct TuneEvaluation {

@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -14,8 +16,11 @@
 #include "tcpfinger/params/contact.hpp"
 #include "tcpfinger/params/controller.hpp"
 #include "tcpfinger/params/finger.hpp"
+#include "tcpfinger/params/fit_table.hpp"
 #include "tcpfinger/params/input.hpp"
 #include "tcpfinger/params/muscle.hpp"
+#include "tcpfinger/params/plan_table.hpp"
+#include "tcpfinger/params/tune_table.hpp"
 
 namespace tcpfinger {
 
@@ -87,6 +92,17 @@ struct Config {
   /// the keys the file (and --set) gave, e.g. "finger.lengths"; empty for a config built in
   /// code. PlausibilityWarnings looks only at these: a default follows from them.
   std::set<std::string> keys_given;
+  /// The analysis tables: read and checked with the config, settable by --set, used by the
+  /// commands fit, sweep, sensitivity and tune (each checks what needs the model), and not
+  /// part of the run record (ToToml; AnalysisTableToml writes one)
+  FitTable fit;
+  SweepTable sweep;
+  SensitivityTable sensitivity;
+  TuneTable tune;
+  /// where the file gave each key, "file:line:col" by key path ("sweep.outputs[1]",
+  /// "fit.experiment[0]"), for the messages of checks after reading (WhereGiven); null for a
+  /// config built in code
+  std::shared_ptr<const std::map<std::string, std::string>> key_positions;
 
   /// The config gives its actuators as [[actuator]] tables (then every actuator has a name).
   bool actuator_form() const { return !actuator_name.empty() || !more_actuators.empty(); }
@@ -159,6 +175,29 @@ bool ConfigPathsOverlap(const std::string& a, const std::string& b);
 /// Every numeric path that ConfigValue accepts (for messages and docs). The keys of the
 /// [[object]] tables are not among them (they are not settable by path).
 std::vector<std::string> ConfigValuePaths();
+
+/// "file:line:col" where the config's file gave `path` ("sweep.outputs[1]"), or else the
+/// closest enclosing key or table it gave ("sweep.outputs", "sweep"); the file's name when it
+/// gave none of them (or "config" for a config built in code).
+std::string WhereGiven(const Config& config, const std::string& path);
+/// The path of the entry `name` of a table of names at `path` ("fit.weights.q1"; a name that
+/// is no bare TOML key in quotes: `fit.experiment[0].set."finger.damping[0]"`), as messages
+/// and WhereGiven name it.
+std::string EntryPath(const std::string& path, const std::string& name);
+/// The analysis table `table` ("fit", "sweep", "sensitivity" or "tune") as resolved, as TOML
+/// that LoadConfig reads back to the same table (file paths absolute), or "" if the config has
+/// none: for the records and reports of those commands.
+std::string AnalysisTableToml(const Config& config, const std::string& table);
+/// `base` with its analysis table `table` ("fit", "sweep", "sensitivity" or "tune") read from
+/// the TOML `text` as LoadConfig reads it (the text's other tables are not read; without the
+/// table the result has none), checked, with the text's positions. `source` names the text in
+/// messages and anchors relative paths. Throws InputError "file:line:col: key: ...".
+Config WithAnalysisTable(const Config& base, const std::string& table, const std::string& text,
+                         const std::filesystem::path& source);
+/// `config` without its analysis tables: what a run reads (sweep and fit copy configs per run).
+Config ModelOnly(const Config& config);
+/// Whether `path` names a value of an analysis table ("sweep.samples"), not of the model.
+bool IsAnalysisPath(const std::string& path);
 
 /// The key a value path names: "finger.lengths[1]" -> "finger.lengths", "object[0].center[1]"
 /// -> "object[0].center" (the form of Config::keys_given).

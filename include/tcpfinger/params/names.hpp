@@ -67,6 +67,17 @@ inline constexpr NamedValue<Quantity> kControlQuantityNames[] = {{Quantity::kFor
                                                                  {Quantity::kVoltage, "voltage"},
                                                                  {Quantity::kCurrent, "current"}};
 
+/// The analysis tables' choices: [sweep] method and a parameter's spacing, a fit parameter's
+/// scale, the [tune] cost.
+inline constexpr NamedValue<SweepMethod> kSweepMethodNames[] = {
+    {SweepMethod::kGrid, "grid"}, {SweepMethod::kRandom, "random"}, {SweepMethod::kLhs, "lhs"}};
+inline constexpr NamedValue<Spacing> kSpacingNames[] = {{Spacing::kLinear, "linear"},
+                                                        {Spacing::kLog, "log"}};
+inline constexpr NamedValue<FitScale> kFitScaleNames[] = {{FitScale::kLog, "log"},
+                                                          {FitScale::kLinear, "linear"}};
+inline constexpr NamedValue<TuneCost> kTuneCostNames[] = {
+    {TuneCost::kIae, "iae"}, {TuneCost::kIse, "ise"}, {TuneCost::kItae, "itae"}};
+
 /// The name of `value` in `table` ("?" if it has none).
 template <class E, std::size_t N>
 constexpr const char* NameIn(const NamedValue<E> (&table)[N], E value) {
