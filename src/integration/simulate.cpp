@@ -263,21 +263,22 @@ class WorkModel {
            sample_ * static_cast<double>(samples) + values + output_ * static_cast<double>(outputs);
   }
 
-  // the weights, ns on the reference machine (bench_budget's calibration, docs/solvers.md):
+  // the weights, ns on the reference machine (bench_budget's calibration, docs/benchmarks.md,
+  // "The work budget's weights"):
   // a right-hand side and an exact Jacobian of the finger with one actuator and no objects,
   // and what each further actuator and each contact candidate (an object against the
   // fingertip, or against each link's capsule) adds
-  static constexpr double kRhs = 95.0, kRhsPerActuator = 60.0, kRhsPerCandidate = 60.0;
-  static constexpr double kJac = 300.0, kJacPerActuator = 150.0, kJacPerCandidate = 700.0;
+  static constexpr double kRhs = 55.0, kRhsPerActuator = 60.0, kRhsPerCandidate = 105.0;
+  static constexpr double kJac = 250.0, kJacPerActuator = 150.0, kJacPerCandidate = 1100.0;
   // per solver (Solver's order: rk45, rk4, bdf, rosenbrock), for 11 states: an accepted step's
   // own work (the solver's vector operations, step control), an LU factorisation, a
   // dense-output state for event location, an output sample
-  static constexpr double kStep[4] = {300.0, 150.0, 1500.0, 600.0};
+  static constexpr double kStep[4] = {200.0, 100.0, 2500.0, 400.0};
   static constexpr double kDecomposition[4] = {0.0, 0.0, 600.0, 100.0};
-  static constexpr double kSample[4] = {60.0, 60.0, 150.0, 60.0};
-  static constexpr double kOutput[4] = {60.0, 60.0, 150.0, 60.0};
+  static constexpr double kSample[4] = {45.0, 45.0, 45.0, 45.0};
+  static constexpr double kOutput[4] = {60.0, 60.0, 60.0, 60.0};
   // an event value: a contact candidate's clearance, any other event's g
-  static constexpr double kValueContact = 30.0, kValue = 5.0;
+  static constexpr double kValueContact = 45.0, kValue = 60.0;
 
  private:
   double rhs_ = 0.0, jacobian_ = 0.0, step_ = 0.0, decomposition_ = 0.0, sample_ = 0.0,
