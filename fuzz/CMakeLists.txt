@@ -5,7 +5,7 @@
 # - With TCPFINGER_FUZZ=ON (clang++-14; CMakePresets.json: fuzz): fuzz_<name>, linked with
 #   libFuzzer; the whole project is then built with -fsanitize=fuzzer-no-link,address,undefined.
 #   scripts/fuzz.sh runs them.
-set(TCPFINGER_FUZZ_TARGETS config csv experiment run_table result set)
+set(TCPFINGER_FUZZ_TARGETS config csv experiment run_table result set mat)
 
 function(tcpfinger_fuzz_sources target name)
   target_sources(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
@@ -14,6 +14,10 @@ function(tcpfinger_fuzz_sources target name)
   target_compile_definitions(${target} PRIVATE TCPFINGER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(name STREQUAL "result")
     target_link_libraries(${target} PRIVATE tcpfinger_viz)
+  elseif(name STREQUAL "mat")
+    # reads the MAT-files back with matio itself
+    target_include_directories(${target} SYSTEM PRIVATE ${MATIO_INCLUDE_DIR})
+    target_link_libraries(${target} PRIVATE ${MATIO_LIB})
   elseif(name STREQUAL "set")
     # the CLI's own --set parser (cli::ConfigArgs)
     target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/apps/tcpfinger/common.cpp)

@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds=${1:-30}
 shift || true
 targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then targets=(config csv experiment run_table result set); fi
+if [ ${#targets[@]} -eq 0 ]; then targets=(config csv experiment run_table result set mat); fi
 work=$(realpath -m "${FUZZ_WORK:-build-fuzz/work}")
 cmake --preset fuzz > /dev/null
 cmake --build --preset fuzz -j "${FUZZ_JOBS:-2}"

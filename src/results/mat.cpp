@@ -600,7 +600,7 @@ void WriteMatFile(const std::filesystem::path& path, MatFormat format,
 }
 
 void WriteMatTable(OutputSet& outputs, const std::filesystem::path& path, const Table& table,
-                   const std::string& run_record, MatFormat format) {
+                   const std::string& run_record, MatFormat format, bool hdf5_in_child) {
   static const std::vector<std::string> kOwn = {"column_names", "column_units", "variable_names",
                                                 "run_record"};
   std::vector<std::string> names, units;
@@ -609,13 +609,16 @@ void WriteMatTable(OutputSet& outputs, const std::filesystem::path& path, const 
     units.push_back(c.unit);
   }
   const std::vector<std::string> vars = MatVariableNames(names, kOwn);
-  WriteMatFile(outputs, path, format, [&](MatWriter& w) {
-    for (std::size_t i = 0; i < vars.size(); ++i) w.Vector(vars[i], table.columns[i].values);
-    w.Strings("column_names", names);
-    w.Strings("column_units", units);
-    w.Strings("variable_names", vars);
-    w.String("run_record", run_record);
-  });
+  WriteMatFile(
+      outputs, path, format,
+      [&](MatWriter& w) {
+        for (std::size_t i = 0; i < vars.size(); ++i) w.Vector(vars[i], table.columns[i].values);
+        w.Strings("column_names", names);
+        w.Strings("column_units", units);
+        w.Strings("variable_names", vars);
+        w.String("run_record", run_record);
+      },
+      hdf5_in_child);
 }
 
 void WriteMatTable(const std::filesystem::path& path, const Table& table,

@@ -138,3 +138,34 @@ def test_mat_format_errors(cli, tmp_path):
     with pytest.raises(tcpfinger.InputError, match="cannot write output file"):
         res.to_mat(tmp_path / "missing" / "r.mat")
     assert not list(tmp_path.glob(".*tmp*"))  # no temporary file left
+
+
+def test_to_mat_past_a_file_size_limit_raises_and_keeps_the_old_file(tmp_path):
+    """to_mat is the CLI's MAT writer (issue 26: on a full disk it left an unloadable file and
+    raised nothing): a write past RLIMIT_FSIZE (SIGXFSZ ignored, as a full disk fails) raises
+    InputError naming the file, for both versions, and the previous good file stays."""
+    import subprocess
+    import sys
+
+    good = tmp_path / "r.mat"
+    tcpfinger.simulate(tcpfinger.load(EXAMPLES / "reference_finger_fis.toml")).to_mat(good)
+    before = good.read_bytes()
+    script = f"""
+import resource, signal, tcpfinger
+res = tcpfinger.simulate(tcpfinger.load({str(EXAMPLES / "power_1.0W.toml")!r}))
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (65536, resource.RLIM_INFINITY))
+for fmt in ("5", "7.3"):
+    try:
+        res.to_mat({str(good)!r}, format=fmt)
+        print(fmt, "no error")
+    except tcpfinger.InputError as e:
+        print(fmt, e)
+"""
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.splitlines() == [f"{fmt} {good}: write failed (File too large)"
+                                     for fmt in ("5", "7.3")], p.stdout
+    assert "HDF5" not in p.stderr, p.stderr
+    assert good.read_bytes() == before
+    assert not list(tmp_path.glob(".*tmp*"))  # no temporary file left

@@ -101,8 +101,9 @@ void WriteMatFile(const std::filesystem::path& path, MatFormat format,
 /// `run_record` (the run record text, as OUT.config.toml holds it).
 void WriteMatTable(const std::filesystem::path& path, const Table& table,
                    const std::string& run_record, MatFormat format);
-/// The same, as one of `outputs` (put in place by its Commit).
+/// The same, as one of `outputs` (put in place by its Commit); `hdf5_in_child` as for
+/// WriteMatFile.
 void WriteMatTable(OutputSet& outputs, const std::filesystem::path& path, const Table& table,
-                   const std::string& run_record, MatFormat format);
+                   const std::string& run_record, MatFormat format, bool hdf5_in_child = true);
 
 }  // namespace tcpfinger
