@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <malloc.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -105,6 +107,57 @@ TEST(CsvDialects, WhatCannotBeReadIsRefusedNamingTheDialectAndWhatToDo) {
   // two columns that differ only in their units
   e = ErrorOf([] { CsvTable::Parse("t [s],t (ms)\n0,0\n", "twice.csv"); });
   EXPECT_NE(e.find("twice.csv:1: header: column 't' appears twice"), std::string::npos) << e;
+}
+
+// a quote left open on its line was read as if it were closed there (`t,"F` as the column F,
+// `0.1,"1` as 1): refused naming the file, line and field (issue 26); closed quotes still read
+TEST(CsvDialects, AnUnclosedQuoteIsRefusedNamingTheLineAndField) {
+  std::string e = ErrorOf([] { CsvTable::Parse("t,\"F\n0,1\n", "head.csv"); });
+  EXPECT_EQ(e,
+            "head.csv:1: header: field 2 opens a quote (\") that is not closed on its line: "
+            "expected a quoted field to end with a quote (a field cannot span lines)");
+  e = ErrorOf([] { CsvTable::Parse("t,F\n0,0\n0.1,\"1\n", "row.csv"); });
+  EXPECT_EQ(e.rfind("row.csv:3: field 2 opens a quote (\") that is not closed on its line", 0), 0u)
+      << e;
+  e = ErrorOf([] { CsvTable::Parse("# c\nt;F\n\n\"0;1\n", "semi.csv"); });
+  EXPECT_EQ(e.rfind("semi.csv:4: field 1 opens a quote", 0), 0u) << e;
+  // a line break inside quotes: the first line's quote is open
+  e = ErrorOf([] { CsvTable::Parse("t,note\n0,\"a\nb\"\n", "span.csv"); });
+  EXPECT_EQ(e.rfind("span.csv:2: field 2 opens a quote", 0), 0u) << e;
+  const CsvTable t = CsvTable::Parse("\"t\",\"F, in N\"\n0,\" 1.5 \"\n", "ok.csv");
+  EXPECT_EQ(t.columns(), (std::vector<std::string>{"t", "F, in N"}));
+  EXPECT_EQ(t.Numbers("F, in N"), std::vector<double>{1.5});
+  EXPECT_EQ(t.Row(0), (std::vector<std::string>{"0", "1.5"}));
+  EXPECT_EQ(t.Field(0, 1), "1.5");
+}
+
+// bytes the program holds on the heap (every arena, and the blocks malloc maps of their own)
+std::size_t HeapInUse() {
+  const struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+
+// A table of many short rows holds little more than the file's own bytes (issue 26: a 139 MB
+// CSV took 1.5 GB, each field a string of its own in a vector per row, about 100 bytes for a
+// row `t,q1`): besides the text, at most 32 bytes a row of two fields (4 bytes of offset a
+// field and 4 for the row's line, vectors grown at most 2x). The numbers read back exactly.
+TEST(CsvMemory, ATableOfShortRowsHoldsLittleMoreThanItsText) {
+  constexpr std::size_t kRows = 200000;
+  std::string text = "t,q1\n";
+  for (std::size_t i = 0; i < kRows; ++i) text += fmt::format("{},{}\n", i, i % 7);
+  const std::size_t before = HeapInUse();
+  std::size_t held = 0;
+  {
+    const CsvTable t = CsvTable::Parse(std::move(text), "short.csv");
+    held = HeapInUse() - before;
+    ASSERT_EQ(t.rows(), kRows);
+    const std::vector<double> q = t.Numbers("q1"), time = t.Numbers("t");
+    for (std::size_t i = 0; i < kRows; i += 9973) {
+      EXPECT_EQ(time[i], static_cast<double>(i));
+      EXPECT_EQ(q[i], static_cast<double>(i % 7));
+    }
+  }
+  EXPECT_LE(held, 32 * kRows) << held / kRows << " bytes a row besides the text";
 }
 
 TEST(CsvDialects, UnderflowOverflowAndHugeCellsGetOneShortClearLine) {

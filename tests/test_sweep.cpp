@@ -312,9 +312,10 @@ TEST(Sweep, MergeChecksFieldsAndMergesAgainToItself) {
       EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
     }
   };
-  // the fuzz finding's shape: a quote that is not closed makes the header one name with commas
+  // the fuzz finding's shape: a quote that is not closed (it made the header one name with
+  // commas; the CSV reader refuses it now)
   refused("# tcpfinger sweep: total_runs=0 parameters=2 outputs=2 method=grid\n\",0.02,0.3,x\n",
-          "bad.csv:2: header: expected run, 2 parameters, 2 outputs and status");
+          "bad.csv:2: header: field 1 opens a quote (\") that is not closed on its line");
   refused(meta + "run,\"p,q\",o,status\n", "bad.csv:2: header: column 2 ('p,q'): expected a name");
   refused(meta + "run,p,o,status\n0,zero,2,ok\n",
           "bad.csv:3: column 'p': expected a number, got 'zero'");

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <string_view>
 
 #include "tcpfinger/errors.hpp"
@@ -16,29 +17,54 @@ namespace {
 
 bool IsSpace(char c, bool tab) { return c == ' ' || c == '\r' || (tab && c == '\t'); }
 
-std::string Trim(std::string_view s, bool tab = true) {
+std::string_view TrimView(std::string_view s, bool tab = true) {
   std::size_t a = 0, b = s.size();
   while (a < b && IsSpace(s[a], tab)) ++a;
   while (b > a && IsSpace(s[b - 1], tab)) --b;
-  return std::string(s.substr(a, b - a));
+  return s.substr(a, b - a);
+}
+
+std::string Trim(std::string_view s, bool tab = true) { return std::string(TrimView(s, tab)); }
+
+// The fields of `line` at `delimiter`, each passed to emit(std::string_view) trimmed: a quote
+// character opens or closes a quoted part (a delimiter inside it belongs to the field; the quote
+// characters are not part of the field). `scratch` holds a field while it is read. Returns 0,
+// or the 1-based number of the field whose quote is not closed by the end of the line.
+template <class Emit>
+std::size_t ForEachField(std::string_view line, char delimiter, std::string& scratch, Emit&& emit) {
+  scratch.clear();
+  bool quoted = false;
+  std::size_t field = 1, opened = 0;
+  for (const char c : line) {
+    if (c == '"') {
+      quoted = !quoted;
+      if (quoted) opened = field;
+    } else if (c == delimiter && !quoted) {
+      emit(TrimView(scratch));
+      scratch.clear();
+      ++field;
+    } else {
+      scratch += c;
+    }
+  }
+  if (quoted) return opened;
+  emit(TrimView(scratch));
+  return 0;
 }
 
 std::vector<std::string> SplitFields(std::string_view line, char delimiter) {
   std::vector<std::string> out;
-  std::string field;
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') {
-      quoted = !quoted;
-    } else if (c == delimiter && !quoted) {
-      out.push_back(Trim(field));
-      field.clear();
-    } else {
-      field += c;
-    }
-  }
-  out.push_back(Trim(field));
+  std::string scratch;
+  ForEachField(line, delimiter, scratch, [&](std::string_view f) { out.emplace_back(f); });
   return out;
+}
+
+std::string UnclosedQuote(const std::string& source, int line, std::size_t field,
+                          const char* where) {
+  return fmt::format(
+      "{}:{}: {}field {} opens a quote (\") that is not closed on its line: expected a quoted "
+      "field to end with a quote (a field cannot span lines)",
+      source, line, where, field);
 }
 
 // ',' ';' or tab: the one the header uses most outside quotes (',' first on a tie)
@@ -78,13 +104,15 @@ void SplitUnit(const std::string& field, std::string& name, std::string& unit) {
   unit = Trim(std::string_view(field).substr(at + 1, field.size() - at - 2));
 }
 
-// text split at LF, CRLF or a lone CR, with the 1-based line numbers
+// text split at LF, CRLF or a lone CR: fn(line, its 1-based number) for each, one at a time
+// (no list of every line: a CSV of millions of short lines would need more for it than for
+// the fields)
 struct Line {
   std::string_view text;
   int number;
 };
-std::vector<Line> SplitLines(std::string_view text, const std::string& source) {
-  std::vector<Line> lines;
+template <class Fn>
+void ForEachLine(std::string_view text, const std::string& source, Fn&& fn) {
   int number = 0;
   std::size_t a = 0;
   while (a < text.size()) {
@@ -96,11 +124,10 @@ std::vector<Line> SplitLines(std::string_view text, const std::string& source) {
           fmt::format("{}:{}: a line of {} bytes is longer than the 1 MiB limit of a CSV line "
                       "(is it a CSV file?)",
                       source, number, b - a));
-    lines.push_back({text.substr(a, b - a), number});
+    fn(Line{text.substr(a, b - a), number});
     if (b < text.size() && text[b] == '\r' && b + 1 < text.size() && text[b + 1] == '\n') ++b;
     a = b + 1;
   }
-  return lines;
 }
 
 bool AllNumberChars(std::string_view s) {
@@ -109,12 +136,15 @@ bool AllNumberChars(std::string_view s) {
 
 }  // namespace
 
-bool ParseDouble(const std::string& field, double& out, bool decimal_comma) {
-  std::string f = Trim(field);
+bool ParseDouble(std::string_view field, double& out, bool decimal_comma) {
+  std::string_view f = TrimView(field);
   if (f.empty()) return false;
-  if (decimal_comma && f.find(',') != std::string::npos) {
-    if (f.find('.') != std::string::npos || f.find(',') != f.rfind(',')) return false;
-    f[f.find(',')] = '.';
+  std::string with_point;  // a decimal comma read as a point
+  if (decimal_comma && f.find(',') != std::string_view::npos) {
+    if (f.find('.') != std::string_view::npos || f.find(',') != f.rfind(',')) return false;
+    with_point.assign(f);
+    with_point[with_point.find(',')] = '.';
+    f = with_point;
   }
   const char* b = f.data();
   const char* e = f.data() + f.size();
@@ -126,7 +156,7 @@ bool ParseDouble(const std::string& field, double& out, bool decimal_comma) {
   return true;
 }
 
-std::string NumberProblem(const std::string& field, bool decimal_comma) {
+std::string NumberProblem(std::string_view field, bool decimal_comma) {
   const std::string got = "expected a finite number, got " + QuoteValue(field);
   std::string f = Trim(field);
   if (!decimal_comma && f.find(',') != std::string::npos && AllNumberChars(f))
@@ -154,23 +184,31 @@ CsvTable CsvTable::Read(const std::filesystem::path& path) {
   return Parse(ReadInputFile(path, "CSV file"), path.string());
 }
 
-CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
+CsvTable CsvTable::Parse(std::string text, const std::string& source) {
   CsvTable t;
   t.source_ = source;
   // a UTF-8 byte-order mark (a CSV saved by a spreadsheet) is not part of the first column name
   std::string_view body(text);
   if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);
+  // the data fields go into `text` itself, one after another from its start: a field is never
+  // longer than the bytes read for it, so what is written never reaches what is still to read
+  char* const cells = text.data();
+  std::size_t written = 0;
+  std::string scratch;
   bool have_header = false;
-  for (const Line& line : SplitLines(body, source)) {
-    if (Trim(line.text).empty()) continue;  // blank (spaces and tabs only)
+  ForEachLine(body, source, [&](const Line& line) {
+    if (TrimView(line.text).empty()) return;  // blank (spaces and tabs only)
     if (!have_header) {
-      if (Trim(line.text)[0] == '#') {
+      if (TrimView(line.text)[0] == '#') {
         t.comments_.emplace_back(Trim(line.text));
-        continue;
+        return;
       }
       t.header_line_ = line.number;
       t.delimiter_ = DetectDelimiter(line.text);
-      t.header_ = SplitFields(Trim(line.text, t.delimiter_ != '\t'), t.delimiter_);
+      if (const std::size_t open =
+              ForEachField(TrimView(line.text, t.delimiter_ != '\t'), t.delimiter_, scratch,
+                           [&](std::string_view f) { t.header_.emplace_back(f); }))
+        throw InputError(UnclosedQuote(source, line.number, open, "header: "));
       for (std::size_t i = 0; i < t.header_.size(); ++i) {
         std::string name, unit;
         SplitUnit(t.header_[i], name, unit);
@@ -185,10 +223,19 @@ CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
         t.units_.push_back(unit);
       }
       have_header = true;
-      continue;
+      return;
     }
-    auto fields = SplitFields(Trim(line.text, t.delimiter_ != '\t'), t.delimiter_);
-    if (fields.size() != t.header_.size()) {
+    const std::size_t first = t.ends_.size();
+    if (const std::size_t open =
+            ForEachField(TrimView(line.text, t.delimiter_ != '\t'), t.delimiter_, scratch,
+                         [&](std::string_view f) {
+                           std::memmove(cells + written, f.data(), f.size());
+                           written += f.size();
+                           t.ends_.push_back(static_cast<std::uint32_t>(written));
+                         }))
+      throw InputError(UnclosedQuote(source, line.number, open, ""));
+    const std::size_t got = t.ends_.size() - first;
+    if (got != t.header_.size()) {
       std::string hint;
       // a row in another dialect than the header: say which, and what to do
       for (char d : {',', ';', '\t'})
@@ -198,21 +245,35 @@ CsvTable CsvTable::Parse(const std::string& text, const std::string& source) {
                              DialectName(d));
           break;
         }
-      if (hint.empty() && t.delimiter_ == ',' && fields.size() > t.header_.size() &&
+      if (hint.empty() && t.delimiter_ == ',' && got > t.header_.size() &&
           AllNumberChars(line.text))
         hint =
             ": decimal commas in a comma-separated file? Save it with ';' or tab as the field "
             "separator "
             "(decimal commas are read then)";
       throw InputError(fmt::format("{}:{}: expected {} fields as in the header, got {}{}", source,
-                                   line.number, t.header_.size(), fields.size(), hint));
+                                   line.number, t.header_.size(), got, hint));
     }
-    t.rows_.push_back(std::move(fields));
     t.lines_.push_back(line.number);
-  }
+  });
   if (!have_header)
     throw InputError(fmt::format("{}: empty CSV file: expected a header line", source));
+  text.resize(written);
+  t.cells_ = std::move(text);
   return t;
+}
+
+std::string_view CsvTable::Field(std::size_t row, std::size_t col) const {
+  const std::size_t k = row * header_.size() + col;
+  const std::size_t begin = k == 0 ? 0 : ends_[k - 1];
+  return std::string_view(cells_).substr(begin, ends_[k] - begin);
+}
+
+std::vector<std::string> CsvTable::Row(std::size_t row) const {
+  std::vector<std::string> out;
+  out.reserve(header_.size());
+  for (std::size_t c = 0; c < header_.size(); ++c) out.emplace_back(Field(row, c));
+  return out;
 }
 
 int CsvTable::Index(const std::string& name) const {
@@ -239,9 +300,9 @@ std::vector<double> CsvTable::Numbers(const std::string& name) const {
                                  ShortenValue(have, 200)));
   }
   const bool comma = delimiter_ != ',';
-  std::vector<double> out(rows_.size());
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    const std::string& field = rows_[r][static_cast<std::size_t>(c)];
+  std::vector<double> out(rows());
+  for (std::size_t r = 0; r < out.size(); ++r) {
+    const std::string_view field = Field(r, static_cast<std::size_t>(c));
     if (!ParseDouble(field, out[r], comma))
       throw InputError(fmt::format("{}:{}: column {}: {}", source_, lines_[r], QuoteValue(name),
                                    NumberProblem(field, comma)));

@@ -6,8 +6,10 @@
 /// header ("time [s]", "q1 (deg)"), a byte-order mark, LF, CRLF or CR line ends. Files are
 /// regular files of at most 2 GiB with lines of at most 1 MiB (files.hpp).
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tcpfinger/io/files.hpp"
@@ -21,8 +23,10 @@ class CsvTable {
   /// before the header are skipped; blank lines are skipped. Every row must have as many fields
   /// as the header. Throws InputError.
   static CsvTable Read(const std::filesystem::path& path);
-  /// Parses CSV text; `source` names it in messages.
-  static CsvTable Parse(const std::string& text, const std::string& source);
+  /// Parses CSV text; `source` names it in messages. A field may be quoted ("a,b"); a quote
+  /// not closed on its line is an error naming the line and the field. The table keeps the
+  /// fields in the text's own buffer (about the file's size, plus 4 bytes a field and a row).
+  static CsvTable Parse(std::string text, const std::string& source);
 
   /// The column names, without a unit in brackets at their end: "time" for "time [s]".
   const std::vector<std::string>& columns() const { return columns_; }
@@ -37,7 +41,7 @@ class CsvTable {
   char delimiter() const { return delimiter_; }
   /// "comma-separated", "semicolon-separated" or "tab-separated".
   std::string Dialect() const;
-  std::size_t rows() const { return rows_.size(); }
+  std::size_t rows() const { return lines_.size(); }
   const std::string& source() const { return source_; }
   /// The named column as numbers (a decimal comma is read in ';' and tab files); throws
   /// InputError naming file, column and line if the column is absent or a field is not a
@@ -50,8 +54,10 @@ class CsvTable {
   int LineOf(std::size_t row) const { return lines_[row]; }
   /// Line number (1-based) of the header.
   int header_line() const { return header_line_; }
-  /// The fields of data row i, as written.
-  const std::vector<std::string>& Row(std::size_t row) const { return rows_[row]; }
+  /// The fields of data row i, as written (without their quotes, trimmed).
+  std::vector<std::string> Row(std::size_t row) const;
+  /// The field of data row `row` in column `col` (0-based), as Row gives it.
+  std::string_view Field(std::size_t row, std::size_t col) const;
   /// The '#' lines before the header (a file's own metadata), as written.
   const std::vector<std::string>& comments() const { return comments_; }
 
@@ -60,18 +66,31 @@ class CsvTable {
   char delimiter_ = ',';
   std::vector<std::string> header_, columns_, units_, comments_;
   int header_line_ = 0;
-  std::vector<std::vector<std::string>> rows_;
-  std::vector<int> lines_;
+  std::string cells_;                // every data field, one after another
+  std::vector<std::uint32_t> ends_;  // field k (row * columns + col) ends at ends_[k] in cells_
+  std::vector<int> lines_;           // the line of each data row
 };
 
 /// Parses a whole field as a finite double (leading/trailing spaces allowed); false if it is
 /// not one. With `decimal_comma`, "0,5" is 0.5 (a field with both ',' and '.' is not a number).
-bool ParseDouble(const std::string& field, double& out, bool decimal_comma = false);
+bool ParseDouble(std::string_view field, double& out, bool decimal_comma = false);
+inline bool ParseDouble(const std::string& field, double& out, bool decimal_comma = false) {
+  return ParseDouble(std::string_view(field), out, decimal_comma);
+}
+inline bool ParseDouble(const char* field, double& out, bool decimal_comma = false) {
+  return ParseDouble(std::string_view(field), out, decimal_comma);
+}
 
 /// Why `field` is not a finite number, for a message: "expected a finite number, got 'abc'",
 /// with the reason when there is a clearer one (below the smallest or beyond the largest
 /// double, a decimal comma where it is not read). The field is quoted shortened (QuoteValue).
-std::string NumberProblem(const std::string& field, bool decimal_comma = false);
+std::string NumberProblem(std::string_view field, bool decimal_comma = false);
+inline std::string NumberProblem(const std::string& field, bool decimal_comma = false) {
+  return NumberProblem(std::string_view(field), decimal_comma);
+}
+inline std::string NumberProblem(const char* field, bool decimal_comma = false) {
+  return NumberProblem(std::string_view(field), decimal_comma);
+}
 
 /// Shortest text that reads back to the same double.
 std::string FormatNumber(double x);
