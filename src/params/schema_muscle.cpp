@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <numbers>
 
 #include "schema_declare.hpp"
 
@@ -348,16 +349,40 @@ Group<MuscleParams> MuscleGroup() {
           .RefusedWhen(geometry_only)
           .Applies(geo)
           .OmitNonFinite()
-          .Check(positive_if_given(&M::turns, "a positive number of coils"))
-          .Means("N, the number of coils; or give `coil_pitch` (one of the two)")
+          .Check([positive_if_given](const M& m, const Context& ctx,
+                                     const std::string& path) -> std::optional<Violation> {
+            if (auto v = positive_if_given(&M::turns, "a positive number of coils")(m, ctx, path))
+              return v;
+            // coils of a fibre of diameter d are at least d apart (closed coils touch)
+            if (std::isfinite(m.turns) && !(m.length / m.turns >= m.fiber_diameter))
+              return Violation{
+                  path,
+                  fmt::format("expected at most length / fiber_diameter = {} coils ({} m / {} m: "
+                              "closed coils touch), got {}: the coils would overlap",
+                              Num(m.length / m.fiber_diameter), Num(m.length),
+                              Num(m.fiber_diameter), Num(m.turns))};
+            return std::nullopt;
+          })
+          .Means("N, the number of coils; or give `coil_pitch` (one of the two); at most "
+                 "length / fiber_diameter")
           .Plausible(1.0, 1e4),
       Member("coil_pitch", KeyType::kNumber, &M::coil_pitch)
           .Unit("m")
           .RefusedWhen(geometry_only)
           .Applies(geo)
           .OmitNonFinite()
-          .Check(positive_if_given(&M::coil_pitch, "a positive pitch in m"))
-          .Means("p, the distance between coils (length / turns); or give `turns`")
+          .Check([positive_if_given](const M& m, const Context& ctx,
+                                     const std::string& path) -> std::optional<Violation> {
+            if (auto v = positive_if_given(&M::coil_pitch, "a positive pitch in m")(m, ctx, path))
+              return v;
+            if (std::isfinite(m.coil_pitch) && !(m.coil_pitch >= m.fiber_diameter))
+              return Violation{path, fmt::format("expected at least fiber_diameter = {} m (closed "
+                                                 "coils touch), got {}: the coils would overlap",
+                                                 Num(m.fiber_diameter), Num(m.coil_pitch))};
+            return std::nullopt;
+          })
+          .Means("p, the distance between coils (length / turns); or give `turns`; at least "
+                 "fiber_diameter")
           .Plausible(5e-5, 0.01, kMm),
       Member("fiber_length", KeyType::kNumber, &M::fiber_length)
           .Unit("m")
@@ -365,9 +390,29 @@ Group<MuscleParams> MuscleGroup() {
           .Applies(geo)
           .OmitNonFinite()
           .DefaultOf([](const M& m) { return Value(m.fiber_length); }, "`N sqrt((pi D)^2 + p^2)`")
-          .Check(positive_if_given(&M::fiber_length, "a positive length in m"))
-          .Means(
-              "L_f, the precursor fibre's length (measured before twisting); default: the helix's")
+          .Check([positive_if_given](const M& m, const Context& ctx,
+                                     const std::string& path) -> std::optional<Violation> {
+            if (auto v =
+                    positive_if_given(&M::fiber_length, "a positive length in m")(m, ctx, path))
+              return v;
+            if (!std::isfinite(m.fiber_length)) return std::nullopt;  // the helix's
+            // twisting only shortens a fibre: the precursor is at least as long as its helix
+            const double turns = std::isfinite(m.turns) ? m.turns : m.length / m.coil_pitch;
+            const double helix =
+                turns * std::hypot(std::numbers::pi * m.coil_diameter, m.length / turns);
+            if (std::isfinite(helix) && !(m.fiber_length >= helix))
+              return Violation{
+                  path,
+                  fmt::format("expected at least the length of the helix it is coiled into, N "
+                              "sqrt((pi D)^2 + p^2) = {} m (N = {} coils of coil_diameter D = {} "
+                              "m, pitch p = {} m), got {} m: a fibre cannot make a coil longer "
+                              "than itself",
+                              Num(helix), Num(turns), Num(m.coil_diameter), Num(m.length / turns),
+                              Num(m.fiber_length))};
+            return std::nullopt;
+          })
+          .Means("L_f, the precursor fibre's length (measured before twisting); default: the "
+                 "helix's; at least the helix's")
           .Plausible(0.005, 50.0, kMm),
       Member("density", KeyType::kNumber, &M::density)
           .Unit("kg/m^3")
