@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/results/table.hpp"
+#include "temp_dir.hpp"
 #include "test_support.hpp"
 
 namespace tcpfinger {
@@ -375,6 +377,50 @@ TEST(Thermal, TemperatureLimitReportedAtTheRightTime) {
     EXPECT_GT(stopped.x[last][idx::kMuscle], m.max_temperature) << name;
     EXPECT_LE(stopped.x[last - 1][idx::kMuscle], m.max_temperature) << name;
   }
+}
+
+// A temperature beyond any fibre material (1000 deg C) stops the run whatever
+// stop_at_max_temperature says (issue 26: a run reached 1.6e6 deg C and exited 0), at the first
+// sample past it, with the crossing time of the step response t* = -tau ln(1 - (1000 - T_amb)
+// lambda / P); a max_temperature above 1000 moves that limit (1e300: none).
+TEST(Thermal, ATemperatureBeyondAnyMaterialStopsTheRun) {
+  Config c = PowerConfig(2.0, 100.0);
+  c.simulation.isometric = true;
+  c.simulation.output_dt = 1e-3;
+  ASSERT_FALSE(c.muscle.stop_at_max_temperature);
+  const auto& m = c.muscle;
+  const double tau = m.heat_capacity / m.heat_loss;
+  const double t_star =
+      -tau * std::log(1.0 - (kBeyondAnyMaterial - m.ambient_temperature) * m.heat_loss / 100.0);
+  const SimulationResult r = Simulate(FingerSystem(c), c);
+  ASSERT_TRUE(r.stopped_early);
+  EXPECT_NEAR(r.t.back(), t_star, 1.5e-3);
+  EXPECT_GT(r.x.back()[idx::kMuscle], kBeyondAnyMaterial);
+  EXPECT_LE(r.x[r.x.size() - 2][idx::kMuscle], kBeyondAnyMaterial);
+  const auto pos = r.stop_reason.find("muscle temperature passed 1000 deg C at t = ");
+  ASSERT_EQ(pos, 0u) << r.stop_reason;
+  EXPECT_NEAR(std::stod(r.stop_reason.substr(44)), t_star, 1e-3) << r.stop_reason;
+  EXPECT_NE(r.stop_reason.find("muscle.max_temperature above 1000 deg C moves this limit"),
+            std::string::npos);
+  // asked for no limit: the whole run
+  c.muscle.max_temperature = 1e300;
+  const SimulationResult all = Simulate(FingerSystem(c), c);
+  EXPECT_FALSE(all.stopped_early) << all.stop_reason;
+  EXPECT_EQ(all.t.back(), 2.0);
+  EXPECT_GT(all.x.back()[idx::kMuscle], 2000.0);
+  // the command: exit code 3 saying when and why, the CSV up to there written
+  const auto dir = testing::TempDir("beyond_materials");
+  testing::WriteFile(dir / "hot.toml",
+                     "[muscle]\nmodel = \"thermal\"\n[input]\nquantity = \"power\"\ntype = "
+                     "\"constant\"\nvalue = 100.0\n[simulation]\nisometric = true\nduration = "
+                     "2\noutput_dt = 0.001\n");
+  const auto cli = testing::RunCli("simulate hot.toml -o hot.csv", dir);
+  EXPECT_EQ(cli.exit_code, 3) << cli.err;
+  EXPECT_NE(cli.err.find("error: hot.toml: run stopped: muscle temperature passed 1000 deg C at "
+                         "t = 0.58"),
+            std::string::npos)
+      << cli.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "hot.csv"));
 }
 
 // Voltage drive: P = V^2 / R(T), R = R0 (1 + alpha_R (T - T0)).

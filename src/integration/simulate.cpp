@@ -89,7 +89,7 @@ class Recorder {
       : sys_(sys), out_(out), mode_(mode), n_(sys.size()) {
     for (int a = 0; a < sys.num_actuators(); ++a)
       if (const auto limit = sys.actuator(a).muscle->temperature_limit())
-        watches_.push_back({a, limit->max, limit->stop});
+        watches_.push_back({a, limit->max, limit->ceiling(), limit->stop});
   }
 
   /// Records (t, x); false when the run must stop (temperature limit with stop set).
@@ -170,17 +170,20 @@ class Recorder {
   bool Watch(double t, const State& x, const double* previous) {
     for (Limit& w : watches_) {
       const double temp = sys_.Temperature(t, x, w.actuator);
+      // linear interpolation between the last two samples for the time a level was crossed
+      const auto crossing = [&](double level) {
+        if (previous && w.last_temp <= level)
+          return *previous + (t - *previous) * (level - w.last_temp) / (temp - w.last_temp);
+        return t;
+      };
+      const std::string& name = sys_.actuator(w.actuator).name;
+      const std::string who = name.empty() ? "muscle" : "actuator " + name + "'s muscle";
+      const std::string key = name.empty() ? "" : fmt::format("actuator[{}].", w.actuator);
       if (temp > w.t_max && !w.crossed) {
         w.crossed = true;
-        // linear interpolation between the last two samples for the crossing time
-        double tc = t;
-        if (previous && w.last_temp <= w.t_max)
-          tc = *previous + (t - *previous) * (w.t_max - w.last_temp) / (temp - w.last_temp);
-        const std::string& name = sys_.actuator(w.actuator).name;
         const std::string msg = fmt::format(
-            "{} temperature crossed {}muscle.max_temperature = {} deg C at t = {:.4f} s",
-            name.empty() ? "muscle" : "actuator " + name + "'s muscle",
-            name.empty() ? "" : fmt::format("actuator[{}].", w.actuator), w.t_max, tc);
+            "{} temperature crossed {}muscle.max_temperature = {} deg C at t = {:.4f} s", who, key,
+            w.t_max, crossing(w.t_max));
         out_.warnings.push_back(msg);
         if (w.stop) {
           out_.stopped_early = true;
@@ -188,14 +191,29 @@ class Recorder {
           return true;
         }
       }
+      // beyond any fibre material: the model describes no muscle any more (a blow-up of the
+      // heat balance: far more power than the muscle can lose), whatever stop_at_max says
+      if (temp > w.ceiling) {
+        const std::string msg = fmt::format(
+            "{} temperature passed {} deg C at t = {:.4f} s ({:.6g} deg C at that sample), beyond "
+            "what any fibre material survives (nylon 6,6 melts at about 260 deg C): the model "
+            "no longer describes a muscle (more heating than it can lose? check the input and "
+            "the heat loss); {}muscle.max_temperature above {} deg C moves this limit",
+            who, w.ceiling, crossing(w.ceiling), temp, key, kBeyondAnyMaterial);
+        out_.warnings.push_back(msg);
+        out_.stopped_early = true;
+        out_.stop_reason = msg;
+        return true;
+      }
       w.last_temp = temp;
     }
     return false;
   }
-  // a muscle's temperature limit (model/muscle.hpp): crossed once per run, warned or stopped at
+  // a muscle's temperature limit (model/muscle.hpp): crossed once per run, warned or stopped
+  // at; the run stops above its ceiling in any case
   struct Limit {
     int actuator = 0;
-    double t_max = 0.0;
+    double t_max = 0.0, ceiling = kBeyondAnyMaterial;
     bool stop = false, crossed = false;
     double last_temp = -1e300;
   };

@@ -51,10 +51,18 @@ struct MusclePartials {
   Matrix d = Matrix::Zero();
 };
 
+/// Beyond this temperature no fibre material of a TCP muscle survives (nylon 6,6 melts at
+/// about 260 deg C, and every polymer has decomposed long before): a run that gets there stops,
+/// whatever stop_at_max_temperature says (docs/muscle.md, "Temperature safety"), deg C.
+inline constexpr double kBeyondAnyMaterial = 1000.0;
+
 /// The temperature a muscle must stay below (docs/muscle.md, "Temperature safety").
 struct TemperatureLimit {
   double max = 0.0;   ///< deg C
   bool stop = false;  ///< stop the run at the limit (else warn)
+  /// the run stops above it in any case: kBeyondAnyMaterial, or `max` if that is higher (a
+  /// user who sets max_temperature above it asks for that limit, or none), deg C
+  double ceiling() const { return max > kBeyondAnyMaterial ? max : kBeyondAnyMaterial; }
 };
 
 class MuscleModel {
