@@ -387,7 +387,8 @@ TEST(BadInput, OptionValuesGetOneShortClearLine) {
        "error: --seed: expected an integer from 0 to 9223372036854775807, got '-1'"},
       {"tune '" + (ex / "control_tune.toml").string() + "' -o t.toml --threads 5000",
        "error: --threads: expected an integer from 0 to 4096 (0: every core), got '5000'"},
-      {"merge-shards -o '' a.csv", "error: merge-shards -o '': expected an output file name"},
+      {"merge-shards -o '' a.csv",
+       "error: merge-shards -o '': expected a file name, got an empty argument"},
       {"batch '" + kExample.string() + "' -d ''", "error: batch -d '': expected a folder name"},
       {"simulate '" + kExample.string() + "' --set finger.damping[0]=" + digits,
        "error: --set finger.damping[0]: expected a finite number, got '" + digits.substr(0, 60) +

@@ -515,5 +515,80 @@ TEST(OutputSets, TwoWritersOfTheSameOutputsTakeTurns) {
   EXPECT_TRUE(Temporaries(dir).empty());
 }
 
+// ---------------------------------------------------------------------------------------------
+// outputs that name nothing, and standard output that is full
+
+// An empty argument names no file: `simulate -o ''` and `sweep -o ''` wrote standard output and
+// exited 0, `--plot ''` made nothing silently. Every command, every file or folder option and
+// argument: exit code 2, one line, nothing written (not to standard output either).
+TEST(EmptyPaths, AreRefusedForEveryPathOption) {
+  const fs::path dir = Bench("empty_paths");
+  const auto before = Snapshot(dir);
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"simulate", "c.toml", "-o", ""}, "simulate -o '': expected a file name"},
+      {{"sweep", "sweep.toml", "-o", ""}, "sweep -o '': expected a file name"},
+      {{"simulate", "c.toml", "-o", "x.csv", "--plot", ""},
+       "simulate --plot '': expected a folder name"},
+      {{"simulate", ""}, "simulate config '': expected a file name"},
+      {{"batch", "c.toml", "-d", ""}, "batch -d '': expected a folder name"},
+      {{"plot", "sim.csv", "-o", ""}, "plot -o '': expected a folder name"},
+      {{"report", "sim.csv", "-o", "r.html", "--figures", ""},
+       "report --figures '': expected a folder name"},
+      {{"animate", "sim.csv", "-o", ""}, "animate -o '': expected a file name"},
+      {{"fit", "fit.toml", "--report", ""}, "fit --report '': expected a file name"},
+      {{"fit", "fit.toml", "--residuals", ""}, "fit --residuals '': expected a file name"},
+      {{"compare", "sim.csv", "measured.csv", "--json", ""},
+       "compare --json '': expected a file name"},
+      {{"compare", "sim.csv", ""}, "compare measured '': expected a file name"},
+      {{"sensitivity", "sens.toml", "--runs-output", ""},
+       "sensitivity --runs-output '': expected a file name"},
+      {{"sensitivity", "sens.toml", "--from-runs", ""},
+       "sensitivity --from-runs '': expected a file name"},
+      {{"merge-shards", "out.csv", ""}, "merge-shards files '': expected a file name"},
+      {{"export-mjcf", "c.toml", "--ctrl-csv", ""},
+       "export-mjcf --ctrl-csv '': expected a file name"},
+      {{"plot", "sim.csv", "-o", "figs", "--experiment", ""},
+       "plot --experiment '': expected a file name"},
+      {{"simulate", "c.toml", "--set", ""}, "simulate --set '': expected a value"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.message);
+    std::vector<std::string> args = c.args;
+    const Ended r = RunArgs(dir, args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_TRUE(OneErrorLine(r)) << r.err;
+    EXPECT_EQ(r.err, "error: " + c.message + ", got an empty argument\n");
+    EXPECT_EQ(Snapshot(dir), before);
+  }
+  // standard output stays empty too
+  const auto out = testing::RunCli("simulate c.toml -o ''", dir);
+  EXPECT_EQ(out.exit_code, 2);
+  EXPECT_TRUE(out.out.empty()) << out.out.size() << " bytes on standard output";
+}
+
+// --help and --version into a full device: exit code 2 naming standard output, not 0
+TEST(FullStdout, HelpAndVersionIntoAFullDeviceFail) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "skipped: no /dev/full on this system";
+  const fs::path dir = TempDir("help_full");
+  for (const std::string args : {"--help", "--version", "simulate --help", "fit --help"}) {
+    SCOPED_TRACE(args);
+    const std::string cmd =
+        "cd '" + dir.string() + "' && '" + TCPFINGER_CLI + "' " + args + " > /dev/full 2> err.txt";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_EQ(ReadFile(dir / "err.txt"),
+              "error: standard output: write failed (No space left on device)\n");
+    // to a device that takes it: exit code 0, as before
+    const std::string ok =
+        "cd '" + dir.string() + "' && '" + TCPFINGER_CLI + "' " + args + " > /dev/null 2> err.txt";
+    EXPECT_EQ(std::system(ok.c_str()), 0);
+  }
+}
+
 }  // namespace
 }  // namespace tcpfinger

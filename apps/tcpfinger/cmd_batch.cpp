@@ -29,8 +29,6 @@ void AddBatch(CLI::App& app, Action& action) {
   cmd->add_option("-d,--dir", *dir, "Output folder (created if missing)");
   cmd->callback([&action, configs, dir, strict]() {
     action = [configs, dir, strict]() {
-      if (dir->empty())
-        throw InputError("batch -d '': expected a folder name (without -d: the current folder)");
       CheckFolderCanBeCreated(*dir, "output folder");
       // load everything first: a bad config fails the batch before any run
       std::vector<Config> loaded;

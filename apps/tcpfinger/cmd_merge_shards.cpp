@@ -31,8 +31,6 @@ void AddMergeShards(CLI::App& app, Action& action) {
   cmd->callback([&action, files, output, output_option]() {
     action = [files, output, output_option]() {
       const bool named = output_option->count() > 0;
-      if (named && output->empty())
-        throw InputError("merge-shards -o '': expected an output file name");
       if (files->size() < (named ? 1u : 2u))
         throw InputError(
             named ? "merge-shards: expected at least one SHARD.csv"

@@ -3,10 +3,13 @@
 // exit code 2.
 #include <glog/logging.h>
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
+#include <set>
 #include <string>
 #include <string_view>
 
@@ -33,6 +36,31 @@ std::string OneLine(const std::string& what) {
     a = b + 1;
   }
   return tcpfinger::EscapeControl(shown);
+}
+
+// an empty argument names no file or folder: `simulate -o ''` used to write standard output
+// and `--plot ''` nothing at all. "<command> <option> '': expected ..." for the first, or "".
+std::string EmptyArgument(const CLI::App& app) {
+  static const std::set<std::string> kFolders = {"--plot", "--dir", "--figures"};
+  static const std::set<std::string> kFiles = {
+      "--output",      "--experiment", "--report",   "--residuals", "--json",
+      "--runs-output", "--from-runs",  "--ctrl-csv", "config",      "configs",
+      "result",        "simulated",    "measured",   "files"};
+  for (const CLI::App* sub : app.get_subcommands())
+    for (const CLI::Option* opt : sub->get_options()) {
+      const auto& results = opt->results();
+      if (std::find(results.begin(), results.end(), std::string()) == results.end()) continue;
+      const std::string lname = opt->get_lnames().empty() ? "" : "--" + opt->get_lnames().front();
+      const std::string key = !lname.empty() ? lname : opt->get_name();
+      const std::string shown =
+          !opt->get_snames().empty() ? "-" + opt->get_snames().front() : opt->get_name();
+      // plot -o is its figures' folder
+      const bool folder = kFolders.count(key) || (sub->get_name() == "plot" && key == "--output");
+      const char* what = folder ? "a folder name" : kFiles.count(key) ? "a file name" : "a value";
+      return tcpfinger::EscapeControl(sub->get_name()) + " " + shown + " '': expected " + what +
+             ", got an empty argument";
+    }
+  return "";
 }
 
 }  // namespace
@@ -65,31 +93,41 @@ int main(int argc, char** argv) {
   cli::AddMetrics(app, action);
   cli::AddTune(app, action);
   cli::AddExportMjcf(app, action);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    // a usage error is bad input: one line, exit code 2
-    std::fprintf(stderr, "error: %s (see tcpfinger --help)\n", OneLine(e.what()).c_str());
-    return 2;
-  }
   // every error is one line: control characters from user text (a string value or a file name
   // with a newline, a CSV with CR line ends) are shown escaped
   auto report = [](const char* prefix, const char* what) {
     std::fprintf(stderr, "error: %s%s\n", prefix, OneLine(what).c_str());
   };
+  // what went to standard output did not arrive (a full disk, /dev/full): exit code 2, not a
+  // silent loss (a closed pipe reader ends the program by SIGPIPE first, as usual); errno still
+  // holds the failed write's reason
+  auto stdout_failed = [&report]() {
+    std::cout.flush();
+    if (std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good()) return false;
+    report("", (std::string("standard output: write failed (") +
+                (errno ? std::strerror(errno) : "I/O error") + ")")
+                   .c_str());
+    return true;
+  };
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {  // --help, --version
+      const int code = app.exit(e);
+      return stdout_failed() ? 2 : code;
+    }
+    // a usage error is bad input: one line, exit code 2
+    std::fprintf(stderr, "error: %s (see tcpfinger --help)\n", OneLine(e.what()).c_str());
+    return 2;
+  }
+  if (const std::string empty = EmptyArgument(app); !empty.empty()) {
+    report("", empty.c_str());
+    return 2;
+  }
   try {
     const int code = action ? action() : 0;
-    // a CSV or report on standard output that did not arrive (a full disk) is a failed run,
-    // not a success (a closed pipe reader ends the program by SIGPIPE first, as usual)
-    // (errno still holds the failed write's reason: nothing after it resets errno)
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-      report("", (std::string("standard output: write failed (") +
-                  (errno ? std::strerror(errno) : "I/O error") + ")")
-                     .c_str());
-      return 2;
-    }
-    return code;
+    // a CSV or report on standard output that did not arrive (a full disk) is a failed run
+    return stdout_failed() ? 2 : code;
   } catch (const InputError& e) {
     report("", e.what());
     return 2;
