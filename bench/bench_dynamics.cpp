@@ -76,8 +76,8 @@ BENCHMARK(BM_ForwardDynamicsSeparateTerms);
 void BM_SystemDerivative(benchmark::State& state) {
   Config c = testing::ReferenceConfig();
   if (state.range(0) == 1) {
-    c.input.quantity = Quantity::kPower;
-    c.muscle.model = MuscleKind::kThermal;
+    c.actuators[0].input.quantity = Quantity::kPower;
+    c.actuators[0].muscle.model = MuscleKind::kThermal;
   }
   const FingerSystem sys(c);
   const Piece piece = sys.SegmentPiece(0.0);
@@ -160,8 +160,8 @@ BENCHMARK(BM_ForwardJacobianEigenAutoDiff)->Arg(0)->Arg(1);
 void BM_SystemJacobian(benchmark::State& state) {
   Config c = testing::ReferenceConfig();
   if (state.range(0) == 1) {
-    c.input.quantity = Quantity::kPower;
-    c.muscle.model = MuscleKind::kThermal;
+    c.actuators[0].input.quantity = Quantity::kPower;
+    c.actuators[0].muscle.model = MuscleKind::kThermal;
   }
   const FingerSystem sys(c);
   const Piece piece = sys.SegmentPiece(0.0);

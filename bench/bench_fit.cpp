@@ -35,9 +35,9 @@ const analysis::FitProblem& Problem() {
         testing::Param("finger.stiffness[1]", 0.75 * t.finger.stiffness[1], 1e-4, 0.1),
         testing::Param("finger.stiffness[2]", 1.2 * t.finger.stiffness[2], 1e-4, 0.1),
         testing::Param("finger.damping[0]", 1.5 * t.finger.damping[0], 1e-6, 1e-2),
-        testing::Param("muscle.heat_loss", 0.8 * t.muscle.heat_loss, 1e-3, 0.1),
-        testing::Param("muscle.thermal_coefficient", 1.25 * t.muscle.thermal_coefficient, 1e-3,
-                       0.2),
+        testing::Param("muscle.heat_loss", 0.8 * t.actuators[0].muscle.heat_loss, 1e-3, 0.1),
+        testing::Param("muscle.thermal_coefficient",
+                       1.25 * t.actuators[0].muscle.thermal_coefficient, 1e-3, 0.2),
     };
     return pb;
   }();

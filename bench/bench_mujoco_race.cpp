@@ -54,14 +54,14 @@ Config RaceConfig(Solver solver, double rtol) {
   c.simulation.atol = rtol * 1e-2;
   c.simulation.output_dt = kOutputDt;
   c.simulation.max_steps = 1e8;
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points.clear();
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points.clear();
   for (long k = 0; k < kCycles; ++k) {
     const double t0 = 10.0 * static_cast<double>(k);
     for (const auto& [dt, f] : {std::pair{0.0, 0.0}, {2.0, 1.0}, {6.0, 1.0}, {7.0, 0.0}})
-      c.input.profile.points.emplace_back(t0 + dt, f);
+      c.actuators[0].input.profile.points.emplace_back(t0 + dt, f);
   }
-  c.input.profile.points.emplace_back(kDuration, 0.0);
+  c.actuators[0].input.profile.points.emplace_back(kDuration, 0.0);
   return c;
 }
 
@@ -171,7 +171,7 @@ MjRun RunMujoco(long n) {
   std::string error;
   const testing::ModelPtr m = testing::LoadMjcf(ExportMjcf(c, o), &error);
   if (!m) throw std::runtime_error("MuJoCo: " + error);
-  const InputSignal signal(c.input.profile);
+  const InputSignal signal(c.actuators[0].input.profile);
   g_control.signal = &signal;
   g_control.breakpoints = signal.Breakpoints(0.0, kDuration);
   g_control.next = 0;

@@ -35,15 +35,15 @@ Config TenSeconds(Solver solver, bool muscle, double rtol) {
   c.simulation.step = 1e-4;
   c.simulation.output_dt = 1e-3;
   if (muscle) {
-    c.input.quantity = Quantity::kPower;
-    c.muscle.model = MuscleKind::kThermal;
-    c.input.profile.kind = ProfileKind::kStep;
-    c.input.profile.value = 1.0;
-    c.input.profile.t0 = 0.0;
-    c.input.profile.t1 = 5.0;
+    c.actuators[0].input.quantity = Quantity::kPower;
+    c.actuators[0].muscle.model = MuscleKind::kThermal;
+    c.actuators[0].input.profile.kind = ProfileKind::kStep;
+    c.actuators[0].input.profile.value = 1.0;
+    c.actuators[0].input.profile.t0 = 0.0;
+    c.actuators[0].input.profile.t1 = 5.0;
   } else {
-    c.input.profile.kind = ProfileKind::kTable;
-    c.input.profile.points = {{0.0, 0.0}, {2.0, 1.0}, {6.0, 1.0}, {7.0, 0.0}};
+    c.actuators[0].input.profile.kind = ProfileKind::kTable;
+    c.actuators[0].input.profile.points = {{0.0, 0.0}, {2.0, 1.0}, {6.0, 1.0}, {7.0, 0.0}};
   }
   return c;
 }

@@ -22,9 +22,9 @@ using namespace tcpfinger;
 
 Config TenNewtons(Solver solver, bool limits) {
   Config c = testing::ReferenceConfig(0.1);
-  c.input.quantity = Quantity::kForce;
-  c.input.profile.kind = ProfileKind::kConstant;
-  c.input.profile.value = 10.0;
+  c.actuators[0].input.quantity = Quantity::kForce;
+  c.actuators[0].input.profile.kind = ProfileKind::kConstant;
+  c.actuators[0].input.profile.value = 10.0;
   c.simulation.output_dt = 0.01;
   c.simulation.solver = solver;
   if (limits) c.finger.joint_limits = {{-0.5, 0.2}, {0.0, 1.5}, {0.0, 1.5}};
@@ -33,9 +33,9 @@ Config TenNewtons(Solver solver, bool limits) {
 
 Config RestOnTwoStops(Solver solver, bool limits) {
   Config c = testing::ReferenceConfig(10.0);
-  c.input.quantity = Quantity::kForce;
-  c.input.profile.kind = ProfileKind::kConstant;
-  c.input.profile.value = 3.0;
+  c.actuators[0].input.quantity = Quantity::kForce;
+  c.actuators[0].input.profile.kind = ProfileKind::kConstant;
+  c.actuators[0].input.profile.value = 3.0;
   c.simulation.output_dt = 1e-3;
   c.simulation.solver = solver;
   if (limits) c.finger.joint_limits = {{-3.0, 3.0}, {-0.5, 0.3}, {-0.5, 0.3}};

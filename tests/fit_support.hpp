@@ -17,20 +17,20 @@ namespace tcpfinger::testing {
 /// The reference finger with the thermal muscle, heated with `power` W from 0 to `t_off` s.
 inline Config PowerConfig(double power, double duration, double t_off) {
   Config c = ReferenceConfig(duration);
-  c.input.quantity = Quantity::kPower;
-  c.muscle.model = MuscleKind::kThermal;
-  c.input.profile.kind = ProfileKind::kStep;
-  c.input.profile.value = power;
-  c.input.profile.t0 = 0.0;
-  c.input.profile.t1 = t_off;
+  c.actuators[0].input.quantity = Quantity::kPower;
+  c.actuators[0].muscle.model = MuscleKind::kThermal;
+  c.actuators[0].input.profile.kind = ProfileKind::kStep;
+  c.actuators[0].input.profile.value = power;
+  c.actuators[0].input.profile.t0 = 0.0;
+  c.actuators[0].input.profile.t1 = t_off;
   return c;
 }
 
 /// The reference finger under a force table (ramp up, hold, release) over `duration`.
 inline Config ForceConfig(double duration) {
   Config c = ReferenceConfig(duration);
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {
       {0.0, 0.0}, {0.3 * duration, 1.0}, {0.6 * duration, 1.0}, {0.7 * duration, 0.2}};
   return c;
 }

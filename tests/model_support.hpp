@@ -21,7 +21,7 @@ inline std::string Sci(double v) {
 /// The reference finger (ReferenceConfig) as a model.
 inline FingerModel ReferenceFinger() {
   const Config c = ReferenceConfig();
-  return FingerModel(c.finger, c.tendon);
+  return FingerModel(c.finger, c.actuators[0].tendon);
 }
 
 /// Unequal links with lc != l/2 (the other parameters at their defaults), so that l/lc mix-ups

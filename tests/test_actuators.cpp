@@ -280,7 +280,7 @@ TEST(Actuators, SolversAgreeOnTheAntagonisticPair) {
 TEST(Actuators, TheExtensorReturnsTheFingerFasterThanCooling) {
   const Config c = LoadConfig(std::string(TCPFINGER_SOURCE_DIR) + "/examples/antagonist_pair.toml");
   Config passive = c;
-  passive.more_actuators.at(0).input.profile.value = 0.0;  // the extensor never heated
+  passive.actuators[1].input.profile.value = 0.0;  // the extensor never heated
   // the time after the flexor is switched off (6 s) until q1 + q2 + q3 is back within 10 % of
   // its peak rise above the start
   auto back = [](const Table& t) {
@@ -305,12 +305,13 @@ TEST(Actuators, ValuePathsNameTheActuator) {
   SetConfigValue(c, "actuator[1].moment_arms[2]", -0.002);
   SetConfigValue(c, "actuator[0].offset", 0.005);
   SetConfigValue(c, "actuator[1].input.value", 0.7);
-  EXPECT_EQ(c.more_actuators[0].muscle.stiffness, 210.0);
-  EXPECT_EQ(c.more_actuators[0].tendon.moment_arms[2], -0.002);
-  EXPECT_EQ(c.tendon.offset, 0.005);
+  EXPECT_EQ(c.actuators[1].muscle.stiffness, 210.0);
+  EXPECT_EQ(c.actuators[1].tendon.moment_arms[2], -0.002);
+  EXPECT_EQ(c.actuators[0].tendon.offset, 0.005);
   EXPECT_EQ(GetConfigValue(c, "actuator[0].offset"), 0.005);
   EXPECT_EQ(GetConfigValue(c, "actuator[1].input.value"), 0.7);
-  EXPECT_EQ(GetConfigValue(c, "actuator[0].muscle.heat_capacity"), c.muscle.heat_capacity);
+  EXPECT_EQ(GetConfigValue(c, "actuator[0].muscle.heat_capacity"),
+            c.actuators[0].muscle.heat_capacity);
   EXPECT_THROW(SetConfigValue(c, "actuator[2].muscle.stiffness", 1.0), InputError);
   // the --set warnings follow each actuator's own muscle and input
   EXPECT_FALSE(UnusedConfigValue(c, "actuator[1].muscle.heat_loss").has_value());
@@ -454,11 +455,11 @@ TEST(Actuators, SensitivityScalesEveryElementOfAnActuatorsArray) {
   spec.percent = 10.0;
   const Config up = analysis::SensitivityConfig(c, spec, 2);  // parameter 0, +10 %
   for (int j = 0; j < 3; ++j)
-    EXPECT_DOUBLE_EQ(up.more_actuators[0].tendon.moment_arms[j],
-                     1.1 * c.more_actuators[0].tendon.moment_arms[j]);
+    EXPECT_DOUBLE_EQ(up.actuators[1].tendon.moment_arms[j],
+                     1.1 * c.actuators[1].tendon.moment_arms[j]);
   const Config down = analysis::SensitivityConfig(c, spec, 3);  // parameter 1, -10 %
-  EXPECT_DOUBLE_EQ(down.muscle.heat_loss, 0.9 * c.muscle.heat_loss);
-  EXPECT_EQ(down.more_actuators[0].muscle.heat_loss, c.more_actuators[0].muscle.heat_loss);
+  EXPECT_DOUBLE_EQ(down.actuators[0].muscle.heat_loss, 0.9 * c.actuators[0].muscle.heat_loss);
+  EXPECT_EQ(down.actuators[1].muscle.heat_loss, c.actuators[1].muscle.heat_loss);
 }
 
 TEST(Actuators, AControllerDrivesTheFirstActuator) {

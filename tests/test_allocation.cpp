@@ -88,13 +88,13 @@ TEST(Allocation, StepLoopAllocatesNothingForAnySolver) {
       Config c = testing::ReferenceConfig(0.5);
       c.simulation.solver = s;
       c.simulation.output_dt = 1e-3;
-      c.input.profile.kind = ProfileKind::kSine;  // one segment, never at rest
-      c.input.profile.offset = 1.0;
-      c.input.profile.amplitude = 0.5;
-      c.input.profile.frequency = 3.0;
+      c.actuators[0].input.profile.kind = ProfileKind::kSine;  // one segment, never at rest
+      c.actuators[0].input.profile.offset = 1.0;
+      c.actuators[0].input.profile.amplitude = 0.5;
+      c.actuators[0].input.profile.frequency = 3.0;
       if (muscle) {
-        c.input.quantity = Quantity::kPower;
-        c.muscle.model = MuscleKind::kThermal;
+        c.actuators[0].input.quantity = Quantity::kPower;
+        c.actuators[0].muscle.model = MuscleKind::kThermal;
       }
       const long short_run = AllocationsOfARun(c);
       c.simulation.duration = 2.0;

@@ -89,7 +89,7 @@ ObjectParams Ceiling(double y0) {
 
 Config Pressing(double force, double duration) {
   Config c = ReferenceConfig(duration);
-  c.input.profile.value = force;
+  c.actuators[0].input.profile.value = force;
   c.objects = {Ceiling(0.03)};
   c.simulation.output_dt = 0.01;
   c.simulation.rtol = 1e-11;
@@ -140,7 +140,7 @@ TEST(Contact, StaticPressingBalancesTendonSpringsGravityAndTheContactForce) {
 TEST(Contact, AnObjectNeverReachedLeavesTheRunBitIdentical) {
   for (Solver s : {Solver::kRosenbrock, Solver::kRk45, Solver::kBdf, Solver::kRk4}) {
     Config free = ReferenceConfig(0.5);
-    free.input.profile.value = 3.0;
+    free.actuators[0].input.profile.value = 3.0;
     free.simulation.solver = s;
     free.simulation.output_dt = 0.005;
     Config with = free;

@@ -149,8 +149,8 @@ TEST(Events, ContinueEventsLeaveTheRunBitIdentical) {
     c.simulation.rtol = 1e-9;
     c.simulation.atol = 1e-11;
     c.simulation.step = 1e-4;
-    c.input.profile.kind = ProfileKind::kTable;
-    c.input.profile.points = {{0.0, 0.0}, {0.1, 1.5}, {0.3, 1.5}, {0.35, 0.0}};
+    c.actuators[0].input.profile.kind = ProfileKind::kTable;
+    c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.1, 1.5}, {0.3, 1.5}, {0.35, 0.0}};
     const FingerSystem sys(c);
     const std::vector<double> times = OutputTimes(0.5, 1e-3);
     const SimulationResult plain = Simulate(sys, StartState(sys, c), c.simulation, times);
@@ -230,7 +230,7 @@ TEST(Events, HardStopWithRestitutionKeepsTheJointAtItsLimit) {
   for (Solver s : kSolvers) {
     SCOPED_TRACE(Name(s));
     Config c = Tight(s, 0.6);
-    c.input.profile.value = 0.0;  // gravity takes q1 to -0.5 rad without the stop
+    c.actuators[0].input.profile.value = 0.0;  // gravity takes q1 to -0.5 rad without the stop
     const FingerSystem sys(c);
     const double q_min = -0.3;
     HardStop stop(q_min);

@@ -101,16 +101,16 @@ TEST(Fit, SharesParametersOverExperimentsWithTheirOwnInputs) {
   }
   pb.base = pb.experiments[0].config;
   const Config& t = pb.base;
-  pb.parameters = {
-      Param("finger.stiffness[0]", 0.7 * t.finger.stiffness[0], 1e-4, 0.1),
-      Param("muscle.heat_loss", 1.3 * t.muscle.heat_loss, 1e-3, 0.1),
-      Param("muscle.thermal_coefficient", 0.8 * t.muscle.thermal_coefficient, 1e-3, 0.2)};
+  pb.parameters = {Param("finger.stiffness[0]", 0.7 * t.finger.stiffness[0], 1e-4, 0.1),
+                   Param("muscle.heat_loss", 1.3 * t.actuators[0].muscle.heat_loss, 1e-3, 0.1),
+                   Param("muscle.thermal_coefficient",
+                         0.8 * t.actuators[0].muscle.thermal_coefficient, 1e-3, 0.2)};
   // temperatures in deg C weigh 1e4 less than angles in rad
   for (auto& e : pb.experiments) e.signals[3].weight = 1e-2;
   const FitResult r = analysis::Fit(pb);
   EXPECT_LT(Rel(r.values[0], t.finger.stiffness[0]), 1e-6);
-  EXPECT_LT(Rel(r.values[1], t.muscle.heat_loss), 1e-6);
-  EXPECT_LT(Rel(r.values[2], t.muscle.thermal_coefficient), 1e-6);
+  EXPECT_LT(Rel(r.values[1], t.actuators[0].muscle.heat_loss), 1e-6);
+  EXPECT_LT(Rel(r.values[2], t.actuators[0].muscle.thermal_coefficient), 1e-6);
   ASSERT_EQ(r.experiments.size(), 2u);
   for (const auto& er : r.experiments)
     for (double rmse : er.rmse) EXPECT_LT(rmse, 1e-7);
@@ -245,7 +245,8 @@ TEST(Fit, WarnsAboutBoundsAndNonIdentifiableParameters) {
     for (const auto& w : r.warnings) found |= w.find("not identifiable") != std::string::npos;
     EXPECT_TRUE(found);
     // the product is still fitted
-    EXPECT_NEAR(r.values[0] * r.values[1], truth.tendon.offset, 1e-6 * truth.tendon.offset);
+    EXPECT_NEAR(r.values[0] * r.values[1], truth.actuators[0].tendon.offset,
+                1e-6 * truth.actuators[0].tendon.offset);
   }
 }
 
@@ -352,8 +353,8 @@ TEST(FitConfig, ReadsTheTable) {
   EXPECT_DOUBLE_EQ(e.signals[0].weight, 2.0);  // [fit] default
   EXPECT_DOUBLE_EQ(e.signals[1].weight, 0.1);  // the experiment's own
   EXPECT_EQ(e.signals[1].unit, "N");
-  EXPECT_EQ(e.config.input.profile.kind, ProfileKind::kCsv);
-  EXPECT_EQ(e.config.input.profile.points.size(), 101u);
+  EXPECT_EQ(e.config.actuators[0].input.profile.kind, ProfileKind::kCsv);
+  EXPECT_EQ(e.config.actuators[0].input.profile.points.size(), 101u);
   EXPECT_DOUBLE_EQ(e.config.finger.damping[0], 4e-4);
   // degrees converted: compare with the simulation's radians
   const CsvTable sim = CsvTable::Read(dir / "sim.csv");
@@ -733,7 +734,7 @@ TEST(FitCli, Example) {
   EXPECT_GE(std::stol(report.substr(at + 20)), 3) << "at least one run per experiment";
   const Config fitted = LoadConfig(dir / "fitted.toml");
   EXPECT_LT(Rel(fitted.finger.stiffness[0], 0.01), 1e-4);
-  EXPECT_LT(Rel(fitted.muscle.heat_loss, 0.016), 1e-4);
+  EXPECT_LT(Rel(fitted.actuators[0].muscle.heat_loss, 0.016), 1e-4);
 }
 
 }  // namespace

@@ -51,12 +51,13 @@ std::vector<State> Sensitivity(const Config& c, Set set, double p, const std::ve
 TEST(Sensitivities, TemperatureAgainstTheAnalyticDerivative) {
   Config c = testing::PowerConfig(1.0, 10.0, 100.0);
   c.simulation.isometric = true;
-  const double lambda = c.muscle.heat_loss, C = c.muscle.heat_capacity, P = 1.0;
+  const double lambda = c.actuators[0].muscle.heat_loss, C = c.actuators[0].muscle.heat_capacity,
+               P = 1.0;
   const std::vector<double> times = OutputTimes(10.0, 0.5);
   const FingerSystem sys(c);
   const int iz = sys.actuator(0).base + 3;  // the thermal muscle's one state: its temperature
   const auto s = Sensitivity(
-      c, [](Config& x, double v) { x.muscle.heat_loss = v; }, lambda, times, 1e-10);
+      c, [](Config& x, double v) { x.actuators[0].muscle.heat_loss = v; }, lambda, times, 1e-10);
   double worst = 0.0;
   for (std::size_t k = 1; k < times.size(); ++k) {
     const double t = times[k], e = std::exp(-lambda * t / C);
@@ -107,14 +108,14 @@ TEST(Sensitivities, RosenbrockAndCvodesAgree) {
   Config c = testing::PowerConfig(1.0, 3.0, 1.5);
   const std::vector<double> times = OutputTimes(3.0, 0.01);
   auto kt2 = [](Config& x, double v) { x.finger.stiffness[1] = v; };
-  auto lambda = [](Config& x, double v) { x.muscle.heat_loss = v; };
+  auto lambda = [](Config& x, double v) { x.actuators[0].muscle.heat_loss = v; };
   for (int which = 0; which < 2; ++which) {
     std::vector<State> s[2];
     for (const Solver solver : {Solver::kRosenbrock, Solver::kBdf}) {
       c.simulation.solver = solver;
-      s[solver == Solver::kBdf] = which == 0
-                                      ? Sensitivity(c, kt2, c.finger.stiffness[1], times, 1e-10)
-                                      : Sensitivity(c, lambda, c.muscle.heat_loss, times, 1e-10);
+      s[solver == Solver::kBdf] =
+          which == 0 ? Sensitivity(c, kt2, c.finger.stiffness[1], times, 1e-10)
+                     : Sensitivity(c, lambda, c.actuators[0].muscle.heat_loss, times, 1e-10);
     }
     double scale = 0.0, worst = 0.0;
     for (std::size_t k = 0; k < times.size(); ++k)
@@ -177,8 +178,8 @@ analysis::FitProblem MuscleSignalsProblem() {
   pb.base = truth;
   pb.parameters = {
       testing::Param("finger.stiffness[1]", 1.2 * truth.finger.stiffness[1], 1e-4, 0.1),
-      testing::Param("muscle.heat_loss", 0.8 * truth.muscle.heat_loss, 1e-3, 0.1),
-      testing::Param("muscle.stiffness", 1.1 * truth.muscle.stiffness, 1.0, 1e4),
+      testing::Param("muscle.heat_loss", 0.8 * truth.actuators[0].muscle.heat_loss, 1e-3, 0.1),
+      testing::Param("muscle.stiffness", 1.1 * truth.actuators[0].muscle.stiffness, 1.0, 1e4),
       testing::Param("input.value", 1.1, 0.1, 10.0),
   };
   return pb;
@@ -325,8 +326,8 @@ TEST(ExactSensitivity, RefusesWhatItDoesNotCover) {
         << err.what();
   }
   Config hot = base;  // the nominal run stops at the temperature limit: not the whole run
-  hot.muscle.max_temperature = 40.0;
-  hot.muscle.stop_at_max_temperature = true;
+  hot.actuators[0].muscle.max_temperature = 40.0;
+  hot.actuators[0].muscle.stop_at_max_temperature = true;
   try {
     (void)analysis::ExactSensitivities(hot, spec);
     ADD_FAILURE() << "the nominal run stops early";

@@ -32,7 +32,7 @@ double Energy(const FingerSystem& sys, const State& x) {
 Config Conservative(Solver solver) {
   Config c = ReferenceConfig(2.0);
   c.finger.damping.setZero();
-  c.input.profile.value = 0.0;
+  c.actuators[0].input.profile.value = 0.0;
   c.initial.q = {0.4, -0.3, 0.5};
   c.initial.dq = {2.0, -3.0, 4.0};
   c.simulation.solver = solver;
@@ -80,10 +80,10 @@ TEST(Conservation, EnergyConservedBdf) {
 // also recomputed in the test by Simpson's rule from the sampled F s' and q'^T c_d q'.
 TEST(Conservation, EnergyBalanceWithDampingAndInput) {
   Config c = ReferenceConfig(1.0);
-  c.input.profile.kind = ProfileKind::kSine;
-  c.input.profile.offset = 1.0;
-  c.input.profile.amplitude = 0.8;
-  c.input.profile.frequency = 3.0;
+  c.actuators[0].input.profile.kind = ProfileKind::kSine;
+  c.actuators[0].input.profile.offset = 1.0;
+  c.actuators[0].input.profile.amplitude = 0.8;
+  c.actuators[0].input.profile.frequency = 3.0;
   c.simulation.rtol = 1e-11;
   c.simulation.atol = 1e-13;
   c.simulation.output_dt = 1e-4;
@@ -121,7 +121,7 @@ TEST(Conservation, EnergyBalanceWithDampingAndInput) {
 // Under a constant force the damped finger settles where phi(q) = tau (Newton in the test).
 TEST(Equilibrium, SettlesAtRootOfPotentialGradient) {
   Config c = ReferenceConfig(30.0);
-  c.input.profile.value = 1.0;
+  c.actuators[0].input.profile.value = 1.0;
   c.simulation.output_dt = 0.5;
   c.simulation.rtol = 1e-10;
   c.simulation.atol = 1e-12;
@@ -192,9 +192,9 @@ TEST(Breakpoints, StepEqualsTwoGluedRuns) {
   const double t0 = 0.1237, t_end = 0.5;
   for (Solver s : {Solver::kRk45, Solver::kBdf, Solver::kRosenbrock}) {
     Config c = ReferenceConfig(t_end);
-    c.input.profile.kind = ProfileKind::kStep;
-    c.input.profile.value = 2.0;
-    c.input.profile.t0 = t0;
+    c.actuators[0].input.profile.kind = ProfileKind::kStep;
+    c.actuators[0].input.profile.value = 2.0;
+    c.actuators[0].input.profile.t0 = t0;
     c.simulation.solver = s;
     c.simulation.rtol = 1e-11;
     c.simulation.atol = 1e-13;
@@ -204,14 +204,14 @@ TEST(Breakpoints, StepEqualsTwoGluedRuns) {
 
     // first run: F = 0 up to t0
     Config a = ReferenceConfig(t0);
-    a.input.profile.value = 0.0;
+    a.actuators[0].input.profile.value = 0.0;
     a.simulation = c.simulation;
     a.simulation.duration = t0;
     a.simulation.output_dt = t0;
     const SimulationResult ra = Simulate(FingerSystem(a), a);
     // second run: F = 2 from the glued state, time shifted by t0
     Config b = ReferenceConfig(t_end - t0);
-    b.input.profile.value = 2.0;
+    b.actuators[0].input.profile.value = 2.0;
     b.simulation = c.simulation;
     b.simulation.duration = t_end - t0;
     b.simulation.output_dt = t_end - t0;
@@ -228,10 +228,10 @@ TEST(Breakpoints, StepEqualsTwoGluedRuns) {
 // Reference solution of a smooth problem for convergence studies.
 Config SmoothProblem() {
   Config c = ReferenceConfig(0.5);
-  c.input.profile.kind = ProfileKind::kSine;
-  c.input.profile.offset = 1.0;
-  c.input.profile.amplitude = 0.5;
-  c.input.profile.frequency = 4.0;
+  c.actuators[0].input.profile.kind = ProfileKind::kSine;
+  c.actuators[0].input.profile.offset = 1.0;
+  c.actuators[0].input.profile.amplitude = 0.5;
+  c.actuators[0].input.profile.frequency = 4.0;
   c.initial.dq = {1.0, 0.0, -1.0};
   c.simulation.output_dt = 0.5;
   return c;
@@ -359,8 +359,8 @@ TEST(Convergence, RosenbrockIsFifthOrderInSteps) {
 // The four solvers agree on the bundled-example-like problem with table kinks.
 TEST(Solvers, AgreeOnTableInput) {
   Config c = ReferenceConfig(2.0);
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
   c.simulation.output_dt = 0.01;
   c.simulation.rtol = 1e-10;
   c.simulation.atol = 1e-12;
@@ -386,8 +386,8 @@ TEST(Solvers, AgreeOnTableInput) {
 TEST(Solvers, Rk45StatisticsAddUp) {
   Config c = ReferenceConfig(3.0);
   c.simulation.solver = Solver::kRk45;
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
   const SimulationResult r = Simulate(FingerSystem(c), c);
   EXPECT_EQ(r.stats.rhs_evals, 6 * (r.stats.steps + r.stats.rejected) + r.stats.segments);
   EXPECT_GT(r.stats.rejected, 0);
@@ -400,8 +400,8 @@ TEST(Solvers, Rk45StatisticsAddUp) {
 TEST(Solvers, RosenbrockStatisticsAddUp) {
   Config c = ReferenceConfig(3.0);
   c.simulation.solver = Solver::kRosenbrock;
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.5, 1.0}, {1.2, 1.0}, {1.4, 0.2}};
   const SimulationResult r = Simulate(FingerSystem(c), c);
   const SolverStats& s = r.stats;
   EXPECT_EQ(s.rhs_evals, s.steps + 7 * (s.steps + s.rejected) + 1);
@@ -543,40 +543,40 @@ TEST(UnusedConfigValue, UnusedValuesDoNotChangeTheRun) {
   std::vector<Config> configs;
   Config c = ReferenceConfig(0.05);
   c.simulation.output_dt = 0.005;
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {{0.0, 0.0}, {0.02, 1.0}, {0.05, 0.5}};
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.02, 1.0}, {0.05, 0.5}};
   configs.push_back(c);
   c = ReferenceConfig(0.05);
   c.simulation.output_dt = 0.005;
-  c.input.quantity = Quantity::kPower;
-  c.muscle.model = MuscleKind::kThermal;
-  c.input.profile.kind = ProfileKind::kStep;
-  c.input.profile.value = 1.0;
-  c.input.profile.t0 = 0.01;
-  c.input.profile.t1 = 0.04;
+  c.actuators[0].input.quantity = Quantity::kPower;
+  c.actuators[0].muscle.model = MuscleKind::kThermal;
+  c.actuators[0].input.profile.kind = ProfileKind::kStep;
+  c.actuators[0].input.profile.value = 1.0;
+  c.actuators[0].input.profile.t0 = 0.01;
+  c.actuators[0].input.profile.t1 = 0.04;
   configs.push_back(c);
   Config tf = c;
-  tf.input.quantity = Quantity::kVoltage;
-  tf.muscle.model = MuscleKind::kTransferFunction;
-  tf.muscle.resistance = 5.0;
-  tf.muscle.dead_time = 0.002;
-  tf.input.profile.kind = ProfileKind::kSine;
-  tf.input.profile.amplitude = 1.0;
-  tf.input.profile.offset = 1.5;
-  tf.input.profile.frequency = 20.0;
+  tf.actuators[0].input.quantity = Quantity::kVoltage;
+  tf.actuators[0].muscle.model = MuscleKind::kTransferFunction;
+  tf.actuators[0].muscle.resistance = 5.0;
+  tf.actuators[0].muscle.dead_time = 0.002;
+  tf.actuators[0].input.profile.kind = ProfileKind::kSine;
+  tf.actuators[0].input.profile.amplitude = 1.0;
+  tf.actuators[0].input.profile.offset = 1.5;
+  tf.actuators[0].input.profile.frequency = 20.0;
   configs.push_back(tf);
   Config temp = c;
-  temp.input.quantity = Quantity::kTemperature;
-  temp.input.profile.kind = ProfileKind::kPwm;
-  temp.input.profile.amplitude = 60.0;
-  temp.input.profile.before = 25.0;
-  temp.input.profile.period = 0.02;
-  temp.input.profile.duty = 0.5;
+  temp.actuators[0].input.quantity = Quantity::kTemperature;
+  temp.actuators[0].input.profile.kind = ProfileKind::kPwm;
+  temp.actuators[0].input.profile.amplitude = 60.0;
+  temp.actuators[0].input.profile.before = 25.0;
+  temp.actuators[0].input.profile.period = 0.02;
+  temp.actuators[0].input.profile.duty = 0.5;
   configs.push_back(temp);
   Config tf2 = tf;  // numerator/denominator instead of gain/time_constant, current input
-  tf2.input.quantity = Quantity::kCurrent;
-  tf2.muscle.numerator = {0.05};
-  tf2.muscle.denominator = {0.01, 0.2, 1.0};
+  tf2.actuators[0].input.quantity = Quantity::kCurrent;
+  tf2.actuators[0].muscle.numerator = {0.05};
+  tf2.actuators[0].muscle.denominator = {0.01, 0.2, 1.0};
   configs.push_back(tf2);
   Config iso = configs[1];  // the thermal muscle pulling on a finger held at initial.q
   iso.simulation.isometric = true;
@@ -656,7 +656,7 @@ TEST(ForwardDynamics, FusedEqualsSeparateTerms) {
   for (Config c : {ReferenceConfig(), light}) {
     c.finger.gravity = {1.5, -9.0};
     c.finger.rest_angles = {0.1, 0.2, -0.1};
-    const FingerModel m(c.finger, c.tendon);
+    const FingerModel m(c.finger, c.actuators[0].tendon);
     for (int i = 0; i < 100; ++i) {
       const Eigen::Vector3d q(u(rng), u(rng), u(rng)), qd(u(rng), u(rng), u(rng)),
           tau(1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng));

@@ -84,12 +84,12 @@ std::vector<FingerModel> Fingers(ModelKind kind) {
   std::vector<FingerModel> out;
   FingerParams ref = ReferenceConfig().finger;
   ref.model = kind;
-  out.emplace_back(ref, ReferenceConfig().tendon);
+  out.emplace_back(ref, ReferenceConfig().actuators[0].tendon);
   out.emplace_back(testing::SkewedParams(kind), testing::SkewedTendon());
   FingerParams odd = ref;
   odd.masses = {1e-6, 1e-6, 0.002};      // a quarter of the random states below the 1e-4 ratio
   odd.inertias = {1e-11, 1e-11, 1e-10};  // and the scaled D's condition number up to 1e5
-  out.emplace_back(odd, ReferenceConfig().tendon);
+  out.emplace_back(odd, ReferenceConfig().actuators[0].tendon);
   return out;
 }
 
@@ -144,8 +144,8 @@ struct Variant {
 
 Config Muscle(Quantity qty, MuscleKind kind) {
   Config c = ReferenceConfig(1.0);
-  c.input.quantity = qty;
-  c.muscle.model = kind;
+  c.actuators[0].input.quantity = qty;
+  c.actuators[0].muscle.model = kind;
   return c;
 }
 
@@ -154,7 +154,7 @@ std::vector<Variant> Variants() {
   const Piece force{0.8, 0.3, 0.4, 7.0, 0.2};  // u = 0.8 + 0.3 t + 0.4 sin(7 t + 0.2) N
   Config full = ReferenceConfig(1.0);
   full.finger = testing::SkewedParams(ModelKind::kFull);
-  full.tendon = testing::SkewedTendon();
+  full.actuators[0].tendon = testing::SkewedTendon();
   v.push_back({"full, force", full, force, false});
   Config paper = full;
   paper.finger.model = ModelKind::kPaper;
@@ -169,44 +169,44 @@ std::vector<Variant> Variants() {
   paper_power.finger.model = ModelKind::kPaper;
   v.push_back({"paper, thermal, power", paper_power, watts, false});
   Config uncoupled = power;
-  uncoupled.muscle.work_coupling = false;
+  uncoupled.actuators[0].muscle.work_coupling = false;
   v.push_back({"thermal, power, no work coupling", uncoupled, watts, false});
   Config voltage = Muscle(Quantity::kVoltage, MuscleKind::kThermal);
-  voltage.muscle.resistance_tempco = 3.8e-3;
+  voltage.actuators[0].muscle.resistance_tempco = 3.8e-3;
   const Piece volts{5.0, 0.5, 1.0, 4.0, 0.1};
   v.push_back({"thermal, voltage, R(T)", voltage, volts, false});
   v.push_back({"thermal, voltage, R(T), slack", voltage, volts, true});
   Config current = Muscle(Quantity::kCurrent, MuscleKind::kThermal);
-  current.muscle.resistance_tempco = 3.8e-3;
+  current.actuators[0].muscle.resistance_tempco = 3.8e-3;
   v.push_back({"thermal, current, R(T)", current, Piece{0.2, 0.01, 0.05, 6.0, 0.3}, false});
   Config temperature = Muscle(Quantity::kTemperature, MuscleKind::kThermal);
   v.push_back({"thermal, temperature", temperature, Piece{60.0, 2.0, 10.0, 2.0, 0.0}, false});
   v.push_back({"thermal, temperature, slack", temperature, Piece{60.0, 2.0, 10.0, 2.0, 0.0}, true});
   Config natural = power;
-  natural.muscle.convection = Convection::kNatural;
-  natural.muscle.radiation_coefficient = 3.6e-11;
+  natural.actuators[0].muscle.convection = Convection::kNatural;
+  natural.actuators[0].muscle.radiation_coefficient = 3.6e-11;
   v.push_back({"thermal, power, natural convection and radiation", natural, watts, false});
   Config geometry = Muscle(Quantity::kVoltage, MuscleKind::kThermal);
-  geometry.muscle.parameters = MuscleParameters::kGeometry;
-  geometry.muscle.length = 0.12;
-  geometry.muscle.fiber_diameter = 0.42e-3;
-  geometry.muscle.coil_diameter = 1.2e-3;
-  geometry.muscle.coil_pitch = 0.5e-3;
-  geometry.muscle.thermal_strain = 1.5e-3;
-  geometry.muscle.resistance_per_length = 300.0;
-  geometry.muscle.resistance_tempco = 3.8e-3;
-  geometry.muscle.convection = Convection::kNatural;
+  geometry.actuators[0].muscle.parameters = MuscleParameters::kGeometry;
+  geometry.actuators[0].muscle.length = 0.12;
+  geometry.actuators[0].muscle.fiber_diameter = 0.42e-3;
+  geometry.actuators[0].muscle.coil_diameter = 1.2e-3;
+  geometry.actuators[0].muscle.coil_pitch = 0.5e-3;
+  geometry.actuators[0].muscle.thermal_strain = 1.5e-3;
+  geometry.actuators[0].muscle.resistance_per_length = 300.0;
+  geometry.actuators[0].muscle.resistance_tempco = 3.8e-3;
+  geometry.actuators[0].muscle.convection = Convection::kNatural;
   v.push_back({"thermal, voltage, geometry, natural convection", geometry,
                Piece{12.0, 0.5, 1.0, 4.0, 0.1}, false});
   Config strain_table = geometry;
-  strain_table.muscle.thermal_strain = kNotGiven;
-  strain_table.muscle.thermal_strain_table = {
+  strain_table.actuators[0].muscle.thermal_strain = kNotGiven;
+  strain_table.actuators[0].muscle.thermal_strain_table = {
       {20.0, 0.0}, {45.0, 0.004}, {90.0, 0.02}, {400.0, 0.09}};
   v.push_back({"thermal, voltage, geometry, free-strain table", strain_table,
                Piece{12.0, 0.5, 1.0, 4.0, 0.1}, false});
   Config fan = natural;
-  fan.muscle.heat_loss_fan = 0.05;
-  fan.input.fan = {{0.0, 1.0}};
+  fan.actuators[0].muscle.heat_loss_fan = 0.05;
+  fan.actuators[0].input.fan = {{0.0, 1.0}};
   Piece fan_on = watts;
   fan_on.fan = 1.0;
   v.push_back({"thermal, power, natural convection, fan on", fan, fan_on, false});
@@ -215,21 +215,22 @@ std::vector<Variant> Variants() {
   v.push_back({"thermal, power, isometric", iso, watts, false});
 
   Config tf = Muscle(Quantity::kPower, MuscleKind::kTransferFunction);
-  tf.muscle.dead_time = 0.05;
+  tf.actuators[0].muscle.dead_time = 0.05;
   v.push_back({"transfer function, first order, dead time", tf, watts, false});
   Config tf3 = Muscle(Quantity::kVoltage, MuscleKind::kTransferFunction);
-  tf3.muscle.numerator = {0.1, 0.6, 1.25};
-  tf3.muscle.denominator = {0.05, 0.4, 1.2, 1.0};
+  tf3.actuators[0].muscle.numerator = {0.1, 0.6, 1.25};
+  tf3.actuators[0].muscle.denominator = {0.05, 0.4, 1.2, 1.0};
   v.push_back({"transfer function, third order, voltage", tf3, volts, false});
   Config tf4 = Muscle(Quantity::kCurrent, MuscleKind::kTransferFunction);
-  tf4.muscle.numerator = {0.02, 0.1, 0.4, 1.0, 1.25};  // not strictly proper: a direct term
-  tf4.muscle.denominator = {0.5, 2.0, 3.0, 2.5, 1.0};
+  tf4.actuators[0].muscle.numerator = {0.02, 0.1, 0.4, 1.0,
+                                       1.25};  // not strictly proper: a direct term
+  tf4.actuators[0].muscle.denominator = {0.5, 2.0, 3.0, 2.5, 1.0};
   v.push_back(
       {"transfer function, fourth order, current", tf4, Piece{0.2, 0.01, 0.05, 6.0, 0.3}, false});
   Config tf_direct =
       Muscle(Quantity::kPower, MuscleKind::kTransferFunction);  // F = 0.5 + 0.147 P + ...
-  tf_direct.muscle.numerator = {0.5, 1.25};
-  tf_direct.muscle.denominator = {3.4, 1.0};
+  tf_direct.actuators[0].muscle.numerator = {0.5, 1.25};
+  tf_direct.actuators[0].muscle.denominator = {3.4, 1.0};
   v.push_back(
       {"transfer function, direct term, slack", tf_direct, Piece{-20.0, 1.0, 2.0, 3.0, 0.0}, true});
   return v;

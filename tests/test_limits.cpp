@@ -38,7 +38,7 @@ const std::vector<Eigen::Vector2d> kLimits = {{-0.3, 0.6}, {0.0, 0.8}, {0.0, 0.7
 
 Config Limited(Solver s, double duration, double force) {
   Config c = ReferenceConfig(duration);
-  c.input.profile.value = force;
+  c.actuators[0].input.profile.value = force;
   c.finger.joint_limits = kLimits;
   c.simulation.solver = s;
   c.simulation.output_dt = 1e-3;
@@ -108,8 +108,8 @@ TEST(HardStops, RampedDownForceReleasesWhereTheStaticBalanceCrossesZero) {
   for (Solver s : kSolvers) {
     SCOPED_TRACE(SolverName(s));
     Config c = Limited(s, 0.8, 20.0);
-    c.input.profile.kind = ProfileKind::kTable;
-    c.input.profile.points = {{0.0, 20.0}, {0.3, 20.0}, {0.7, 0.0}};
+    c.actuators[0].input.profile.kind = ProfileKind::kTable;
+    c.actuators[0].input.profile.points = {{0.0, 20.0}, {0.3, 20.0}, {0.7, 0.0}};
     const FingerSystem sys(c);
     const Eigen::Vector3d q_hi(kLimits[0][1], kLimits[1][1], kLimits[2][1]);
     const Eigen::Vector3d phi = CalcPotentialGradient(sys.finger(), q_hi);
@@ -166,7 +166,7 @@ Eigen::Vector3d ImpactBySaddlePoint(const Eigen::Matrix3d& D, const Eigen::Vecto
 
 TEST(HardStops, ImpactLawMatchesTheMomentumBalance) {
   const Config c = ReferenceConfig();
-  const FingerModel model(c.finger, c.tendon);
+  const FingerModel model(c.finger, c.actuators[0].tendon);
   const Eigen::Vector3d q(0.2, 0.5, 0.4), dq(1.5, 2.0, 3.0);
   const Eigen::Matrix3d D = CalcMassMatrix(model, q);
   for (double e : {0.0, 0.5, 1.0})

@@ -271,7 +271,7 @@ TEST_P(Trajectory, MujocoFollowsTcpfingerTo1e7Rad) {
   ASSERT_NEAR(static_cast<double>(steps) * h, config.simulation.duration, 1e-12);
 
   // MuJoCo, driven by the same force profile
-  const InputSignal signal(config.input.profile);
+  const InputSignal signal(config.actuators[0].input.profile);
   WarningCapture capture;
   const MjRun mj = RunMujoco(e.model.get(), steps, every, ProfileControl(signal));
   EXPECT_TRUE(WarningCapture::Messages().empty()) << WarningCapture::Messages().front();

@@ -58,7 +58,7 @@ std::string FingerMjcf(const FingerParams& p, const TendonParams& t, double time
                        MjcfIntegrator integrator = MjcfIntegrator::kRk4) {
   Config config = testing::ReferenceConfig();
   config.finger = p;
-  config.tendon = t;
+  config.actuators[0].tendon = t;
   ValidateConfig(config, "test");
   MjcfOptions options;
   options.timestep = timestep;
@@ -87,7 +87,8 @@ struct Case {
 
 std::vector<Case> Cases() {
   const Config ref = testing::ReferenceConfig();
-  return {{"reference", ref.finger, ref.tendon}, {"skewed", SkewedParams(), SkewedTendon()}};
+  return {{"reference", ref.finger, ref.actuators[0].tendon},
+          {"skewed", SkewedParams(), SkewedTendon()}};
 }
 
 TEST(MuJoCo, VersionIsTheOneTheMappingWasWrittenFor) {
@@ -282,12 +283,12 @@ TEST(MuJoCo, TrajectoryFromRestAgreesWithSimulateRk45) {
     ASSERT_NEAR(r.t[k], 1e-3 * static_cast<double>(k), 1e-15);
     ours.push_back(r.x[k].segment<3>(idx::kQ));
   }
-  const double force = config.input.profile.value;
+  const double force = config.actuators[0].input.profile.value;
 
   // MuJoCo at dt and dt/2: 40 and 80 steps per output sample.
   const double dt = 2.5e-5;
-  const auto mj1 = RunMujoco(config.finger, config.tendon, dt, force, 20000, 40);
-  const auto mj2 = RunMujoco(config.finger, config.tendon, dt / 2, force, 40000, 80);
+  const auto mj1 = RunMujoco(config.finger, config.actuators[0].tendon, dt, force, 20000, 40);
+  const auto mj2 = RunMujoco(config.finger, config.actuators[0].tendon, dt / 2, force, 40000, 80);
   ASSERT_EQ(mj1.size(), samples);
   ASSERT_EQ(mj2.size(), samples);
   // MuJoCo's own error: RK4 is 4th order, so err(dt/2) ~ |q_dt - q_dt/2| / 15. Require the
@@ -308,7 +309,7 @@ TEST(MuJoCo, TrajectoryFromRestAgreesWithSimulateRk45) {
   // error against tcpfinger drops by 2^4 = 16 from 2 dt to dt (accepted 12..20; a first-order
   // splitting of the damping would give 2). At 2e-4 s / 1e-4 s the ratio is still pre-asymptotic
   // (~22), hence the smaller pair.
-  const auto c1 = RunMujoco(config.finger, config.tendon, 2 * dt, force, 10000, 20);
+  const auto c1 = RunMujoco(config.finger, config.actuators[0].tendon, 2 * dt, force, 10000, 20);
   const double ec1 = MaxDiff(c1, ours), ec2 = e1;
   EXPECT_GT(ec1 / ec2, 12.0);
   EXPECT_LT(ec1 / ec2, 20.0);

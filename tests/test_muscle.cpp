@@ -18,11 +18,11 @@ namespace {
 
 Config PowerConfig(double duration, double watts) {
   Config c = testing::ReferenceConfig(duration);
-  c.input.quantity = Quantity::kPower;
-  c.input.profile.kind = ProfileKind::kStep;
-  c.input.profile.value = watts;
-  c.input.profile.t0 = 0.0;
-  c.muscle.model = MuscleKind::kThermal;
+  c.actuators[0].input.quantity = Quantity::kPower;
+  c.actuators[0].input.profile.kind = ProfileKind::kStep;
+  c.actuators[0].input.profile.value = watts;
+  c.actuators[0].input.profile.t0 = 0.0;
+  c.actuators[0].muscle.model = MuscleKind::kThermal;
   c.simulation.output_dt = 0.01;
   c.simulation.rtol = 1e-11;
   c.simulation.atol = 1e-13;
@@ -44,7 +44,7 @@ TEST(Thermal, StepResponseMatchesAnalytic) {
     const FingerSystem sys(c);
     const SimulationResult r = Simulate(sys, c);
     const Table tab = MakeTable(sys, r);
-    const auto& m = c.muscle;
+    const auto& m = c.actuators[0].muscle;
     const double tau = m.heat_capacity / m.heat_loss;
     double worst = 0.0;
     for (std::size_t i = 0; i < r.t.size(); ++i) {
@@ -62,17 +62,17 @@ TEST(Thermal, StepResponseMatchesAnalytic) {
 TEST(Thermal, IsometricForceFollowsFirstOrderTransferFunction) {
   Config c = PowerConfig(15.0, 0.0);
   c.simulation.isometric = true;
-  c.input.profile.kind = ProfileKind::kSine;
-  c.input.profile.offset = 0.8;
-  c.input.profile.amplitude = 0.5;
-  c.input.profile.frequency = 0.2;
+  c.actuators[0].input.profile.kind = ProfileKind::kSine;
+  c.actuators[0].input.profile.offset = 0.8;
+  c.actuators[0].input.profile.amplitude = 0.5;
+  c.actuators[0].input.profile.frequency = 0.2;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
   const Table tab = MakeTable(sys, r);
-  const auto& m = c.muscle;
+  const auto& m = c.actuators[0].muscle;
   const double K = m.thermal_coefficient / m.heat_loss, tau = m.heat_capacity / m.heat_loss;
-  const double w = 2.0 * std::numbers::pi * c.input.profile.frequency;
-  const double P0 = c.input.profile.offset, A = c.input.profile.amplitude;
+  const double w = 2.0 * std::numbers::pi * c.actuators[0].input.profile.frequency;
+  const double P0 = c.actuators[0].input.profile.offset, A = c.actuators[0].input.profile.amplitude;
   for (std::size_t i = 0; i < r.t.size(); i += 10) {
     const double t = r.t[i];
     // y' = (K P - y)/tau, y(0) = 0, P = P0 + A sin(w t)
@@ -92,10 +92,10 @@ TEST(Thermal, IsometricForceFollowsFirstOrderTransferFunction) {
 //   r2 = (0.3(-1) + 1.5) / (2 (-1)(-0.5)) = 1.2, G(0) = 1.5 (and y(0) = 1.5 - 2.7 + 1.2 = 0).
 TEST(TransferFunction, MatchesPartialFractionStepResponse) {
   Config c = PowerConfig(6.0, 1.2);
-  c.muscle.model = MuscleKind::kTransferFunction;
-  c.muscle.numerator = {0.3, 1.5};
-  c.muscle.denominator = {2.0, 3.0, 1.0};
-  c.muscle.pretension = 0.2;
+  c.actuators[0].muscle.model = MuscleKind::kTransferFunction;
+  c.actuators[0].muscle.numerator = {0.3, 1.5};
+  c.actuators[0].muscle.denominator = {2.0, 3.0, 1.0};
+  c.actuators[0].muscle.pretension = 0.2;
   c.simulation.output_dt = 1e-3;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
@@ -113,10 +113,10 @@ TEST(TransferFunction, MatchesPartialFractionStepResponse) {
 // jumps by U at t = 0+, then y = U (2 - e^{-t}).
 TEST(TransferFunction, ProperTransferFunctionHasFeedthrough) {
   Config c = PowerConfig(3.0, 0.5);
-  c.muscle.model = MuscleKind::kTransferFunction;
-  c.muscle.numerator = {1.0, 2.0};
-  c.muscle.denominator = {1.0, 1.0};
-  c.muscle.pretension = 0.0;
+  c.actuators[0].muscle.model = MuscleKind::kTransferFunction;
+  c.actuators[0].muscle.numerator = {1.0, 2.0};
+  c.actuators[0].muscle.denominator = {1.0, 1.0};
+  c.actuators[0].muscle.pretension = 0.0;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
   const Table tab = MakeTable(sys, r);
@@ -127,17 +127,17 @@ TEST(TransferFunction, ProperTransferFunctionHasFeedthrough) {
 // First-order K/(tau s + 1) with a dead time: F = F0 + K P (1 - exp(-(t - theta)/tau)), t > theta.
 TEST(TransferFunction, FirstOrderWithDeadTime) {
   Config c = PowerConfig(10.0, 1.0);
-  c.muscle.model = MuscleKind::kTransferFunction;
-  c.muscle.gain = 1.3;
-  c.muscle.time_constant = 2.5;
-  c.muscle.dead_time = 0.75;
+  c.actuators[0].muscle.model = MuscleKind::kTransferFunction;
+  c.actuators[0].muscle.gain = 1.3;
+  c.actuators[0].muscle.time_constant = 2.5;
+  c.actuators[0].muscle.dead_time = 0.75;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
   const Table tab = MakeTable(sys, r);
   for (std::size_t i = 0; i < r.t.size(); i += 7) {
     const double t = r.t[i];
     const double y = t <= 0.75 ? 0.0 : 1.3 * (1.0 - std::exp(-(t - 0.75) / 2.5));
-    EXPECT_NEAR(ColumnAt(tab, "F", i), c.muscle.pretension + y, 1e-8) << "t = " << t;
+    EXPECT_NEAR(ColumnAt(tab, "F", i), c.actuators[0].muscle.pretension + y, 1e-8) << "t = " << t;
   }
 }
 
@@ -147,7 +147,7 @@ TEST(TransferFunction, FirstOrderWithDeadTime) {
 // each side recomputed from the sampled columns by Simpson's rule; F s' = tau . q' everywhere.
 TEST(Energy, BalancesOverHeatingCoolingCycle) {
   Config c = PowerConfig(20.0, 1.0);
-  c.input.profile.t1 = 10.0;
+  c.actuators[0].input.profile.t1 = 10.0;
   c.simulation.output_dt = 1e-3;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
@@ -165,7 +165,8 @@ TEST(Energy, BalancesOverHeatingCoolingCycle) {
   double loss = 0.0;
   const double h = c.simulation.output_dt;
   auto f = [&](std::size_t i) {
-    return c.muscle.heat_loss * (ColumnAt(tab, "T", i) - c.muscle.ambient_temperature);
+    return c.actuators[0].muscle.heat_loss *
+           (ColumnAt(tab, "T", i) - c.actuators[0].muscle.ambient_temperature);
   };
   for (std::size_t i = 0; i + 2 <= n; i += 2) loss += h / 3.0 * (f(i) + 4 * f(i + 1) + f(i + 2));
   EXPECT_NEAR(loss, e_loss, 1e-6 * e_loss);
@@ -183,11 +184,11 @@ TEST(Energy, BalancesOverHeatingCoolingCycle) {
 // pulse on a moving finger, work coupling on).
 TEST(NaturalConvection, ExponentZeroWithoutRadiationIsTheLinearLaw) {
   Config lin = PowerConfig(6.0, 1.0);
-  lin.input.profile.t1 = 3.0;
+  lin.actuators[0].input.profile.t1 = 3.0;
   Config nat = lin;
-  nat.muscle.convection = Convection::kNatural;
-  nat.muscle.convection_exponent = 0.0;
-  nat.muscle.radiation_coefficient = 0.0;
+  nat.actuators[0].muscle.convection = Convection::kNatural;
+  nat.actuators[0].muscle.convection_exponent = 0.0;
+  nat.actuators[0].muscle.radiation_coefficient = 0.0;
   ValidateConfig(nat, "natural");
   const FingerSystem sl(lin), sn(nat);
   const SimulationResult rl = Simulate(sl, lin), rn = Simulate(sn, nat);
@@ -204,7 +205,7 @@ TEST(NaturalConvection, CoolingCurveMatchesAnIndependentIntegration) {
     Config c = PowerConfig(20.0, 0.0);
     c.simulation.isometric = true;
     c.simulation.solver = s;
-    MuscleParams& m = c.muscle;
+    MuscleParams& m = c.actuators[0].muscle;
     m.convection = Convection::kNatural;
     m.initial_temperature = 150.0;
     m.radiation_coefficient = 3.6e-11;  // 0.9 sigma A, A = 0.016 / 23 m^2
@@ -238,10 +239,10 @@ TEST(NaturalConvection, CoolingCurveMatchesAnIndependentIntegration) {
 
 TEST(NaturalConvection, EnergyBalancesOverHeatingCoolingCycle) {
   Config c = PowerConfig(20.0, 1.0);
-  c.input.profile.t1 = 10.0;
+  c.actuators[0].input.profile.t1 = 10.0;
   c.simulation.output_dt = 1e-3;
-  c.muscle.convection = Convection::kNatural;
-  c.muscle.radiation_coefficient = 3.6e-11;
+  c.actuators[0].muscle.convection = Convection::kNatural;
+  c.actuators[0].muscle.radiation_coefficient = 3.6e-11;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
   const Table tab = MakeTable(sys, r);
@@ -261,9 +262,9 @@ TEST(Fan, SwitchesTheHeatLossAtItsTimes) {
     Config c = PowerConfig(8.0, 0.0);
     c.simulation.isometric = true;
     c.simulation.solver = s;
-    c.muscle.initial_temperature = 100.0;
-    c.muscle.heat_loss_fan = 0.05;
-    c.input.fan = {{0.0, 0.0}, {2.0, 1.0}, {5.0, 0.0}};
+    c.actuators[0].muscle.initial_temperature = 100.0;
+    c.actuators[0].muscle.heat_loss_fan = 0.05;
+    c.actuators[0].input.fan = {{0.0, 0.0}, {2.0, 1.0}, {5.0, 0.0}};
     ValidateConfig(c, "fan");
     const FingerSystem sys(c);
     const SimulationResult r = Simulate(sys, c);
@@ -280,10 +281,10 @@ TEST(Fan, SwitchesTheHeatLossAtItsTimes) {
     EXPECT_LT(worst, s == Solver::kBdf ? 1e-6 : 1e-8) << "solver " << static_cast<int>(s);
   }
   Config off = PowerConfig(4.0, 1.0);
-  off.input.profile.t1 = 2.0;
+  off.actuators[0].input.profile.t1 = 2.0;
   Config never = off;
-  never.muscle.heat_loss_fan = 0.05;
-  never.input.fan = {{0.0, 0.0}};
+  never.actuators[0].muscle.heat_loss_fan = 0.05;
+  never.actuators[0].input.fan = {{0.0, 0.0}};
   const FingerSystem so(off), sn(never);
   const SimulationResult ro = Simulate(so, off), rn = Simulate(sn, never);
   ASSERT_EQ(ro.t.size(), rn.t.size());
@@ -293,11 +294,11 @@ TEST(Fan, SwitchesTheHeatLossAtItsTimes) {
 
 TEST(Fan, EnergyBalancesWithTheFanSwitching) {
   Config c = PowerConfig(20.0, 1.0);
-  c.input.profile.t1 = 10.0;
-  c.input.fan = {{4.0, 1.0}, {7.5, 0.0}, {12.0, 1.0}};
-  c.muscle.heat_loss_fan = 0.05;
-  c.muscle.convection = Convection::kNatural;
-  c.muscle.radiation_coefficient = 3.6e-11;
+  c.actuators[0].input.profile.t1 = 10.0;
+  c.actuators[0].input.fan = {{4.0, 1.0}, {7.5, 0.0}, {12.0, 1.0}};
+  c.actuators[0].muscle.heat_loss_fan = 0.05;
+  c.actuators[0].muscle.convection = Convection::kNatural;
+  c.actuators[0].muscle.radiation_coefficient = 3.6e-11;
   c.simulation.output_dt = 1e-3;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
@@ -313,11 +314,11 @@ TEST(Fan, EnergyBalancesWithTheFanSwitching) {
 // follow makes the force law negative; F stays >= 0 and the slack column says so.
 TEST(Tendon, SlackNeverPushes) {
   Config c = testing::ReferenceConfig(3.0);
-  c.input.quantity = Quantity::kTemperature;
-  c.input.profile.kind = ProfileKind::kTable;
-  c.input.profile.points = {{0.0, 25.0}, {0.5, 150.0}, {1.0, 150.0}, {1.05, 25.0}};
-  c.muscle.model = MuscleKind::kThermal;
-  c.muscle.pretension = 0.0;
+  c.actuators[0].input.quantity = Quantity::kTemperature;
+  c.actuators[0].input.profile.kind = ProfileKind::kTable;
+  c.actuators[0].input.profile.points = {{0.0, 25.0}, {0.5, 150.0}, {1.0, 150.0}, {1.05, 25.0}};
+  c.actuators[0].muscle.model = MuscleKind::kThermal;
+  c.actuators[0].muscle.pretension = 0.0;
   c.simulation.output_dt = 1e-3;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
@@ -337,10 +338,10 @@ TEST(Tendon, SlackNeverPushes) {
 // t* = -tau ln(1 - (T_max - T_amb) lambda / P), to the output interval.
 TEST(Thermal, TemperatureLimitReportedAtTheRightTime) {
   Config c = PowerConfig(10.0, 2.0);
-  c.muscle.max_temperature = 100.0;
+  c.actuators[0].muscle.max_temperature = 100.0;
   c.simulation.isometric = true;
   c.simulation.output_dt = 1e-3;
-  const auto& m = c.muscle;
+  const auto& m = c.actuators[0].muscle;
   const double t_star =
       -m.heat_capacity / m.heat_loss *
       std::log(1.0 - (m.max_temperature - m.ambient_temperature) * m.heat_loss / 2.0);
@@ -352,7 +353,7 @@ TEST(Thermal, TemperatureLimitReportedAtTheRightTime) {
   EXPECT_NEAR(t_reported, t_star, 1e-3) << r.warnings[0];
   EXPECT_FALSE(r.stopped_early);
   // with stop_at_max_temperature the run ends at the first sample past the limit
-  c.muscle.stop_at_max_temperature = true;
+  c.actuators[0].muscle.stop_at_max_temperature = true;
   const SimulationResult rs = Simulate(FingerSystem(c), c);
   EXPECT_TRUE(rs.stopped_early);
   EXPECT_NEAR(rs.t.back(), t_star, 1.5e-3);
@@ -360,9 +361,9 @@ TEST(Thermal, TemperatureLimitReportedAtTheRightTime) {
   // one past the limit, bit for bit (the samples are recorded a step's worth at a time)
   for (Solver solver : {Solver::kRk45, Solver::kRk4, Solver::kBdf, Solver::kRosenbrock}) {
     c.simulation.solver = solver;
-    c.muscle.stop_at_max_temperature = false;
+    c.actuators[0].muscle.stop_at_max_temperature = false;
     const SimulationResult full = Simulate(FingerSystem(c), c);
-    c.muscle.stop_at_max_temperature = true;
+    c.actuators[0].muscle.stop_at_max_temperature = true;
     const SimulationResult stopped = Simulate(FingerSystem(c), c);
     const int name = static_cast<int>(solver);
     ASSERT_TRUE(stopped.stopped_early) << name;
@@ -426,11 +427,11 @@ TEST(Thermal, ATemperatureBeyondAnyMaterialStopsTheRun) {
 // Voltage drive: P = V^2 / R(T), R = R0 (1 + alpha_R (T - T0)).
 TEST(Electric, VoltageUsesTemperatureDependentResistance) {
   Config c = PowerConfig(5.0, 0.0);
-  c.input.quantity = Quantity::kVoltage;
-  c.input.profile.kind = ProfileKind::kConstant;
-  c.input.profile.value = 5.0;
-  c.muscle.resistance = 20.0;
-  c.muscle.resistance_tempco = 3.8e-3;
+  c.actuators[0].input.quantity = Quantity::kVoltage;
+  c.actuators[0].input.profile.kind = ProfileKind::kConstant;
+  c.actuators[0].input.profile.value = 5.0;
+  c.actuators[0].muscle.resistance = 20.0;
+  c.actuators[0].muscle.resistance_tempco = 3.8e-3;
   const FingerSystem sys(c);
   const SimulationResult r = Simulate(sys, c);
   const Table tab = MakeTable(sys, r);
@@ -446,7 +447,7 @@ TEST(Electric, VoltageUsesTemperatureDependentResistance) {
 // The stiff solver and Dormand-Prince agree on the coupled power-input simulation.
 TEST(Solvers, BdfAgreesOnCoupledSystem) {
   Config c = PowerConfig(12.0, 1.0);
-  c.input.profile.t1 = 6.0;
+  c.actuators[0].input.profile.t1 = 6.0;
   c.simulation.rtol = 1e-10;
   c.simulation.atol = 1e-12;
   c.simulation.output_dt = 0.1;

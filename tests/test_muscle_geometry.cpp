@@ -128,13 +128,13 @@ TEST(MuscleGeometry, ScalingLaws) {
 
 Config GeometryRun(Quantity q) {
   Config c = testing::ReferenceConfig(3.0);
-  c.input.quantity = q;
-  c.input.profile.kind = ProfileKind::kStep;
-  c.input.profile.value = q == Quantity::kVoltage ? 12.0 : 1.0;
-  c.input.profile.t0 = 0.0;
-  c.input.profile.t1 = 1.5;
-  c.muscle = BenchMuscle();
-  c.muscle.resistance_tempco = 2e-3;
+  c.actuators[0].input.quantity = q;
+  c.actuators[0].input.profile.kind = ProfileKind::kStep;
+  c.actuators[0].input.profile.value = q == Quantity::kVoltage ? 12.0 : 1.0;
+  c.actuators[0].input.profile.t0 = 0.0;
+  c.actuators[0].input.profile.t1 = 1.5;
+  c.actuators[0].muscle = BenchMuscle();
+  c.actuators[0].muscle.resistance_tempco = 2e-3;
   c.simulation.output_dt = 0.01;
   return c;
 }
@@ -145,10 +145,11 @@ TEST(MuscleGeometry, GeometryAndItsLumpedValuesRunBitIdentically) {
   for (int k = 0; k < 3; ++k) {
     const Quantity q = k == 0 ? Quantity::kPower : Quantity::kVoltage;
     Config geo = GeometryRun(q);
-    if (k == 2) geo.muscle.convection = Convection::kNatural;  // eps sigma A derived as well
+    if (k == 2)
+      geo.actuators[0].muscle.convection = Convection::kNatural;  // eps sigma A derived as well
     Config lumped = geo;
-    lumped.muscle = LumpedMuscle(geo.muscle);
-    ASSERT_EQ(lumped.muscle.parameters, MuscleParameters::kLumped);
+    lumped.actuators[0].muscle = LumpedMuscle(geo.actuators[0].muscle);
+    ASSERT_EQ(lumped.actuators[0].muscle.parameters, MuscleParameters::kLumped);
     ValidateConfig(geo, "geometry");
     ValidateConfig(lumped, "lumped");
     const FingerSystem sg(geo), sl(lumped);
@@ -159,7 +160,7 @@ TEST(MuscleGeometry, GeometryAndItsLumpedValuesRunBitIdentically) {
     // and the muscle heated by a few kelvin (tau = 10 s, a 1.5 s pulse)
     double peak = 0.0;
     for (const State& x : rg.x)
-      peak = std::max(peak, x[idx::kMuscle] - geo.muscle.ambient_temperature);
+      peak = std::max(peak, x[idx::kMuscle] - geo.actuators[0].muscle.ambient_temperature);
     EXPECT_GT(peak, 2.0);
   }
 }
@@ -171,7 +172,7 @@ TEST(MuscleGeometry, CliRunsAndPrintsTheDerivedValues) {
   const fs::path dir = testing::TempDir("muscle_geometry_cli");
   const Config geo = GeometryRun(Quantity::kVoltage);
   Config lumped = geo;
-  lumped.muscle = LumpedMuscle(geo.muscle);
+  lumped.actuators[0].muscle = LumpedMuscle(geo.actuators[0].muscle);
   testing::WriteFile(dir / "geo.toml", ToToml(geo));
   testing::WriteFile(dir / "lumped.toml", ToToml(lumped));
   const std::string geo_text = testing::ReadFile(dir / "geo.toml");
@@ -185,7 +186,7 @@ TEST(MuscleGeometry, CliRunsAndPrintsTheDerivedValues) {
   const std::string csv = testing::ReadFile(dir / "geo.csv");
   EXPECT_GT(csv.size(), 1000u);
   EXPECT_EQ(csv, testing::ReadFile(dir / "lumped.csv"));
-  const DerivedMuscle d = CalcDerivedMuscle(geo.muscle);
+  const DerivedMuscle d = CalcDerivedMuscle(geo.actuators[0].muscle);
   r = testing::RunCli("muscle geo.toml", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const std::string& want :
@@ -211,12 +212,12 @@ TEST(MuscleGeometry, CliRunsAndPrintsTheDerivedValues) {
 // geometry muscle (it is derived)
 TEST(MuscleGeometry, GeometryKeysAreParameters) {
   Config c = GeometryRun(Quantity::kPower);
-  const double lambda = CalcDerivedMuscle(c.muscle).heat_loss;
+  const double lambda = CalcDerivedMuscle(c.actuators[0].muscle).heat_loss;
   SetConfigValue(c, "muscle.heat_transfer_coefficient", 46.0);
   EXPECT_EQ(GetConfigValue(c, "muscle.heat_transfer_coefficient"), 46.0);
-  EXPECT_LT(Rel(CalcDerivedMuscle(c.muscle).heat_loss, 2 * lambda), 1e-14);
+  EXPECT_LT(Rel(CalcDerivedMuscle(c.actuators[0].muscle).heat_loss, 2 * lambda), 1e-14);
   SetConfigValue(c, "muscle.thermal_strain", 2e-3);
-  EXPECT_EQ(c.muscle.thermal_strain, 2e-3);
+  EXPECT_EQ(c.actuators[0].muscle.thermal_strain, 2e-3);
   const fs::path dir = testing::TempDir("muscle_geometry_set");
   testing::WriteFile(dir / "geo.toml", ToToml(c));
   // a lumped key has no effect on a geometry muscle: a warning that says so, the same run
@@ -249,12 +250,14 @@ double MaxAngleGap(const SimulationResult& a, const SimulationResult& b) {
 TEST(MuscleGeometry, AStraightStrainTableIsTheConstantStrain) {
   const Config lin = GeometryRun(Quantity::kPower);
   Config tab = lin;
-  const double eps = lin.muscle.thermal_strain, ta = lin.muscle.ambient_temperature;
-  tab.muscle.thermal_strain = kNotGiven;
-  tab.muscle.thermal_strain_table = {
+  const double eps = lin.actuators[0].muscle.thermal_strain,
+               ta = lin.actuators[0].muscle.ambient_temperature;
+  tab.actuators[0].muscle.thermal_strain = kNotGiven;
+  tab.actuators[0].muscle.thermal_strain_table = {
       {ta - 20.0, -20.0 * eps}, {ta + 80.0, 80.0 * eps}, {ta + 300.0, 300.0 * eps}};
   ValidateConfig(tab, "table");
-  const DerivedMuscle dl = CalcDerivedMuscle(lin.muscle), dt = CalcDerivedMuscle(tab.muscle);
+  const DerivedMuscle dl = CalcDerivedMuscle(lin.actuators[0].muscle),
+                      dt = CalcDerivedMuscle(tab.actuators[0].muscle);
   EXPECT_LT(Rel(dt.thermal_coefficient, dl.thermal_coefficient), 1e-13);
   ASSERT_EQ(dt.thermal_force.size(), 3u);
   EXPECT_LT(Rel(dt.thermal_force[1][1], dl.thermal_coefficient * 80.0), 1e-13);
@@ -270,14 +273,14 @@ TEST(MuscleGeometry, AStraightStrainTableIsTheConstantStrain) {
 // finger moves as with no power at all), above it it does; the energy balance still closes
 TEST(MuscleGeometry, AThresholdStrainTablePullsOnlyAboveItsThreshold) {
   Config cold = GeometryRun(Quantity::kPower);
-  cold.muscle.thermal_strain = kNotGiven;
-  cold.muscle.thermal_strain_table = {{25.0, 0.0}, {60.0, 0.0}, {200.0, 0.04}};
+  cold.actuators[0].muscle.thermal_strain = kNotGiven;
+  cold.actuators[0].muscle.thermal_strain_table = {{25.0, 0.0}, {60.0, 0.0}, {200.0, 0.04}};
   cold.simulation.duration = 20.0;
-  cold.input.profile.t1 = 20.0;
-  const double lambda = CalcDerivedMuscle(cold.muscle).heat_loss;
+  cold.actuators[0].input.profile.t1 = 20.0;
+  const double lambda = CalcDerivedMuscle(cold.actuators[0].muscle).heat_loss;
   auto run = [&](double watts) {
     Config c = cold;
-    c.input.profile.value = watts;
+    c.actuators[0].input.profile.value = watts;
     ValidateConfig(c, "threshold");
     const FingerSystem sys(c);
     const SimulationResult r = Simulate(sys, c);

@@ -214,12 +214,12 @@ TEST(Schema, EachAnalysisTableReadsBackThroughItsRecord) {
 TEST(Schema, NegativeZeroKeepsItsSignInTheRecord) {
   const Config c = ParseConfig(
       "[input]\ntype = \"constant\"\nvalue = -0.0\n[simulation]\nduration = 0.1\n", "z.toml");
-  ASSERT_EQ(c.input.profile.value, 0.0);
-  ASSERT_TRUE(std::signbit(c.input.profile.value));
+  ASSERT_EQ(c.actuators[0].input.profile.value, 0.0);
+  ASSERT_TRUE(std::signbit(c.actuators[0].input.profile.value));
   const std::string record = ToToml(c);
   EXPECT_NE(record.find("value = -0.0\n"), std::string::npos) << record;
   const Config again = ParseConfig(record, "record.toml");
-  EXPECT_TRUE(std::signbit(again.input.profile.value));
+  EXPECT_TRUE(std::signbit(again.actuators[0].input.profile.value));
   EXPECT_EQ(ToToml(again), record);
 }
 

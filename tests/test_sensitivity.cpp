@@ -128,7 +128,7 @@ TEST(Sensitivity, EqualsFiniteDifferencesComputedByHand) {
     Config c = f.base;
     if (p == "finger.stiffness[0]") c.finger.stiffness[0] *= factor;
     if (p == "finger.damping") c.finger.damping *= factor;  // all three elements
-    if (p == "tendon.offset") c.tendon.offset *= factor;
+    if (p == "tendon.offset") c.actuators[0].tendon.offset *= factor;
     if (p == "finger.masses[2]") c.finger.masses[2] *= factor;
     return c;
   };

@@ -18,9 +18,9 @@ namespace tcpfinger::testing {
 inline Config ReferenceConfig(double duration = 1.0) {
   Config c;
   c.simulation.duration = duration;
-  c.input.quantity = Quantity::kForce;
-  c.input.profile.kind = ProfileKind::kConstant;
-  c.input.profile.value = 1.0;
+  c.actuators[0].input.quantity = Quantity::kForce;
+  c.actuators[0].input.profile.kind = ProfileKind::kConstant;
+  c.actuators[0].input.profile.value = 1.0;
   return c;
 }
 

@@ -417,8 +417,9 @@ values = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
   const SweepSpec spec = ParseSweepSpec(text, "hot.toml", base);
   const RunTable t = RunSweep(base, spec, ParallelOptions{}, "hot.toml");
   ASSERT_EQ(t.rows(), 6u);
-  const double ta = base.muscle.ambient_temperature, lambda = base.muscle.heat_loss,
-               c = base.muscle.heat_capacity;
+  const double ta = base.actuators[0].muscle.ambient_temperature,
+               lambda = base.actuators[0].muscle.heat_loss,
+               c = base.actuators[0].muscle.heat_capacity;
   long warned = 0;
   double hottest = -1e300;
   long hottest_run = -1;

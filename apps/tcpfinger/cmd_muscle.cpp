@@ -25,7 +25,7 @@ void AddMuscle(CLI::App& app, Action& action) {
       // every actuator's thermal muscle ([[actuator]] tables: each by its name)
       std::string out;
       for (int a = 0; a < config.num_actuators(); ++a) {
-        const ActuatorParams act = ActuatorOf(config, a);
+        const ActuatorParams& act = config.actuators[static_cast<std::size_t>(a)];
         if (act.muscle.model != MuscleKind::kThermal) continue;
         const char* how = act.muscle.parameters == MuscleParameters::kGeometry
                               ? "derived from its geometry"
@@ -40,9 +40,9 @@ void AddMuscle(CLI::App& app, Action& action) {
             "{}: {}muscle.model: expected a thermal muscle (tcpfinger muscle describes it), "
             "got {}",
             args->path, config.actuator_form() ? "actuator[0]." : "",
-            config.muscle.model == MuscleKind::kNone
+            config.actuators[0].muscle.model == MuscleKind::kNone
                 ? std::string("no [muscle] table")
-                : fmt::format("\"{}\"", MuscleKindName(config.muscle.model))));
+                : fmt::format("\"{}\"", MuscleKindName(config.actuators[0].muscle.model))));
       WriteStdout(out);
       return 0;
     };

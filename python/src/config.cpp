@@ -284,7 +284,7 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
       throw InputError(
           fmt::format("{}: input.quantity: expected {}, got \"{}\"", context, list, q));
     }
-    c.input.quantity = *value;
+    c.actuators[0].input.quantity = *value;
   }
   // not-finite values: the [input] table's own check names input.points[i]
   const std::vector<double> tv = Doubles(t, "t", context, kMaxOutputSamples, false),
@@ -296,10 +296,11 @@ PyConfigPtr SetInput(const PyConfigPtr& self, py::handle t, py::handle u, py::ob
   Profile p;
   p.kind = ProfileKind::kTable;
   for (std::size_t i = 0; i < tv.size(); ++i) p.points.emplace_back(tv[i], uv[i]);
-  c.input.profile = std::move(p);
+  c.actuators[0].input.profile = std::move(p);
   // read back as a file with this [input] table: the checks (and the default muscle of an
   // electric input) are the config file's
-  if (c.input.quantity == Quantity::kForce) c.muscle.model = MuscleKind::kNone;
+  if (c.actuators[0].input.quantity == Quantity::kForce)
+    c.actuators[0].muscle.model = MuscleKind::kNone;
   Config checked = ParseGenerated(ToToml(c), c.source, context);
   // the analysis tables are no part of the model's record: as they were, where the file gave
   // them
@@ -424,7 +425,9 @@ drops the muscle, as in a file. Returns the config itself.
       "command line's --solver).");
   cls.def_property_readonly(
       "quantity",
-      [](const PyConfig& c) { return std::string(QuantityName(c.config->input.quantity)); },
+      [](const PyConfig& c) {
+        return std::string(QuantityName(c.config->actuators[0].input.quantity));
+      },
       "What the input prescribes: \"force\", \"power\", \"voltage\", \"current\" or "
       "\"temperature\".");
   cls.def(
@@ -451,7 +454,7 @@ drops the muscle, as in a file. Returns the config itself.
     if (!p || !p->config) return "<tcpfinger.Config (not initialised)>";
     const PyConfig& c = *p;
     return fmt::format("<tcpfinger.Config {} ({} input, {} model, {})>", c.name(),
-                       QuantityName(c.config->input.quantity),
+                       QuantityName(c.config->actuators[0].input.quantity),
                        ModelKindName(c.config->finger.model),
                        SolverName(c.config->simulation.solver));
   });

@@ -205,18 +205,19 @@ class PySimulator {
           "{}: actuator: the config has {} actuators ([[actuator]] tables); Simulator.step sets "
           "the input of one; use simulate(), or a config with one actuator",
           config_->name(), c.num_actuators()));
-    if (c.muscle.model == MuscleKind::kTransferFunction && c.muscle.dead_time > 0)
+    if (c.actuators[0].muscle.model == MuscleKind::kTransferFunction &&
+        c.actuators[0].muscle.dead_time > 0)
       throw InputError(fmt::format(
           "{}: muscle.dead_time = {} s: Simulator.step holds the input for one step only "
           "and cannot delay it; use simulate(), or muscle.dead_time = 0",
-          config_->name(), FormatNumber(c.muscle.dead_time)));
+          config_->name(), FormatNumber(c.actuators[0].muscle.dead_time)));
     const auto system = config_->System();
     x0_ = StartState(*system, c);
     size_ = system->size();
     for (const auto& spec : OutputColumns(*system)) columns_.push_back(spec.name);
     // each step runs this config with a constant input u for dt (no copy of a long profile)
     step_config_ = c;
-    step_config_.input.profile = Profile{};
+    step_config_.actuators[0].input.profile = Profile{};
     Reset();
   }
 
@@ -233,9 +234,10 @@ class PySimulator {
           fmt::format("{}: dt = {}: expected a step > 0 s", context, FormatNumber(dt)));
     if (!std::isfinite(u))
       throw InputError(fmt::format("{}: u = {}: expected a finite input value ({})", context,
-                                   FormatNumber(u), QuantityUnit(step_config_.input.quantity)));
+                                   FormatNumber(u),
+                                   QuantityUnit(step_config_.actuators[0].input.quantity)));
     Config c = step_config_;
-    c.input.profile.value = u;
+    c.actuators[0].input.profile.value = u;
     c.simulation.duration = dt;
     c.simulation.output_dt = dt;
     Table table;

@@ -293,8 +293,8 @@ class Evaluator {
       throw InputError(
           fmt::format("the parameter values give an invalid config: {}: {}", v->key, v->message));
     if (step_budget_ > 0) c.simulation.max_steps = std::min(c.simulation.max_steps, step_budget_);
-    c.muscle.stop_at_max_temperature = false;  // a fit run always covers the whole experiment
-    for (ActuatorParams& a : c.more_actuators) a.muscle.stop_at_max_temperature = false;
+    // a fit run always covers the whole experiment
+    for (ActuatorParams& a : c.actuators) a.muscle.stop_at_max_temperature = false;
     return c;
   }
 
@@ -624,8 +624,7 @@ std::vector<std::vector<double>> SimulateExperiment(const FitExperiment& e, cons
                                                     const FitOptions& options, long* steps) {
   Config c = config;
   // a fit run always covers the whole experiment
-  c.muscle.stop_at_max_temperature = false;
-  for (ActuatorParams& a : c.more_actuators) a.muscle.stop_at_max_temperature = false;
+  for (ActuatorParams& a : c.actuators) a.muscle.stop_at_max_temperature = false;
   const FingerSystem sys(c);
   SimulationOptions so = c.simulation;
   so.rtol = options.rtol;

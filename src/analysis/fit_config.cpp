@@ -40,9 +40,8 @@ bool IsRate(const std::string& s) { return AngleColumnIndex(s) >= 3; }
 // several actuators, docs/output.md), else none
 std::vector<std::string> ActuatorNames(const Config& c) {
   std::vector<std::string> names;
-  if (c.more_actuators.empty()) return names;
-  names.push_back(c.actuator_name);
-  for (const ActuatorParams& a : c.more_actuators) names.push_back(a.name);
+  if (c.num_actuators() == 1) return names;
+  for (const ActuatorParams& a : c.actuators) names.push_back(a.name);
   return names;
 }
 
@@ -138,12 +137,13 @@ FitExperiment ReadExperiment(const Config& config, const FitExperimentTable& t, 
   // the model of this experiment
   e.config = base;
   if (t.has_input) {
-    e.config.input = t.input;
+    e.config.actuators.at(0).input = t.input;
     // as ParseConfig: electric inputs drive the muscle model, a force input needs none
-    if (e.config.input.quantity == Quantity::kForce)
-      e.config.muscle.model = MuscleKind::kNone;
-    else if (e.config.muscle.model == MuscleKind::kNone)
-      e.config.muscle.model = MuscleKind::kThermal;
+    ActuatorParams& first = e.config.actuators.at(0);
+    if (first.input.quantity == Quantity::kForce)
+      first.muscle.model = MuscleKind::kNone;
+    else if (first.muscle.model == MuscleKind::kNone)
+      first.muscle.model = MuscleKind::kThermal;
   }
   for (const auto& [k, v] : t.set) {
     const std::string path = EntryPath(key("set"), k);

@@ -112,8 +112,8 @@ OutputEvaluator MakeEvaluator(const Config& base, const Spec& spec) {
 /// the data a CSV input holds; and the program version (other samples, other numerics).
 inline std::string ConfigFingerprint(const Config& c) {
   std::string s = std::string("tcpfinger ") + kVersion + ";" + ToToml(c, false);
-  for (int a = 0; a < c.num_actuators(); ++a) {
-    const Profile& p = a == 0 ? c.input.profile : c.more_actuators[a - 1].input.profile;
+  for (const ActuatorParams& a : c.actuators) {
+    const Profile& p = a.input.profile;
     if (p.kind == ProfileKind::kCsv)
       for (const auto& pt : p.points) s += FormatNumber(pt[0]) + ":" + FormatNumber(pt[1]) + ";";
   }

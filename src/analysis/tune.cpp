@@ -73,12 +73,13 @@ StepModel StepTest(const Config& config, std::optional<double> u_step, double du
   // the plant alone, open loop: the controller's output as a step at t = 1 s
   Config open = config;
   open.controller = ControllerParams{};
-  open.input = InputSpec{};
-  open.input.quantity = k.quantity;
-  open.input.profile.kind = ProfileKind::kStep;
-  open.input.profile.before = u0;
-  open.input.profile.value = u1;
-  open.input.profile.t0 = 1.0;
+  InputSpec& step = open.actuators.at(0).input;
+  step = InputSpec{};
+  step.quantity = k.quantity;
+  step.profile.kind = ProfileKind::kStep;
+  step.profile.before = u0;
+  step.profile.value = u1;
+  step.profile.t0 = 1.0;
   open.simulation.duration = duration;
   open.simulation.output_dt = std::min(k.sample_time, duration / 1000.0);
   ValidateConfig(open, config.source.string() + " (the open-loop step test)");
@@ -228,7 +229,8 @@ TuneSpec MakeTuneSpec(const Config& config) {
   auto fail = [&](const std::string& key, const std::string& what) {
     throw InputError(fmt::format("{}: {}: {}", WhereGiven(config, key), key, what));
   };
-  if (std::isfinite(s.temperature_limit) && base.muscle.model != MuscleKind::kThermal)
+  if (std::isfinite(s.temperature_limit) &&
+      base.actuators.at(0).muscle.model != MuscleKind::kThermal)
     fail("tune.temperature_limit", "expected a thermal muscle: the limit is on its temperature");
   // the free gains: the start defaults to the controller's, within the bounds
   for (std::size_t i = 0; i < s.parameters.size(); ++i) {

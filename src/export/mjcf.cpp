@@ -100,26 +100,26 @@ void Notes(const Config& config, const MjcfOptions& options, const State& x0,
         "warning: finger.model = \"paper\" (diagonal D, no Coriolis terms) is not carried: MuJoCo "
         "integrates "
         "the full equations of motion, so the exported model is the full model");
-  const MuscleKind muscle = config.muscle.model;
+  const MuscleKind muscle = config.actuators[0].muscle.model;
   if (muscle != MuscleKind::kNone)
     notes.push_back(
         fmt::format("warning: muscle.model = \"{}\" is not carried: the motor is a plain force "
                     "actuator (ctrl = tendon "
                     "force, N); {}",
                     MuscleKindName(muscle), replay));
-  const Quantity qty = config.input.quantity;
+  const Quantity qty = config.actuators[0].input.quantity;
   if (qty != Quantity::kForce) {
     // (an electric or temperature input always comes with a muscle: the replay hint is above)
     notes.push_back(
         fmt::format("warning: input.quantity = \"{}\" is not carried: the motor's ctrl is the "
                     "tendon force (N), not the {} ({})",
                     QuantityName(qty), QuantityName(qty), QuantityUnit(qty)));
-  } else if (config.input.profile.kind != ProfileKind::kConstant) {
+  } else if (config.actuators[0].input.profile.kind != ProfileKind::kConstant) {
     notes.push_back(
         fmt::format("note: input: the force profile (type = \"{}\") is not in the model: set ctrl "
                     "to F(t) before each step "
                     "or in mjcb_control (docs/mujoco.md){}",
-                    ProfileKindName(config.input.profile.kind),
+                    ProfileKindName(config.actuators[0].input.profile.kind),
                     options.ctrl_csv.empty()
                         ? std::string(", or record it with --ctrl-csv FILE")
                         : fmt::format("; it is recorded in {}", EscapeControl(options.ctrl_csv))));

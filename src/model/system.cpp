@@ -16,14 +16,14 @@
 namespace tcpfinger {
 
 FingerSystem::FingerSystem(const Config& config)
-    : finger_(config.finger, config.tendon),
+    : finger_(config.finger, config.actuators.at(0).tendon),
       isometric_(config.simulation.isometric),
       controller_(config.controller),
       objects_(config.objects),
       contact_(config.contact) {
   int base = idx::kEElec;
   for (int a = 0; a < config.num_actuators(); ++a) {
-    const ActuatorParams p = ActuatorOf(config, a);
+    const ActuatorParams& p = config.actuators[static_cast<std::size_t>(a)];
     Actuator act;
     act.name = config.actuator_form() ? p.name : "";
     act.r = a == 0 ? finger_.moment_arms() : p.tendon.arms();

@@ -117,6 +117,7 @@ const char* MeasureUnit(MeasureKind m) {
 }
 
 std::optional<Violation> FindViolation(const Config& c) {
+  if (c.actuators.empty()) return Violation{"actuator", "expected at least one actuator"};
   for (const std::string& table : schema::ReadOrder())
     if (auto v = GroupNamed(table).validate(c)) return v;
   return std::nullopt;
@@ -167,8 +168,8 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
         top.Fail(*n, "input",
                  "does not apply with a [controller] (it computes the muscle's input; give its "
                  "quantity as controller.quantity)");
-      c.input = InputSpec{};
-      c.input.quantity = c.controller.quantity;
+      c.actuators.front().input = InputSpec{};
+      c.actuators.front().input.quantity = c.controller.quantity;
       top.MarkUsed("input");
       continue;
     }
@@ -188,19 +189,19 @@ Config ParseConfig(const std::string& text, const std::filesystem::path& source)
   for (const std::string& k : others) top.MarkUsed(k);
   top.Finish();
   // a muscle given by its geometry has its resistance per metre of fibre instead of R0
+  const MuscleParams& muscle = c.actuators.front().muscle;
+  const Quantity quantity = c.actuators.front().input.quantity;
   const bool geometry =
-      c.muscle.model == MuscleKind::kThermal && c.muscle.parameters == MuscleParameters::kGeometry;
+      muscle.model == MuscleKind::kThermal && muscle.parameters == MuscleParameters::kGeometry;
   const char* resistance_key = geometry ? "muscle.resistance_per_length" : "muscle.resistance";
-  if (!actuators &&
-      (c.input.quantity == Quantity::kVoltage || c.input.quantity == Quantity::kCurrent) &&
+  if (!actuators && (quantity == Quantity::kVoltage || quantity == Quantity::kCurrent) &&
       !positions.count(resistance_key)) {
     const auto where =
         root.get("muscle") ? root.get("muscle")->source() : root.get("input")->source();
-    top.Fail(
-        where, resistance_key,
-        fmt::format("missing required key: a {} input needs the muscle's {}",
-                    QuantityName(c.input.quantity),
-                    geometry ? "resistance per metre of fibre in ohm/m" : "resistance R0 in ohm"));
+    top.Fail(where, resistance_key,
+             fmt::format(
+                 "missing required key: a {} input needs the muscle's {}", QuantityName(quantity),
+                 geometry ? "resistance per metre of fibre in ohm/m" : "resistance R0 in ohm"));
   }
   for (const auto& [key, _] : positions) c.keys_given.insert(ConfigKeyOf(key));
   c.key_positions = PositionTexts(positions, source.string());
@@ -431,11 +432,6 @@ int MuscleStateCount(const MuscleParams& m, Quantity q) {
       return m.denominator.empty() ? 1 : static_cast<int>(m.denominator.size()) - 1;
   }
   return 0;
-}
-
-ActuatorParams ActuatorOf(const Config& config, int i) {
-  if (i == 0) return {config.actuator_name, config.tendon, config.muscle, config.input};
-  return config.more_actuators.at(static_cast<std::size_t>(i - 1));
 }
 
 double GetConfigValue(const Config& config, const std::string& path) {

@@ -11,8 +11,8 @@ void AddConfigInputs(std::vector<FileUse>& inputs, const std::filesystem::path& 
       inputs.push_back({p.file_resolved, what, "(of " + config_path.string() + ")"});
   };
   for (int a = 0; a < config.num_actuators(); ++a) {
-    const ActuatorParams act = ActuatorOf(config, a);
-    csv(act.input.profile, a == 0 ? "the input CSV" : "an actuator's input CSV");
+    csv(config.actuators[static_cast<std::size_t>(a)].input.profile,
+        a == 0 ? "the input CSV" : "an actuator's input CSV");
   }
   if (config.controller.enabled()) {
     csv(config.controller.reference.profile, "the controller's reference CSV");

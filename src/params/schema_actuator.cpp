@@ -86,14 +86,10 @@ const Group<MuscleParams>& MuscleKeys() {
   return g;
 }
 
-// actuator i's parts in the config (0: Config::tendon, muscle and input)
-ActuatorParams* MoreAt(Config& c, std::size_t i) {
-  return i == 0 ? nullptr : &c.more_actuators.at(i - 1);
-}
-MuscleParams& MuscleAt(Config& c, std::size_t i) {
-  return i == 0 ? c.muscle : MoreAt(c, i)->muscle;
-}
-InputSpec& InputAt(Config& c, std::size_t i) { return i == 0 ? c.input : MoreAt(c, i)->input; }
+// actuator i of the config and its parts
+ActuatorParams& ActuatorAt(Config& c, std::size_t i) { return c.actuators.at(i); }
+MuscleParams& MuscleAt(Config& c, std::size_t i) { return ActuatorAt(c, i).muscle; }
+InputSpec& InputAt(Config& c, std::size_t i) { return ActuatorAt(c, i).input; }
 
 // a group check's key ("muscle.model", "input.points") as actuator i's
 std::optional<Violation> InActuator(std::optional<Violation> v, const std::string& prefix) {
@@ -120,7 +116,7 @@ void ReadActuators(Config& c, detail::TableReader& top, const std::filesystem::p
         *n, "actuator",
         fmt::format("expected at most {} [[actuator]] tables, got {}", kMaxActuators, a->size()));
   const Group<ActuatorParams>& keys = ActuatorKeys();
-  c.more_actuators.clear();
+  std::vector<ActuatorParams> actuators;
   std::vector<std::string> names;
   for (std::size_t i = 0; i < a->size(); ++i) {
     const std::string prefix = ActuatorPrefix(i);
@@ -182,15 +178,9 @@ void ReadActuators(Config& c, detail::TableReader& top, const std::filesystem::p
     for (const Key<ActuatorParams>& k : keys.keys) known.insert(k.name);
     r.SetKnownKeys(std::move(known));
     r.FinishWith({});
-    if (i == 0) {
-      c.actuator_name = act.name;
-      c.tendon = act.tendon;
-      c.muscle = act.muscle;
-      c.input = act.input;
-    } else {
-      c.more_actuators.push_back(std::move(act));
-    }
+    actuators.push_back(std::move(act));
   }
+  c.actuators = std::move(actuators);
 }
 
 std::string WriteActuators(const Config& c, bool file_paths) {
@@ -198,7 +188,7 @@ std::string WriteActuators(const Config& c, bool file_paths) {
   std::string out;
   const Group<ActuatorParams>& keys = ActuatorKeys();
   for (int i = 0; i < c.num_actuators(); ++i) {
-    const ActuatorParams a = ActuatorOf(c, i);
+    const ActuatorParams& a = c.actuators[static_cast<std::size_t>(i)];
     const Context ctx{&c, &a.input, &a.muscle};
     if (!out.empty()) out += '\n';
     out += "[[actuator]]\n";
@@ -228,7 +218,7 @@ std::optional<Violation> ValidateActuators(const Config& c) {
   // E_elec, E_loss, W_active and its muscle's states
   int states = 8;
   for (int i = 0; i < c.num_actuators(); ++i) {
-    const ActuatorParams a = ActuatorOf(c, i);
+    const ActuatorParams& a = c.actuators[static_cast<std::size_t>(i)];
     states += 3 + MuscleStateCount(a.muscle, a.input.quantity);
     if (states > kMaxStates)
       return Violation{
@@ -239,12 +229,12 @@ std::optional<Violation> ValidateActuators(const Config& c) {
                       states, kMaxStates)};
   }
   for (int i = 0; i < c.num_actuators(); ++i) {
-    const ActuatorParams a = ActuatorOf(c, i);
+    const ActuatorParams& a = c.actuators[static_cast<std::size_t>(i)];
     const Context ctx{&c, &a.input, &a.muscle};
     const std::string prefix = ActuatorPrefix(static_cast<std::size_t>(i)) + ".";
     if (auto v = ValidateGroup(ActuatorKeys(), a, ctx, prefix)) return v;
     for (int j = 0; j < i; ++j)
-      if (ActuatorOf(c, j).name == a.name)
+      if (c.actuators[static_cast<std::size_t>(j)].name == a.name)
         return Violation{prefix + "name",
                          fmt::format("duplicate actuator name \"{}\" (actuator[{}] has it)",
                                      EscapeControl(a.name), j)};
@@ -265,7 +255,7 @@ std::vector<std::string> ImplausibleActuators(const Config& c) {
     for (auto& l : lines) out.push_back(std::move(l));
   };
   for (int i = 0; i < c.num_actuators(); ++i) {
-    const ActuatorParams a = ActuatorOf(c, i);
+    const ActuatorParams& a = c.actuators[static_cast<std::size_t>(i)];
     const Context ctx{&c, &a.input, &a.muscle};
     const std::string prefix = ActuatorPrefix(static_cast<std::size_t>(i)) + ".";
     add(ImplausibleGroup(ActuatorKeys(), a, ctx, prefix));
@@ -306,7 +296,7 @@ BoundKey ActuatorKey(const Key<Owner>& k, const std::string& part,
   if (at)
     bk.unused_at = [at, k, part](const Config& c, std::size_t i) -> std::optional<std::string> {
       Config& m = const_cast<Config&>(c);
-      const ActuatorParams a = ActuatorOf(c, static_cast<int>(i));
+      const ActuatorParams& a = c.actuators.at(i);
       const Context ctx{&c, &a.input, &a.muscle};
       if (part == "muscle" && a.muscle.model == MuscleKind::kNone)
         return std::string("the actuator has no muscle model (a force input drives its tendon)");
@@ -339,22 +329,7 @@ BoundGroup BindActuators() {
   };
   for (const Key<ActuatorParams>& k : ActuatorKeys().keys) {
     if (k.type == KeyType::kString) continue;
-    // actuator 0's routing is Config::tendon: read a copy, write through it
-    BoundKey bk = ActuatorKey<ActuatorParams>(k, "", {});
-    bk.get_at = [get = k.get](const Config& c, std::size_t i) {
-      return get(ActuatorOf(c, static_cast<int>(i)));
-    };
-    bk.set_at = [set = k.set](Config& c, std::size_t i, const Value& v) {
-      if (i > 0) {
-        set(*MoreAt(c, i), v);
-        return;
-      }
-      ActuatorParams a;
-      a.tendon = c.tendon;
-      set(a, v);
-      c.tendon = a.tendon;
-    };
-    b.keys.push_back(std::move(bk));
+    b.keys.push_back(ActuatorKey<ActuatorParams>(k, "", ActuatorAt));
   }
   for (const Key<InputSpec>& k : InputGroup().keys)
     b.keys.push_back(ActuatorKey<InputSpec>(k, "input", InputAt));

@@ -104,7 +104,7 @@ Group<ControllerParams> ControllerGroup() {
           .Check([](const C& c, const Context& ctx,
                     const std::string& path) -> std::optional<Violation> {
             if (std::isfinite(c.max_temperature) && ctx.config &&
-                (ctx.config->muscle.model != MuscleKind::kThermal ||
+                (ctx.config->actuators.at(0).muscle.model != MuscleKind::kThermal ||
                  c.quantity == Quantity::kForce))
               return Violation{path,
                                "expected a thermal muscle driven by power, voltage or current: "

@@ -190,7 +190,7 @@ Group<TendonParams> TendonGroup() {
   Group<T> g;
   g.table = "tendon";
   g.summary = "optional";
-  g.owner = [](Config& c) -> T& { return c.tendon; };
+  g.owner = [](Config& c) -> T& { return c.actuators.front().tendon; };
   g.context = [](const Config& c) { return Context{&c, nullptr}; };
   g.present = [](const Config& c) { return !c.actuator_form(); };
   g.absent_why = "the config gives its actuators as [[actuator]] tables";

@@ -122,8 +122,10 @@ Group<InputSpec> MakeProfileGroup(const std::string& table, ProfileRole role) {
     g.summary = "required (unless a [controller] computes the input)";
     g.required = true;
     g.required_what = "an [input] table (quantity, type, ...)";
-    g.owner = [](Config& c) -> In& { return c.input; };
-    g.context = [](const Config& c) { return Context{&c, &c.input, &c.muscle}; };
+    g.owner = [](Config& c) -> In& { return c.actuators.front().input; };
+    g.context = [](const Config& c) {
+      return Context{&c, &c.actuators.front().input, &c.actuators.front().muscle};
+    };
     g.present = [](const Config& c) { return !c.controller.enabled() && !c.actuator_form(); };
     g.absent_why = "with a [controller] (it computes the input)";
   }

@@ -47,15 +47,18 @@ Group<MuscleParams> MuscleGroup() {
   Group<M> g;
   g.table = "muscle";
   g.summary = "optional; absent = force input, or the default thermal muscle for electric inputs";
-  g.owner = [](Config& c) -> M& { return c.muscle; };
-  g.context = [](const Config& c) { return Context{&c, &c.input, &c.muscle}; };
+  g.owner = [](Config& c) -> M& { return c.actuators.front().muscle; };
+  g.context = [](const Config& c) {
+    return Context{&c, &c.actuators.front().input, &c.actuators.front().muscle};
+  };
   g.present = [](const Config& c) {
-    return c.muscle.model != MuscleKind::kNone && !c.actuator_form();
+    return c.actuators.front().muscle.model != MuscleKind::kNone && !c.actuator_form();
   };
   g.absent_why = "the config has no muscle model (a force input drives the tendon)";
   g.on_absent = [](Config& c) {
     // the physics is the default for electric inputs
-    if (c.input.quantity != Quantity::kForce) c.muscle.model = MuscleKind::kThermal;
+    ActuatorParams& a = c.actuators.front();
+    if (a.input.quantity != Quantity::kForce) a.muscle.model = MuscleKind::kThermal;
   };
   const MuscleWhy thermal_value = [](const M& m, const Context&) -> std::optional<std::string> {
     if (m.model == MuscleKind::kTransferFunction)

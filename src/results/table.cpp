@@ -82,7 +82,7 @@ std::string RunRecord(const Config& config, const std::string& command,
       EscapeControl(command), EscapeControl(config.source.string()), hash, ToToml(config));
   // the values a thermal muscle ran on, derived or given (comments: the record reads back as is)
   for (int a = 0; a < config.num_actuators(); ++a) {
-    const ActuatorParams act = ActuatorOf(config, a);
+    const ActuatorParams& act = config.actuators[static_cast<std::size_t>(a)];
     if (act.muscle.model != MuscleKind::kThermal) continue;
     record += config.actuator_form()
                   ? fmt::format(

@@ -9,7 +9,7 @@
 int main() {
   tcpfinger::Config c;
   c.simulation.duration = 0.2;
-  c.input.profile.value = 1.0;
+  c.actuators[0].input.profile.value = 1.0;
   const auto r = tcpfinger::Simulate(tcpfinger::FingerSystem(c), c);
   std::printf("tcpfinger %s q1(0.2 s) = %.6f, %zu figures\n", tcpfinger::kVersion, r.x.back()[0],
               tcpfinger::PlotFigureNames().size());

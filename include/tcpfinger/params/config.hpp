@@ -71,20 +71,14 @@ struct ActuatorParams {
 
 struct Config {
   FingerParams finger;
-  /// The first actuator: its tendon, muscle and input (the [tendon], [muscle] and [input]
-  /// tables, or the first [[actuator]] table)
-  TendonParams tendon;
-  MuscleParams muscle;
-  InputSpec input;
-  /// The first actuator's name when the config gives its actuators as [[actuator]] tables;
-  /// empty for the single-actuator form [tendon] / [muscle] / [input]
-  std::string actuator_name;
-  /// The actuators after the first (the second [[actuator]] table first); empty for one
-  std::vector<ActuatorParams> more_actuators;
+  /// The actuators, at least one (docs/actuators.md): each its tendon, muscle and input. The
+  /// single-actuator form of a file ([tendon], [muscle] and [input]) is element 0 with an empty
+  /// name; in the [[actuator]] form every element is one table, named.
+  std::vector<ActuatorParams> actuators{ActuatorParams{}};
   InitialState initial;
   SimulationOptions simulation;
-  /// a feedback law instead of the open-loop input profile (then `input` holds only its
-  /// quantity, controller.quantity, and a zero profile)
+  /// a feedback law instead of the first actuator's open-loop input profile (then its `input`
+  /// holds only its quantity, controller.quantity, and a zero profile)
   ControllerParams controller;
   std::vector<ObjectParams> objects;  ///< [[object]] tables (at most kMaxObjects)
   ContactParams contact;              ///< [contact]: read when there are objects
@@ -105,12 +99,11 @@ struct Config {
   std::shared_ptr<const std::map<std::string, std::string>> key_positions;
 
   /// The config gives its actuators as [[actuator]] tables (then every actuator has a name).
-  bool actuator_form() const { return !actuator_name.empty() || !more_actuators.empty(); }
-  int num_actuators() const { return 1 + static_cast<int>(more_actuators.size()); }
+  bool actuator_form() const {
+    return actuators.size() > 1 || (actuators.size() == 1 && !actuators.front().name.empty());
+  }
+  int num_actuators() const { return static_cast<int>(actuators.size()); }
 };
-
-/// Actuator i of the config (0: the first, from Config::tendon, muscle, input), as a copy.
-ActuatorParams ActuatorOf(const Config& config, int i);
 
 /// The number of states a muscle model has (model/muscle.hpp: MuscleModel::num_states): 0 for
 /// a force input, 1 for the thermal muscle (0 with a temperature input), the order of a
