@@ -44,14 +44,14 @@ Config Case(int k) {
       return Example("power_1.0W");
     case 2: {  // hard stops: 3 N onto two stops, resting there for 10 s
       Config c = testing::ReferenceConfig(10.0);
-      c.input.profile.value = 3.0;
+      c.actuators[0].input.profile.value = 3.0;
       c.finger.joint_limits = {{-3.0, 3.0}, {-0.5, 0.3}, {-0.5, 0.3}};
       return c;
     }
     case 3: {  // hard stops, elastic: a ramp to 10 N rattling in the corner of the stops, 1 s
       Config c = testing::ReferenceConfig(1.0);
-      c.input.profile.kind = ProfileKind::kTable;
-      c.input.profile.points = {{0.0, 0.0}, {0.01, 10.0}};
+      c.actuators[0].input.profile.kind = ProfileKind::kTable;
+      c.actuators[0].input.profile.points = {{0.0, 0.0}, {0.01, 10.0}};
       c.finger.joint_limits = {{-0.5, 0.2}, {0.0, 1.5}, {0.0, 1.5}};
       c.finger.restitution = 1.0;
       c.simulation.output_dt = 0.01;
