@@ -522,4 +522,24 @@ TEST(Cli, TimeColumnIsTheGridAsWritten) {
   }
 }
 
+// issue 26: the grasp example with a linear contact of 1e9 N/m stalled at steps of 1.5e-9 s and
+// exited 3 after 2e7 steps (about 3.7 min). The work budget's stall rule stops it after 50,000
+// steps of the stall, with exit code 3, a message saying when and why, and no output file
+TEST(Cli, AStalledRunStopsEarlyWithExitCode3SayingWhenAndWhy) {
+  const fs::path dir = TempDir("stall");
+  const fs::path config = fs::path(TCPFINGER_SOURCE_DIR) / "examples" / "grasp_cylinder_1W.toml";
+  const fs::path out = dir / "stall.csv";
+  const auto r =
+      RunCli("simulate '" + config.string() +
+                 "' --set contact.stiffness=1e9 --set contact.exponent=1 -o '" + out.string() + "'",
+             dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("t = 3.00"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("rosenbrock stalled: its last 50000 steps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the last 1.4"), std::string::npos) << r.err;  // the step size, s
+  EXPECT_NE(r.err.find("simulation.max_work = 15"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir / "stall.config.toml"));
+}
+
 }  // namespace tcpfinger
