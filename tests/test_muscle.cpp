@@ -388,8 +388,8 @@ TEST(Thermal, ATemperatureBeyondAnyMaterialStopsTheRun) {
   Config c = PowerConfig(2.0, 100.0);
   c.simulation.isometric = true;
   c.simulation.output_dt = 1e-3;
-  ASSERT_FALSE(c.muscle.stop_at_max_temperature);
-  const auto& m = c.muscle;
+  ASSERT_FALSE(c.actuators[0].muscle.stop_at_max_temperature);
+  const auto& m = c.actuators[0].muscle;
   const double tau = m.heat_capacity / m.heat_loss;
   const double t_star =
       -tau * std::log(1.0 - (kBeyondAnyMaterial - m.ambient_temperature) * m.heat_loss / 100.0);
@@ -404,7 +404,7 @@ TEST(Thermal, ATemperatureBeyondAnyMaterialStopsTheRun) {
   EXPECT_NE(r.stop_reason.find("muscle.max_temperature above 1000 deg C moves this limit"),
             std::string::npos);
   // asked for no limit: the whole run
-  c.muscle.max_temperature = 1e300;
+  c.actuators[0].muscle.max_temperature = 1e300;
   const SimulationResult all = Simulate(FingerSystem(c), c);
   EXPECT_FALSE(all.stopped_early) << all.stop_reason;
   EXPECT_EQ(all.t.back(), 2.0);
