@@ -5,9 +5,10 @@
 
 #include <sys/wait.h>
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
-#include <regex>
+#include <string_view>
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
@@ -44,6 +45,37 @@ void SlurmArgs::Add(CLI::App* cmd) {
                                   "ids"));
 }
 
+namespace {
+
+// Letters, digits, '_', '.', '-' (checked by hand: std::regex trips GCC 12's
+// -Wmaybe-uninitialized under the sanitizers, which CI builds with -Werror).
+bool IsPartitionName(const std::string& s) {
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '.' || c == '-';
+  });
+}
+
+// [D-]H:MM:SS or [D-]HH:MM:SS, D one or more digits.
+bool IsSlurmTime(const std::string& s) {
+  const auto digits = [](std::string_view v) {
+    return !v.empty() && std::all_of(v.begin(), v.end(), [](char c) {
+      return std::isdigit(static_cast<unsigned char>(c)) != 0;
+    });
+  };
+  std::string_view v(s);
+  if (const auto dash = v.find('-'); dash != std::string_view::npos) {
+    if (!digits(v.substr(0, dash))) return false;
+    v.remove_prefix(dash + 1);
+  }
+  const auto c1 = v.find(':');
+  if (c1 == std::string_view::npos || c1 < 1 || c1 > 2) return false;
+  const std::string_view rest = v.substr(c1 + 1);
+  return digits(v.substr(0, c1)) && rest.size() == 5 && rest[2] == ':' &&
+         digits(rest.substr(0, 2)) && digits(rest.substr(3, 2));
+}
+
+}  // namespace
+
 void SlurmArgs::Check(const char* command, bool sharded, const std::string& out) const {
   if (!enabled()) {
     for (const CLI::Option* o : options)
@@ -61,14 +93,12 @@ void SlurmArgs::Check(const char* command, bool sharded, const std::string& out)
     throw InputError(fmt::format(
         "{}: --slurm -o {}: expected a CSV file (merge-shards writes CSV; convert it after)",
         command, out));
-  static const std::regex partition_re("[A-Za-z0-9_.-]+");
-  if (!partition.empty() && !std::regex_match(partition, partition_re))
+  if (!partition.empty() && !IsPartitionName(partition))
     throw InputError(
         fmt::format("{}: --partition '{}': expected a partition name (letters, "
                     "digits, '_', '.', '-')",
                     command, partition));
-  static const std::regex time_re(R"((\d+-)?\d{1,2}:\d{2}:\d{2})");
-  if (!time.empty() && !std::regex_match(time, time_re))
+  if (!time.empty() && !IsSlurmTime(time))
     throw InputError(fmt::format("{}: --time '{}': expected HH:MM:SS or D-HH:MM:SS (e.g. 01:30:00)",
                                  command, time));
 }

@@ -49,6 +49,17 @@ if [ "$mode" = hand ]; then
   expect_bad "--tasks 100: expected at most the plan's 64 runs" \
     sweep examples/sweep.toml -o m.csv --slurm p --tasks 100
   expect_bad "--time '90': expected HH:MM:SS" sweep examples/sweep.toml -o m.csv --slurm p --time 90
+  for t in 1:2:3 123:00:00 1-:00:00 -01:00:00 01:00:0x 01:00:00-; do
+    expect_bad "--time '$t': expected HH:MM:SS" sweep examples/sweep.toml -o m.csv --slurm p --time "$t"
+  done
+  expect_bad "--partition 'a b': expected a partition name" \
+    sweep examples/sweep.toml -o m.csv --slurm p --partition 'a b'
+  for t in 1:00:00 12-01:00:00; do
+    "$cli" sweep examples/sweep.toml -o m.csv --slurm ok --time "$t" > /dev/null ||
+      fail "--time $t refused"
+    grep -q "^#SBATCH --time=$t\$" ok/run.sbatch || fail "time directive $t"
+    rm -rf ok
+  done
   expect_bad "expected a CSV file" sweep examples/sweep.toml -o m.mat --slurm p
   [ ! -e p ] || fail "a refused plan left its folder"
 
