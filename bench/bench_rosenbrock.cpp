@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "tcpfinger/integration/rosenbrock.hpp"
+#include "../src/integration/rosenbrock.hpp"
 
 namespace {
 

@@ -109,12 +109,13 @@ tcpfinger_add_test(test_report_browser test_report_browser.cpp)
 target_link_libraries(test_report_browser PRIVATE tcpfinger::viz)
 
 # the exported CMake package: install into the build tree, then configure, build and run a
-# separate consumer project with find_package(tcpfinger)
+# separate consumer project with find_package(tcpfinger), which also compiles every installed
+# header from the install tree (never from the source tree)
 add_test(NAME package_find_package
   COMMAND ${CMAKE_COMMAND} -E env
-    bash -c "set -e; rm -rf pkg; ${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix \"$PWD/pkg/prefix\" > /dev/null && ${CMAKE_COMMAND} -S '${CMAKE_CURRENT_SOURCE_DIR}/package_consumer' -B pkg/build -G Ninja -DCMAKE_PREFIX_PATH=\"$PWD/pkg/prefix\" > /dev/null && ${CMAKE_COMMAND} --build pkg/build > /dev/null && pkg/build/consumer"
+    bash -c "set -e; rm -rf pkg; ${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix \"$PWD/pkg/prefix\" > /dev/null && ${CMAKE_COMMAND} -S '${CMAKE_CURRENT_SOURCE_DIR}/package_consumer' -B pkg/build -G Ninja -DCMAKE_PREFIX_PATH=\"$PWD/pkg/prefix\" -DTCPFINGER_SOURCE_DIR='${PROJECT_SOURCE_DIR}' > /dev/null && ${CMAKE_COMMAND} --build pkg/build > /dev/null && pkg/build/consumer"
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(package_find_package PROPERTIES PASS_REGULAR_EXPRESSION "q1\\(0.2 s\\) = ")
+set_tests_properties(package_find_package PROPERTIES PASS_REGULAR_EXPRESSION "q1\\(0.2 s\\) = .*, [0-9]+ installed headers compiled")
 
 # every bundled example's outputs against their recorded SHA-256 (tests/golden/check_examples.sh):
 # refactors keep results bit-identical

@@ -272,6 +272,86 @@ std::string ReadText(const fs::path& f) {
   return ss.str();
 }
 
+// The installed headers are the API (docs/architecture.md, "The public API"): CMake installs
+// include/tcpfinger whole, src/ not at all, so an installed header that includes a file outside
+// include/tcpfinger (a private header of src/) does not compile from the installed package; and
+// an installed header's own dependencies are the standard library and Eigen only (the
+// dependencies tcpfinger::core passes to its users). tests/package_consumer compiles every
+// installed header from the install tree.
+std::vector<std::string> InstalledHeaderViolations(const fs::path& root) {
+  const fs::path api = fs::weakly_canonical(root / "include" / "tcpfinger");
+  auto inside = [&](const fs::path& p) {
+    const auto rel = fs::relative(p, api);
+    return !rel.empty() && *rel.begin() != "..";
+  };
+  static const std::regex angle(R"re(^\s*#\s*include\s+<([^>]+)>)re");
+  std::vector<std::string> out;
+  if (!fs::exists(api)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(api)) {
+    const fs::path f = fs::weakly_canonical(e.path());
+    if (!e.is_regular_file()) continue;
+    const std::string rel = fs::relative(f, root).generic_string();
+    if (f.extension() != ".hpp") {
+      out.push_back(rel + ": installed, and not a header");
+      continue;
+    }
+    for (const fs::path& inc : Includes(root, f))
+      if (!inside(inc))
+        out.push_back(rel + " includes " + fs::relative(inc, root).generic_string() +
+                      ", which is not installed");
+    std::ifstream in(f);
+    std::string line;
+    while (std::getline(in, line)) {
+      std::smatch m;
+      if (!std::regex_search(line, m, angle)) continue;
+      const std::string h = m[1];
+      const bool standard = h.find('/') == std::string::npos && h.find('.') == std::string::npos;
+      if (!standard && h.rfind("Eigen/", 0) != 0 && h != "sys/types.h")
+        out.push_back(rel + " includes <" + h + ">: not the standard library or Eigen");
+    }
+  }
+  return out;
+}
+
+TEST(Architecture, InstalledHeadersIncludeOnlyInstalledHeadersAndEigen) {
+  for (const std::string& v : InstalledHeaderViolations(kRoot)) ADD_FAILURE() << v;
+  // the internals issue 27 named live in src/, not in the installed headers
+  const std::vector<std::string> internals{"class Rosenbrock", "ResolveHardStops(",
+                                           "ContactCandidates(", "PidSample(",
+                                           "SimulateSensitivities("};
+  std::size_t headers = 0;
+  for (const auto& e : fs::recursive_directory_iterator(kRoot / "include" / "tcpfinger")) {
+    if (!e.is_regular_file()) continue;
+    ++headers;
+    const std::string text = ReadText(e.path());
+    for (const std::string& name : internals)
+      EXPECT_EQ(text.find(name), std::string::npos)
+          << fs::relative(e.path(), kRoot) << " declares the internal " << name;
+  }
+  EXPECT_GT(headers, 30u);
+  // negative control: a public header that includes a private one, one that includes toml++ and
+  // a source file in include/ are caught; a header that includes a public one and Eigen is not
+  const fs::path root = tcpfinger::testing::TempDir("installed");
+  fs::create_directories(root / "include" / "tcpfinger" / "model");
+  fs::create_directories(root / "src" / "model");
+  std::ofstream(root / "src" / "model" / "limits.hpp") << "#pragma once\n";
+  std::ofstream(root / "include" / "tcpfinger" / "model" / "a.hpp")
+      << "#include <vector>\n#include <Eigen/Core>\n#include \"tcpfinger/model/b.hpp\"\n";
+  std::ofstream(root / "include" / "tcpfinger" / "model" / "b.hpp")
+      << "#include \"../../../src/model/limits.hpp\"\n";
+  std::ofstream(root / "include" / "tcpfinger" / "model" / "c.hpp")
+      << "#include <toml++/toml.hpp>\n";
+  std::ofstream(root / "include" / "tcpfinger" / "model" / "d.cpp") << "\n";
+  std::vector<std::string> v = InstalledHeaderViolations(root);
+  std::sort(v.begin(), v.end());
+  EXPECT_EQ(v, (std::vector<std::string>{
+                   "include/tcpfinger/model/b.hpp includes src/model/limits.hpp, which is not "
+                   "installed",
+                   "include/tcpfinger/model/c.hpp includes <toml++/toml.hpp>: not the standard "
+                   "library or Eigen",
+                   "include/tcpfinger/model/d.cpp: installed, and not a header"}));
+}
+
 // the names of names.hpp's tables (kMeasureNames left out, see above)
 std::set<std::string> EnumNames(const fs::path& names_hpp) {
   const std::string text = ReadText(names_hpp);

@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "../src/model/contact.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
-#include "tcpfinger/model/contact.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"

@@ -8,11 +8,11 @@
 #include <map>
 #include <sstream>
 
+#include "../src/integration/sensitivities.hpp"
 #include "fit_support.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "temp_dir.hpp"
 

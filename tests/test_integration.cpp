@@ -8,13 +8,13 @@
 #include <numbers>
 #include <random>
 
+#include "../src/model/time_grid.hpp"
 #include "finger_cases.hpp"
 #include "model_support.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/input_signal.hpp"
-#include "tcpfinger/model/time_grid.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "test_support.hpp"

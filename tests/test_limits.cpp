@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "../src/model/limits.hpp"
 #include "model_support.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/model/dynamics.hpp"
-#include "tcpfinger/model/limits.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "test_support.hpp"

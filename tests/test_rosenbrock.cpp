@@ -1,4 +1,4 @@
-// The Rosenbrock solver (include/tcpfinger/integration/rosenbrock.hpp) against independent
+// The Rosenbrock solver (src/integration/rosenbrock.hpp) against independent
 // truth: the published coefficients digit by digit, the order conditions evaluated from the
 // tableaus, closed-form solutions (observed orders), the reference solutions of the Test Set for
 // IVP Solvers, events at known times, the failure paths, and no heap allocation while stepping.
@@ -37,7 +37,7 @@ inline void EigenAssertFailed(const char* what, const char* file, int line) {
 #include <string>
 #include <vector>
 
-#include "tcpfinger/integration/rosenbrock.hpp"
+#include "../src/integration/rosenbrock.hpp"
 
 // ---- operator new counting (the allocation test), for the whole test binary ----
 namespace rbtest {

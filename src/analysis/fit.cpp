@@ -20,10 +20,10 @@
 #include <omp.h>
 #endif
 
+#include "../integration/sensitivities.hpp"
 #include "tcpfinger/analysis/plan.hpp"
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/interrupt.hpp"

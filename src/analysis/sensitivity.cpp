@@ -8,9 +8,9 @@
 #include <limits>
 #include <numeric>
 
+#include "../integration/sensitivities.hpp"
 #include "plan_reader.hpp"
 #include "tcpfinger/analysis/stats.hpp"
-#include "tcpfinger/integration/sensitivities.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/io/json.hpp"

@@ -13,11 +13,11 @@
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/results/table.hpp"
 
+#include "../model/controller.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/model/controller.hpp"
 #include "tcpfinger/model/system.hpp"
 
 namespace tcpfinger::analysis {

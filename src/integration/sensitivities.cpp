@@ -1,7 +1,7 @@
 // Forward sensitivities by SUNDIALS CVODES (integration/sensitivities.hpp): the state and the
 // variational equations s_j' = J s_j + df/dp_j in one BDF integration, segment by segment
 // between the input breakpoints, sampled at the caller's times by CVODES' interpolants.
-#include "tcpfinger/integration/sensitivities.hpp"
+#include "sensitivities.hpp"
 
 #include <cvodes/cvodes.h>
 #include <fmt/format.h>
@@ -13,9 +13,9 @@
 #include <cmath>
 #include <memory>
 
+#include "rosenbrock.hpp"
 #include "stepper.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/integration/rosenbrock.hpp"
 #include "tcpfinger/io/interrupt.hpp"
 
 namespace tcpfinger {

@@ -7,14 +7,14 @@
 #include <limits>
 #include <memory>
 
+#include "../model/contact.hpp"
+#include "../model/time_grid.hpp"
+#include "rosenbrock.hpp"
 #include "stepper.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/integration/rosenbrock.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/interrupt.hpp"
-#include "tcpfinger/model/contact.hpp"
 #include "tcpfinger/model/equilibrium.hpp"
-#include "tcpfinger/model/time_grid.hpp"
 
 namespace tcpfinger {
 

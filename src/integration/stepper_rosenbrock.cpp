@@ -5,8 +5,8 @@
 // of the coupled block only, the rest by substitution).
 #include <limits>
 
+#include "rosenbrock.hpp"
 #include "stepper.hpp"
-#include "tcpfinger/integration/rosenbrock.hpp"
 #include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::integration {

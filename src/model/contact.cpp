@@ -1,6 +1,6 @@
 // Contact with rigid objects (model/contact.hpp, docs/contact.md): the Hunt-Crossley normal
 // force, regularised Coulomb friction, their joint torques J_p^T f and the onset events.
-#include "tcpfinger/model/contact.hpp"
+#include "contact.hpp"
 
 #include <cmath>
 

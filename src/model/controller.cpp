@@ -1,4 +1,4 @@
-#include "tcpfinger/model/controller.hpp"
+#include "controller.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,8 +9,8 @@
 
 #include "tcpfinger/model/kinematics.hpp"
 #include "tcpfinger/model/system.hpp"
-#include "tcpfinger/model/time_grid.hpp"
 #include "tcpfinger/random.hpp"
+#include "time_grid.hpp"
 
 namespace tcpfinger {
 

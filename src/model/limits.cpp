@@ -1,6 +1,6 @@
 // Joint limits (model/limits.hpp, docs/equations.md "Joint limits"): the constrained dynamics
 // of the locked joints, the impact law, the compliant stops and the hard stops' events.
-#include "tcpfinger/model/limits.hpp"
+#include "limits.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>

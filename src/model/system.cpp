@@ -6,12 +6,12 @@
 #include <array>
 #include <cmath>
 
+#include "contact.hpp"
+#include "controller.hpp"
+#include "limits.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/model/contact.hpp"
-#include "tcpfinger/model/controller.hpp"
 #include "tcpfinger/model/dynamics.hpp"
-#include "tcpfinger/model/limits.hpp"
-#include "tcpfinger/model/time_grid.hpp"
+#include "time_grid.hpp"
 
 namespace tcpfinger {
 

@@ -1,4 +1,4 @@
-#include "tcpfinger/model/time_grid.hpp"
+#include "time_grid.hpp"
 
 #include <charconv>
 #include <cstring>

@@ -5,10 +5,10 @@
 
 #include <set>
 
-#include "tcpfinger/model/contact.hpp"
+#include "../model/contact.hpp"
+#include "../model/limits.hpp"
 #include "tcpfinger/model/dynamics.hpp"
 #include "tcpfinger/model/kinematics.hpp"
-#include "tcpfinger/model/limits.hpp"
 #include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger {

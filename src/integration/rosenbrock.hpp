@@ -58,7 +58,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "tcpfinger/integration/rosenbrock_tableau.hpp"
+#include "rosenbrock_tableau.hpp"
 
 namespace tcpfinger::rosenbrock {
 
