@@ -67,9 +67,9 @@ inline analysis::FitExperiment SyntheticExperiment(const Config& truth,
       const Signals sg = sys.Evaluate(r.t[k], x);
       double v = s[0] == 'q'   ? x[s[1] - '1']
                  : s[0] == 'd' ? x[3 + (s[2] - '1')]
-                 : s == "F"    ? sg.force
-                 : s == "T"    ? sg.temperature
-                               : sg.power;
+                 : s == "F"    ? sg.actuators[0].force
+                 : s == "T"    ? sg.actuators[0].temperature
+                               : sg.actuators[0].power;
       if (sigma > 0) v += sigma * noise(rng);
       fs.measured.push_back(v);
     }

@@ -840,7 +840,7 @@ TEST(Solvers, RosenbrockAgreesWithRk45AndCvodeOnEveryFingerCase) {
     EXPECT_EQ(rb.stats.segments, rk45.stats.segments);
     RecordProperty(fc.name, testing::Sci(d_rk45) + " / " + testing::Sci(d_bdf));
     for (std::size_t k = 0; k < rb.x.size(); ++k)
-      saw_slack = saw_slack || sys.Evaluate(rb.t[k], rb.x[k]).slack;
+      saw_slack = saw_slack || sys.Evaluate(rb.t[k], rb.x[k]).actuators[0].slack;
   }
   EXPECT_TRUE(saw_slack);
 }

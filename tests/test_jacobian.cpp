@@ -253,7 +253,7 @@ State RandomState(const FingerSystem& sys, const Piece& piece, double t, bool sl
     State dx;
     Signals sig;
     sys.Derivative(t, x, piece, dx, &sig);
-    if (slack ? sig.force_raw < -0.05 : sig.force_raw > 0.05) return x;
+    if (slack ? sig.actuators[0].force_raw < -0.05 : sig.actuators[0].force_raw > 0.05) return x;
   }
   throw std::runtime_error("no state on the requested side of the kink");
 }
@@ -423,7 +423,7 @@ TEST(MuscleTemperature, EqualsTheTemperatureOfEvaluate) {
       const double t = 0.1 * trial;
       const State x =
           RandomState(sys, v.piece, t, v.slack, rng);  // Temperature takes the config's input
-      EXPECT_EQ(sys.Temperature(t, x), sys.Evaluate(t, x).temperature);
+      EXPECT_EQ(sys.Temperature(t, x), sys.Evaluate(t, x).actuators[0].temperature);
     }
   }
 }

@@ -328,7 +328,7 @@ TEST(Tendon, SlackNeverPushes) {
     EXPECT_GE(ColumnAt(tab, "F", i), 0.0);
     for (const char* t : {"tau1", "tau2", "tau3"}) EXPECT_GE(ColumnAt(tab, t, i), 0.0);
     const Signals sg = sys.Evaluate(r.t[i], r.x[i]);
-    EXPECT_EQ(ColumnAt(tab, "slack", i) == 1.0, sg.force_raw <= 0.0);
+    EXPECT_EQ(ColumnAt(tab, "slack", i) == 1.0, sg.actuators[0].force_raw <= 0.0);
     if (ColumnAt(tab, "slack", i) == 1.0 && r.t[i] > 1.0) ++slack;
   }
   EXPECT_GT(slack, 10u);  // the cooled muscle went slack while the flexed finger returned

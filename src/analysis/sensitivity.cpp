@@ -288,7 +288,8 @@ double MetricDerivative(const OutputSpec& o, const std::vector<double>& t,
 double ColumnValue(const FingerSystem& sys, const std::string& column, double t, const State& x) {
   if (const int i = AngleColumnIndex(column); i >= 0) return x[i];
   const Signals sg = sys.Evaluate(t, x);
-  return column == "F" ? sg.force : column == "T" ? sg.temperature : sg.power;
+  const ActuatorSignals& first = sg.actuators[0];
+  return column == "F" ? first.force : column == "T" ? first.temperature : first.power;
 }
 
 }  // namespace

@@ -58,7 +58,7 @@ double MeasureSignal(const FingerSystem& system, MeasureKind measure, double t, 
       State dx;
       Signals sig;
       system.Derivative(t, x, piece, mode, dx, &sig);
-      return sig.force;
+      return sig.actuators[0].force;
     }
   }
   return 0.0;

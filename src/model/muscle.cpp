@@ -20,19 +20,19 @@ std::unique_ptr<const MuscleModel> MakeMuscleModel(const MuscleParams& params, Q
 std::vector<SignalColumn> ElectricColumns(Quantity qty) {
   std::vector<SignalColumn> cols;
   if (qty == Quantity::kForce || qty == Quantity::kTemperature) return cols;
-  cols.push_back(
-      {"P", "W", "electrical power", [](const Signals& s, const State&) { return s.power; }});
+  cols.push_back({"P", "W", "electrical power",
+                  [](const ActuatorSignals& s, const double*) { return s.power; }});
   if (qty == Quantity::kVoltage)
     cols.push_back({"V", "V", "the prescribed voltage",
-                    [](const Signals& s, const State&) { return s.input; }});
+                    [](const ActuatorSignals& s, const double*) { return s.input; }});
   if (qty == Quantity::kCurrent)
     cols.push_back({"I", "A", "the prescribed current",
-                    [](const Signals& s, const State&) { return s.input; }});
+                    [](const ActuatorSignals& s, const double*) { return s.input; }});
   if (qty == Quantity::kVoltage || qty == Quantity::kCurrent)
     cols.push_back({"R", "ohm", "muscle resistance R(T)",
-                    [](const Signals& s, const State&) { return s.resistance; }});
+                    [](const ActuatorSignals& s, const double*) { return s.resistance; }});
   cols.push_back({"E_elec", "J", "electrical energy in since t = 0",
-                  [](const Signals&, const State& x) { return x[idx::kEElec]; }});
+                  [](const ActuatorSignals&, const double* b) { return b[block::kEElec]; }});
   return cols;
 }
 

@@ -195,7 +195,6 @@ void FingerSystem::Derivative(double t, const State& x, const Piece& piece, cons
   if (cf.in_contact) dx[idx::kEDamp] += cf.dissipation;
 
   if (signals) {
-    signals->ShowActuator(0);
     signals->tau = tau;
     signals->qdd = qdd;
     signals->stop_tau = stop_tau;

@@ -13,24 +13,6 @@
 
 namespace tcpfinger {
 
-namespace {
-
-// actuator a's signals and states where the first actuator's are (Signals' actuator fields,
-// x[kEElec..]): the muscle models' columns read those
-Signals ActuatorView(const Signals& s, int a) {
-  Signals v = s;
-  v.ShowActuator(a);
-  return v;
-}
-
-State ActuatorView(const State& x, int base, int states) {
-  State v = x;
-  for (int k = 0; k < states; ++k) v[idx::kEElec + k] = x[base + k];
-  return v;
-}
-
-}  // namespace
-
 std::string ActuatorColumn(const FingerSystem& system, const std::string& name, int a) {
   return system.num_actuators() == 1 ? name : name + "_" + system.actuator(a).name;
 }
@@ -142,22 +124,15 @@ std::vector<ColumnSpec> OutputColumns(const FingerSystem& system) {
       }
     }
   }
-  if (n_act == 1) {
-    for (SignalColumn& m : system.muscle().Columns()) {
+  // each actuator's muscle columns, read from its own signals and its block of states
+  for (int a = 0; a < n_act; ++a) {
+    const Actuator& act = system.actuator(a);
+    for (SignalColumn& m : act.muscle->Columns()) {
       auto f = std::move(m.value);
-      c.push_back(
-          {m.name, m.unit, m.meaning, [f](const Sample& s) { return f(*s.signals, *s.x); }});
-    }
-  } else {
-    for (int a = 0; a < n_act; ++a) {
-      const Actuator& act = system.actuator(a);
-      for (SignalColumn& m : act.muscle->Columns()) {
-        auto f = std::move(m.value);
-        c.push_back({suffixed(m.name, a), m.unit, m.meaning + whose(a),
-                     [f, a, base = act.base, n = act.states()](const Sample& s) {
-                       return f(ActuatorView(*s.signals, a), ActuatorView(*s.x, base, n));
-                     }});
-      }
+      c.push_back({suffixed(m.name, a), m.unit, m.meaning + whose(a),
+                   [f, k = static_cast<std::size_t>(a), base = act.base](const Sample& s) {
+                     return f(s.signals->actuators[k], s.x->data() + base);
+                   }});
     }
   }
   return c;

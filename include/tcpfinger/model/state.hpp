@@ -34,6 +34,12 @@ inline constexpr int kQ = 0, kQd = 3, kWTendon = 6, kEDamp = 7, kEElec = 8, kELo
                      kWActive = 10, kMuscle = 11;
 }  // namespace idx
 
+/// The layout of one actuator's block of states, x[base ..] (FingerSystem::actuator(a).base;
+/// the first actuator's block starts at idx::kEElec): its energies, then its muscle's states.
+namespace block {
+inline constexpr int kEElec = 0, kELoss = 1, kWActive = 2, kMuscle = 3;
+}  // namespace block
+
 /// The most states a muscle model may have.
 inline constexpr int kMaxMuscleStates = 5;
 
@@ -75,18 +81,9 @@ struct ActuatorSignals {
   double excursion_rate = 0.0;  ///< s', m/s
 };
 
-/// Everything the pipeline computes at one instant (for outputs and tests). The actuator
-/// fields (input to excursion_rate) are the first actuator's; `actuators` has every one's.
+/// Everything the pipeline computes at one instant (for outputs and tests): each actuator's
+/// signals in `actuators` (the first actuator's is actuators[0]), then the finger's.
 struct Signals {
-  double input = 0.0;           ///< the input quantity's value (N, W, V, A or deg C)
-  double power = 0.0;           ///< electrical power P, W (0 for force input)
-  double temperature = 0.0;     ///< muscle temperature, deg C (thermal / temperature input)
-  double resistance = 0.0;      ///< R(T), ohm (electric inputs)
-  double force = 0.0;           ///< tendon force F >= 0, N
-  double force_raw = 0.0;       ///< the force law's value before the tension-only clamp, N
-  bool slack = false;           ///< the tendon transmits nothing (force law <= 0)
-  double excursion = 0.0;       ///< s = e (alpha q1 + beta q2 + gamma q3), m
-  double excursion_rate = 0.0;  ///< s', m/s
   Eigen::Vector3d tau = Eigen::Vector3d::Zero();  ///< tendon torques, N m
   Eigen::Vector3d qdd = Eigen::Vector3d::Zero();  ///< joint accelerations, rad/s^2
   /// the reaction torque of each joint's stop, N m (0 when free): a hard stop's constraint
@@ -102,29 +99,18 @@ struct Signals {
   bool in_contact = false;
   std::array<double, kMaxObjects> object_fn{};
   std::array<double, kMaxObjects> object_ft{};
-  std::array<ActuatorSignals, kMaxActuators> actuators{};  ///< [0] repeats the fields above
-  /// Sets the actuator fields above (input to excursion_rate) to actuator a's.
-  void ShowActuator(int a) {
-    const ActuatorSignals& s = actuators[static_cast<std::size_t>(a)];
-    input = s.input;
-    power = s.power;
-    temperature = s.temperature;
-    resistance = s.resistance;
-    force = s.force;
-    force_raw = s.force_raw;
-    slack = s.slack;
-    excursion = s.excursion;
-    excursion_rate = s.excursion_rate;
-  }
+  std::array<ActuatorSignals, kMaxActuators> actuators{};  ///< actuator a's signals
 };
 
-/// An output quantity a part of the model adds to a run's columns (docs/output.md): its CSV
-/// name, unit, meaning, and its value at a sample.
+/// An output quantity a muscle model adds to its actuator's columns (docs/output.md): its CSV
+/// name, unit, meaning, and its value at a sample from the actuator's own signals and its
+/// block of states (`block` points at x[base]: the block:: layout), so that the same column
+/// works in any actuator.
 struct SignalColumn {
   std::string name;
   std::string unit;
   std::string meaning;
-  std::function<double(const Signals&, const State&)> value;
+  std::function<double(const ActuatorSignals&, const double* block)> value;
 };
 
 }  // namespace tcpfinger

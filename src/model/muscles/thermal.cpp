@@ -133,20 +133,20 @@ class Thermal final : public MuscleModel {
   std::vector<SignalColumn> Columns() const override {
     std::vector<SignalColumn> cols;
     cols.push_back({"T", "deg C", "muscle temperature",
-                    [](const Signals& s, const State&) { return s.temperature; }});
+                    [](const ActuatorSignals& s, const double*) { return s.temperature; }});
     for (auto& c : ElectricColumns(qty_)) cols.push_back(std::move(c));
     if (num_states() == 1) {
       cols.push_back({"E_loss", "J", "heat lost to the surroundings since t = 0",
-                      [](const Signals&, const State& x) { return x[idx::kELoss]; }});
+                      [](const ActuatorSignals&, const double* b) { return b[block::kELoss]; }});
       const double c_th = m_.heat_capacity, t_init = m_.initial_temperature;
       cols.push_back({"E_stored", "J", "heat stored, C_th (T - T(0))",
-                      [c_th, t_init](const Signals&, const State& x) {
-                        return c_th * (x[idx::kMuscle] - t_init);
+                      [c_th, t_init](const ActuatorSignals&, const double* b) {
+                        return c_th * (b[block::kMuscle] - t_init);
                       }});
     }
     cols.push_back({"W_active", "J",
                     "work of the muscle's active force G(T) (c (T - T_amb)) on the tendon",
-                    [](const Signals&, const State& x) { return x[idx::kWActive]; }});
+                    [](const ActuatorSignals&, const double* b) { return b[block::kWActive]; }});
     return cols;
   }
 
