@@ -174,8 +174,9 @@ std::string ExportMjcf(const Config& config, const MjcfOptions& options,
 
   const FingerParams& f = config.finger;
   const FingerSystem system(config);
-  const State x0 = StartState(system, config);          // the equilibrium search, if asked
-  const double ctrl0 = system.Evaluate(0.0, x0).force;  // tension-only tendon force at t = 0
+  const State x0 = StartState(system, config);  // the equilibrium search, if asked
+  const double ctrl0 =
+      system.Evaluate(0.0, x0).actuators[0].force;  // tension-only tendon force at t = 0
   const Eigen::Vector3d& arms = system.finger().moment_arms();
 
   std::vector<std::string> found;
