@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "../src/io/json.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/analysis/tune.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/params/config.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"

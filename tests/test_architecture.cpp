@@ -315,10 +315,18 @@ std::vector<std::string> InstalledHeaderViolations(const fs::path& root) {
 
 TEST(Architecture, InstalledHeadersIncludeOnlyInstalledHeadersAndEigen) {
   for (const std::string& v : InstalledHeaderViolations(kRoot)) ADD_FAILURE() << v;
-  // the internals issue 27 named live in src/, not in the installed headers
-  const std::vector<std::string> internals{"class Rosenbrock", "ResolveHardStops(",
-                                           "ContactCandidates(", "PidSample(",
-                                           "SimulateSensitivities("};
+  // the internals issue 27 named, and the private helpers of io and output, live in src/, not
+  // in the installed headers
+  const std::vector<std::string> internals{"namespace tcpfinger::rosenbrock",
+                                           "ResolveHardStops(",
+                                           "ContactCandidates(",
+                                           "PidSample(",
+                                           "SimulateSensitivities(",
+                                           "class ScratchFile {",
+                                           "class Sha256",
+                                           "JsonString(",
+                                           "XmlEscape(const",
+                                           "FindTool("};
   std::size_t headers = 0;
   for (const auto& e : fs::recursive_directory_iterator(kRoot / "include" / "tcpfinger")) {
     if (!e.is_regular_file()) continue;
@@ -329,6 +337,14 @@ TEST(Architecture, InstalledHeadersIncludeOnlyInstalledHeadersAndEigen) {
           << fs::relative(e.path(), kRoot) << " declares the internal " << name;
   }
   EXPECT_GT(headers, 30u);
+  // and they are there, in src/'s private headers (the check above looks for what exists)
+  for (const std::string& name : internals) {
+    bool found = false;
+    for (const auto& e : fs::recursive_directory_iterator(kRoot / "src"))
+      found = found || (e.path().extension() == ".hpp" &&
+                        ReadText(e.path()).find(name) != std::string::npos);
+    EXPECT_TRUE(found) << name << " is declared in no private header of src/";
+  }
   // negative control: a public header that includes a private one, one that includes toml++ and
   // a source file in include/ are caught; a header that includes a public one and Eigen is not
   const fs::path root = tcpfinger::testing::TempDir("installed");

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "../src/io/json.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 

@@ -24,7 +24,7 @@
 #include <thread>
 #include <vector>
 
-#include "tcpfinger/io/sha256.hpp"
+#include "../src/io/sha256.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <string>
 
+#include "../src/io/sha256.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/sha256.hpp"
 #include "tcpfinger/results/table.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"

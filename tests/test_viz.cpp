@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "../src/io/text.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/output/animate.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"

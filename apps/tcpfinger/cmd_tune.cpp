@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "../../src/io/json.hpp"
 #include "cli.hpp"
 #include "tcpfinger/analysis/control_metrics.hpp"
 #include "tcpfinger/analysis/tune.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/version.hpp"
 

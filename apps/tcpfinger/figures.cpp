@@ -6,11 +6,11 @@
 #include <cstdio>
 #include <optional>
 
+#include "../../src/output/tools.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/measured.hpp"
 #include "tcpfinger/output/provenance.hpp"
-#include "tcpfinger/output/tools.hpp"
 #include "tcpfinger/results/table.hpp"
 
 namespace tcpfinger::cli {

@@ -13,9 +13,9 @@
 #include <string>
 #include <string_view>
 
+#include "../../src/io/scratch_file.hpp"
 #include "cli.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
 #include "tcpfinger/params/config.hpp"
 #include "tcpfinger/version.hpp"
 

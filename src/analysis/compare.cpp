@@ -6,8 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "../io/json.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/results/columns.hpp"
 
 namespace tcpfinger::analysis {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "../io/json.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::analysis {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "../io/json.hpp"
 #include "tcpfinger/analysis/fit.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/params/names.hpp"
 #include "tcpfinger/version.hpp"
 

@@ -9,11 +9,11 @@
 #include <numeric>
 
 #include "../integration/sensitivities.hpp"
+#include "../io/json.hpp"
 #include "plan_reader.hpp"
 #include "tcpfinger/analysis/stats.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/config_files.hpp"
 

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "../io/text.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/integration/simulate.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/model/finger_model.hpp"
 #include "tcpfinger/model/system.hpp"
 #include "tcpfinger/params/names.hpp"

@@ -15,8 +15,8 @@
 #include <mutex>
 #include <set>
 
+#include "scratch_file.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
 
 namespace tcpfinger {
 

@@ -1,4 +1,4 @@
-#include "tcpfinger/io/json.hpp"
+#include "json.hpp"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "tcpfinger/io/scratch_file.hpp"
+#include "scratch_file.hpp"
 
 #include <pthread.h>
 #include <sys/wait.h>

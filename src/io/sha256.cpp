@@ -1,5 +1,5 @@
 // SHA-256 through OpenSSL's EVP digest interface (libcrypto): no hash code of our own.
-#include "tcpfinger/io/sha256.hpp"
+#include "sha256.hpp"
 
 #include <openssl/evp.h>
 

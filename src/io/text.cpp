@@ -1,4 +1,4 @@
-#include "tcpfinger/io/text.hpp"
+#include "text.hpp"
 
 namespace tcpfinger {
 

@@ -12,11 +12,11 @@
 #include <mutex>
 #include <numbers>
 
+#include "../io/scratch_file.hpp"
+#include "../io/text.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
-#include "tcpfinger/io/text.hpp"
-#include "tcpfinger/output/tools.hpp"
+#include "tools.hpp"
 
 namespace tcpfinger {
 

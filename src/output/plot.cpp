@@ -9,7 +9,7 @@
 
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/output/tools.hpp"
+#include "tools.hpp"
 
 namespace tcpfinger {
 

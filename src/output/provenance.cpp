@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../io/text.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"

@@ -9,10 +9,10 @@
 #include <numbers>
 #include <optional>
 
+#include "../io/json.hpp"
+#include "../io/scratch_file.hpp"
+#include "../io/text.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/json.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
-#include "tcpfinger/io/text.hpp"
 #include "tcpfinger/output/animate.hpp"
 #include "tcpfinger/output/plot.hpp"
 

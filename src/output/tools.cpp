@@ -1,4 +1,4 @@
-#include "tcpfinger/output/tools.hpp"
+#include "tools.hpp"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -12,8 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "../io/scratch_file.hpp"
 #include "tcpfinger/errors.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
 
 namespace tcpfinger {
 

@@ -19,10 +19,10 @@
 #include <set>
 #include <stdexcept>
 
+#include "../io/scratch_file.hpp"
+#include "../io/sha256.hpp"
 #include "tcpfinger/errors.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/io/scratch_file.hpp"
-#include "tcpfinger/io/sha256.hpp"
 #include "tcpfinger/version.hpp"
 
 namespace tcpfinger {

@@ -9,9 +9,9 @@
 
 #include "tcpfinger/errors.hpp"
 
+#include "../io/sha256.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
-#include "tcpfinger/io/sha256.hpp"
 #include "tcpfinger/model/muscle_geometry.hpp"
 #include "tcpfinger/version.hpp"
 

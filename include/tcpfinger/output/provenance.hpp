@@ -7,8 +7,6 @@
 #include <filesystem>
 #include <string>
 
-#include "tcpfinger/io/text.hpp"
-
 namespace tcpfinger {
 
 struct Provenance {
@@ -41,7 +39,7 @@ void StampSvg(const std::filesystem::path& svg, const Provenance& p);
 /// Width and height from a PNG's IHDR chunk; throws InputError if it is not a PNG.
 std::pair<int, int> PngSize(const std::string& png_bytes);
 
-/// Small text helpers shared by the outputs (XmlEscape: io/text.hpp).
+/// Small text helpers shared by the outputs (XmlEscape: the private src/io/text.hpp).
 std::string Base64(const std::string& bytes);
 std::string ReadTextFile(const std::filesystem::path& p);
 
