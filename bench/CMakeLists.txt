@@ -13,6 +13,8 @@ tcpfinger_add_benchmark(bench_dynamics bench_dynamics.cpp)
 # planar chains of 1 to 6 links (issue 28): forward dynamics and Jacobians, ratios to N = 3
 tcpfinger_add_benchmark(bench_planar_chain bench_planar_chain.cpp)
 tcpfinger_add_benchmark(bench_simulate bench_simulate.cpp)
+# the C++ side of Python's Simulator.step (bench/python_stepper.py times the Python side)
+tcpfinger_add_benchmark(bench_stepper bench_stepper.cpp)
 tcpfinger_add_benchmark(bench_fit bench_fit.cpp)
 tcpfinger_add_benchmark(bench_sweep bench_sweep.cpp)
 tcpfinger_add_benchmark(bench_stops bench_stops.cpp)

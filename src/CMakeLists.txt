@@ -39,6 +39,7 @@ add_library(tcpfinger_core
   model/controller.cpp
   model/contact.cpp
   integration/simulate.cpp
+  integration/stepped_run.cpp
   integration/steppers_odeint.cpp
   integration/stepper_cvode.cpp
   integration/stepper_rosenbrock.cpp

@@ -1,10 +1,12 @@
 // simulate(), its Result, the dynamics functions and the Simulator (step with an external input).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common.hpp"
 #include "tcpfinger/integration/simulate.hpp"
+#include "tcpfinger/integration/stepped_run.hpp"
 #include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/io/files.hpp"
 #include "tcpfinger/model/dynamics.hpp"
@@ -198,64 +200,81 @@ const FingerModel& Model(const PyConfigPtr& cfg, std::shared_ptr<const FingerSys
 
 class PySimulator {
  public:
-  explicit PySimulator(const PyConfigPtr& cfg) : config_(CopyConfig(*cfg)) {
+  explicit PySimulator(const PyConfigPtr& cfg)
+      : config_(CopyConfig(*cfg)), run_(*config_->config, config_->name() + " (Simulator.step)") {
     const Config& c = *config_->config;
-    if (c.num_actuators() > 1)
-      throw InputError(fmt::format(
-          "{}: actuator: the config has {} actuators ([[actuator]] tables); Simulator.step sets "
-          "the input of one; use simulate(), or a config with one actuator",
-          config_->name(), c.num_actuators()));
-    if (c.actuators[0].muscle.model == MuscleKind::kTransferFunction &&
-        c.actuators[0].muscle.dead_time > 0)
-      throw InputError(fmt::format(
-          "{}: muscle.dead_time = {} s: Simulator.step holds the input for one step only "
-          "and cannot delay it; use simulate(), or muscle.dead_time = 0",
-          config_->name(), FormatNumber(c.actuators[0].muscle.dead_time)));
-    const auto system = config_->System();
-    x0_ = StartState(*system, c);
-    size_ = system->size();
-    for (const auto& spec : OutputColumns(*system)) columns_.push_back(spec.name);
-    // each step runs this config with a constant input u for dt (no copy of a long profile)
-    step_config_ = c;
-    step_config_.actuators[0].input.profile = Profile{};
-    Reset();
+    const FingerSystem& system = run_.system();
+    for (int a = 0; a < system.num_actuators(); ++a)
+      if (const double delay = system.actuator(a).delay; delay > 0)
+        throw InputError(fmt::format(
+            "{}: {}muscle.dead_time = {} s: Simulator.step holds the input for one step only "
+            "and cannot delay it; use simulate(), or muscle.dead_time = 0",
+            config_->name(), c.actuator_form() ? fmt::format("actuator[{}].", a) : "",
+            FormatNumber(delay)));
+    for (const auto& spec : OutputColumns(system)) columns_.push_back(spec.name);
+    for (int a = 0; a < system.num_actuators(); ++a) actuators_.push_back(system.actuator(a).name);
   }
 
   void Reset() {
-    x_ = x0_;
-    t_ = 0.0;
+    run_.Reset();
     warned_ = false;
   }
 
-  py::dict Step(double u, double dt) {
+  // u: a number (one actuator), a sequence with one value per actuator (in their order), or a
+  // dict {actuator name: value} naming each actuator once
+  std::vector<double> Inputs(py::handle u) const {
     const std::string context = config_->name() + " (Simulator.step)";
-    if (!(dt > 0) || !std::isfinite(dt))
-      throw InputError(
-          fmt::format("{}: dt = {}: expected a step > 0 s", context, FormatNumber(dt)));
-    if (!std::isfinite(u))
-      throw InputError(fmt::format("{}: u = {}: expected a finite input value ({})", context,
-                                   FormatNumber(u),
-                                   QuantityUnit(step_config_.actuators[0].input.quantity)));
-    Config c = step_config_;
-    c.actuators[0].input.profile.value = u;
-    c.simulation.duration = dt;
-    c.simulation.output_dt = dt;
+    const int n = run_.num_actuators();
+    if (py::isinstance<py::dict>(u)) {
+      const auto d = py::reinterpret_borrow<py::dict>(u);
+      std::vector<double> v(static_cast<std::size_t>(n), 0.0);
+      std::vector<char> given(v.size(), 0);
+      for (auto [key, value] : d) {
+        const std::string name = Text(key, context + ": u: a key");
+        const auto it = std::find(actuators_.begin(), actuators_.end(), name);
+        if (name.empty() || it == actuators_.end())
+          throw InputError(fmt::format("{}: u: no actuator named '{}' (the actuators: {})", context,
+                                       EscapeControl(name), ActuatorList()));
+        const auto a = static_cast<std::size_t>(it - actuators_.begin());
+        v[a] = py::cast<double>(value);
+        given[a] = 1;
+      }
+      for (std::size_t a = 0; a < v.size(); ++a)
+        if (!given[a])
+          throw InputError(
+              fmt::format("{}: u: no value for actuator '{}' (expected one for each "
+                          "of {})",
+                          context, actuators_[a], ActuatorList()));
+      return v;
+    }
+    const bool sequence =
+        (py::isinstance<py::sequence>(u) && !py::isinstance<py::str>(u) &&
+         !py::isinstance<py::bytes>(u)) ||
+        (py::isinstance<py::array>(u) && py::reinterpret_borrow<py::array>(u).ndim() > 0);
+    if (sequence) return Doubles(u, "u", context, 4 * kMaxActuators, false);
+    if (n > 1)
+      throw InputError(fmt::format(
+          "{}: u: the config has {} actuators ({}): expected a sequence of {} input values, one "
+          "per actuator in that order, or a dict of them by name",
+          context, n, ActuatorList(), n));
+    return {py::cast<double>(u)};
+  }
+
+  py::dict Step(py::handle u, double dt) {
+    const std::vector<double> inputs = Inputs(u);
+    const double t_begin = run_.t();
     Table table;
-    SimulationResult r;
+    const SimulationResult* step = nullptr;
     {
       py::gil_scoped_release release;
-      ValidateConfig(c, context);
-      const FingerSystem system(c);
-      r = Simulate(system, x_, c.simulation, {0.0, dt});
-      table = MakeTable(system, r);
+      step = &run_.Step(inputs, dt);
+      table = MakeTable(run_.step_system(), *step);
     }
+    const SimulationResult& r = *step;
     RaisePendingInterrupt();
-    const double t_begin = t_;
-    x_ = r.x.back();
-    t_ = t_begin + r.t.back();
     py::dict out;
     for (const auto& col : table.columns) out[py::str(col.name)] = col.values.back();
-    out["t"] = t_;
+    out["t"] = run_.t();
     if (!r.warnings.empty() && !warned_) {
       warned_ = true;
       Warn(fmt::format("{}: {} (of the step from t = {:.6g} s)", config_->name(),
@@ -268,28 +287,34 @@ class PySimulator {
     return out;
   }
 
-  double t() const { return t_; }
+  double t() const { return run_.t(); }
   py::array_t<double> StateArray() const {
-    py::array_t<double> a(size_);
-    std::copy(x_.data(), x_.data() + size_, a.mutable_data());
+    const int size = run_.system().size();
+    py::array_t<double> a(size);
+    std::copy(run_.state().data(), run_.state().data() + size, a.mutable_data());
     return a;
   }
   py::array_t<double> Segment(int first) const {
     py::array_t<double> a(3);
-    std::copy(x_.data() + first, x_.data() + first + 3, a.mutable_data());
+    std::copy(run_.state().data() + first, run_.state().data() + first + 3, a.mutable_data());
     return a;
   }
   const std::vector<std::string>& columns() const { return columns_; }
+  const std::vector<std::string>& actuators() const { return actuators_; }
   const PyConfigPtr& config() const { return config_; }
 
  private:
+  std::string ActuatorList() const {
+    std::string list;
+    for (const auto& a : actuators_) list += (list.empty() ? "" : ", ") + a;
+    return list;
+  }
+
   PyConfigPtr config_;
-  Config step_config_;
-  tcpfinger::State x0_, x_;
-  int size_ = 0;
-  double t_ = 0.0;
+  SteppedRun run_;
   bool warned_ = false;
   std::vector<std::string> columns_;
+  std::vector<std::string> actuators_;  // their names, in config order ("" for the single form)
 };
 
 }  // namespace
@@ -553,17 +578,23 @@ Advances a run step by step with an input computed outside, e.g. by a controller
         u = controller(sim.q, sim.dq)         # in the config's input quantity (N, W, V, A, deg C)
         out = sim.step(u, 0.01)               # u held for 0.01 s; the outputs at the step's end
 
-Each step runs the config with a constant input u for dt (its solver and tolerances), from the
-current state. step() returns every output column (docs/output.md) at the step's end, t absolute.
-Not for a transfer-function muscle with a dead time (it would need the input's history).
+With several actuators ([[actuator]] tables) u holds one value per actuator: a sequence in
+their order (sim.actuators) or a dict by name, sim.step([1.0, 0.0], 0.01).
+
+The model is built once; each step holds the inputs constant for dt and runs the config's
+solver and tolerances for that one segment from the current state. step() returns every output
+column (docs/output.md) at the step's end, t absolute. Not for a transfer-function muscle with a
+dead time (it would need the input's history).
 )doc")
       .def(py::init<const PyConfigPtr&>(), py::arg("config").none(false))
       // methods take the object by reference, never by pointer: an object made by
       // Simulator.__new__ without __init__ is then a TypeError, not a null dereference
       .def(
-          "step", [](PySimulator& s, double u, double dt) { return s.Step(u, dt); }, py::arg("u"),
-          py::arg("dt"),
-          "Holds the input at u for dt seconds; returns {column: value} at the end of the step.")
+          "step", [](PySimulator& s, py::handle u, double dt) { return s.Step(u, dt); },
+          py::arg("u"), py::arg("dt"),
+          "Holds the input at u for dt seconds; returns {column: value} at the end of the step. "
+          "u: a number for one actuator; with several, one value per actuator (a sequence in "
+          "their order, or a dict by name), each in its input quantity.")
       .def(
           "reset", [](PySimulator& s) { s.Reset(); }, "Back to the start state at t = 0.")
       .def_property_readonly(
@@ -579,6 +610,10 @@ Not for a transfer-function muscle with a dead time (it would need the input's h
       .def_property_readonly(
           "columns", [](const PySimulator& s) { return s.columns(); },
           "The names step() returns, in CSV order.")
+      .def_property_readonly(
+          "actuators", [](const PySimulator& s) { return s.actuators(); },
+          "The actuators' names in config order, the order of step()'s u ([\"\"] for the "
+          "single [tendon]/[muscle]/[input] form).")
       .def_property_readonly(
           "config", [](const PySimulator& s) { return s.config(); },
           "The config it runs (a copy).");

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "schema_declare.hpp"
+#include "tcpfinger/params/input_check.hpp"
 
 namespace tcpfinger::schema {
 
@@ -339,3 +340,20 @@ BoundGroup BindActuators() {
 }
 
 }  // namespace tcpfinger::schema
+
+namespace tcpfinger {
+
+std::optional<Violation> FindInputViolation(const Config& c) {
+  for (std::size_t i = 0; i < c.actuators.size(); ++i) {
+    if (!schema::InputGiven(c, i)) continue;
+    const ActuatorParams& a = c.actuators[i];
+    const schema::Context ctx{&c, &a.input, &a.muscle};
+    // the single form's keys are input.KEY, the [[actuator]] form's actuator[i].input.KEY
+    const std::string prefix = c.actuator_form() ? schema::ActuatorPrefix(i) + "." : "";
+    if (auto v = schema::ValidateGroup(schema::InputGroup(), a.input, ctx, prefix + "input."))
+      return schema::InActuator(v, prefix);
+  }
+  return std::nullopt;
+}
+
+}  // namespace tcpfinger
