@@ -500,17 +500,19 @@ value = -0.2
   }
 }
 
-TEST(Actuators, CliMuscleListsEveryActuatorAndExportRefusesSeveral) {
+TEST(Actuators, CliMuscleListsEveryActuatorAndExportCarriesEach) {
   const auto dir = testing::TempDir("actuators_cli");
   const std::string ex = std::string(TCPFINGER_SOURCE_DIR) + "/examples/antagonist_pair.toml";
   const auto m = testing::RunCli("muscle '" + ex + "'", dir);
   EXPECT_EQ(m.exit_code, 0) << m.err;
   EXPECT_THAT(m.out, HasSubstr("actuator flexor (actuator[0])"));
   EXPECT_THAT(m.out, HasSubstr("actuator extensor (actuator[1])"));
+  // export-mjcf: a tendon and a motor per actuator (test_mjcf_export.cpp runs it in MuJoCo)
   const auto x = testing::RunCli("export-mjcf '" + ex + "' -o finger.xml", dir);
-  EXPECT_EQ(x.exit_code, 2);
-  EXPECT_THAT(x.err, HasSubstr("actuator: the config has 2 actuators"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "finger.xml"));
+  EXPECT_EQ(x.exit_code, 0) << x.err;
+  const std::string xml = testing::ReadFile(dir / "finger.xml");
+  EXPECT_THAT(xml, HasSubstr("<fixed name=\"tendon_flexor\""));
+  EXPECT_THAT(xml, HasSubstr("<motor name=\"extensor\" tendon=\"tendon_extensor\""));
   // the run record lists each thermal muscle's lumped values and reruns to the same CSV
   const auto s = testing::RunCli("simulate '" + ex + "' -o pair.csv", dir);
   ASSERT_EQ(s.exit_code, 0) << s.err;

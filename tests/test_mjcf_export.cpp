@@ -95,13 +95,16 @@ struct MjRun {
 // sampled every `every` steps. `ctrl(t, t_mid)` is the tendon force at a stage time t of the step
 // whose midpoint is t_mid (MuJoCo's RK4 calls mjcb_control at each of its four stages with
 // d->time at the stage). The step's time is set to k h each step, so no rounding accumulates.
+// With several motors, ctrls[i] drives motor i.
 MjRun RunMujoco(const mjModel* m, long steps, long every,
-                const std::function<double(double, double)>& ctrl) {
+                const std::vector<std::function<double(double, double)>>& ctrls) {
   DataPtr d(mj_makeData(m));
   mj_resetDataKeyframe(m, d.get(), 0);
   const double h = m->opt.timestep;
   double t_mid = 0.5 * h;
-  ControlGuard guard([&](mjData* data) { data->ctrl[0] = ctrl(data->time, t_mid); });
+  ControlGuard guard([&](mjData* data) {
+    for (std::size_t i = 0; i < ctrls.size(); ++i) data->ctrl[i] = ctrls[i](data->time, t_mid);
+  });
   MjRun run;
   auto sample = [&] {
     run.q.emplace_back(d->qpos[0], d->qpos[1], d->qpos[2]);
@@ -116,6 +119,11 @@ MjRun RunMujoco(const mjModel* m, long steps, long every,
   }
   run.data_warnings = DataWarnings(d.get());
   return run;
+}
+
+MjRun RunMujoco(const mjModel* m, long steps, long every,
+                const std::function<double(double, double)>& ctrl) {
+  return RunMujoco(m, steps, every, std::vector<std::function<double(double, double)>>{ctrl});
 }
 
 // The force profile of the config as MuJoCo's control: the piece of the segment that holds the
@@ -592,6 +600,128 @@ TEST(MjcfExport, ReplayOfAThermalMuscleRunReproducesIt) {
       "%.2f; "
       "motion %.3g rad\n",
       err[0], err[1], ratio, travel);
+}
+
+// export-mjcf of examples/antagonist_pair.toml (a flexor and an extensor, [[actuator]] tables):
+// one fixed tendon and one motor per actuator, each tendon's coefficients that actuator's
+// moment arms exactly, the keyframe's ctrl both tendon forces at t = 0, a note per actuator's
+// muscle and input. Under force input (the pair's muscles taken out, so each tendon force is
+// its input: 1 N on the flexor from 1 s to 6 s, then on the extensor to 9 s), MuJoCo's RK4 at
+// 1e-5 s, driven by both force profiles, follows tcpfinger to 1e-7 rad over the 10 s.
+TEST(MjcfExport, AntagonistPairHasATendonAndMotorPerActuatorAndFollowsTcpfinger) {
+  const fs::path dir = TempDir("mjcf_pair");
+  const std::string example =
+      ReadFile(fs::path(TCPFINGER_SOURCE_DIR) / "examples/antagonist_pair.toml");
+  WriteFile(dir / "finger.toml", example);
+  {
+    Exported e = ExportAndLoad(dir, "");
+    ASSERT_EQ(e.exit_code, 0) << e.stderr_text;
+    ASSERT_TRUE(e.model) << e.load_error;
+    EXPECT_EQ(e.load_error, "");
+    const mjModel* m = e.model.get();
+    const Config config = LoadConfig(dir / "finger.toml");
+    const FingerSystem system(config);
+    ASSERT_EQ(system.num_actuators(), 2);
+    EXPECT_EQ(m->ntendon, 2);
+    EXPECT_EQ(m->nu, 2);
+    const State x0 = StartState(system, config);
+    const Signals s0 = system.Evaluate(0.0, x0);
+    const char* tendons[2] = {"tendon_flexor", "tendon_extensor"};
+    const char* motors[2] = {"flexor", "extensor"};
+    for (int a = 0; a < 2; ++a) {
+      const int t = mj_name2id(m, mjOBJ_TENDON, tendons[a]);
+      ASSERT_EQ(t, a) << tendons[a];
+      EXPECT_EQ(mj_name2id(m, mjOBJ_ACTUATOR, motors[a]), a) << motors[a];
+      EXPECT_EQ(m->actuator_trnid[2 * a], t);  // the motor pulls its own tendon
+      EXPECT_EQ(m->actuator_trntype[a], mjTRN_TENDON);
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_EQ(m->wrap_type[m->tendon_adr[t] + i], mjWRAP_JOINT);
+        EXPECT_EQ(m->wrap_objid[m->tendon_adr[t] + i], i);
+        EXPECT_EQ(m->wrap_prm[m->tendon_adr[t] + i], system.actuator(a).r[i]) << a << " " << i;
+      }
+      EXPECT_EQ(m->key_ctrl[a], s0.actuators[static_cast<std::size_t>(a)].force);
+      EXPECT_GT(m->key_ctrl[a], 0.0);  // both tendons taut at rest (their pretension)
+    }
+    // the extensor runs on the back of the finger
+    EXPECT_LT(m->wrap_prm[m->tendon_adr[1]], 0.0);
+    const auto lines = Lines(e.stderr_text);
+    for (const char* n : {"warning: actuator[0].muscle.model = \"thermal\" is not carried",
+                          "warning: actuator[1].muscle.model = \"thermal\" is not carried",
+                          "warning: actuator[0].input.quantity = \"power\" is not carried",
+                          "warning: actuator[1].input.quantity = \"power\" is not carried"})
+      EXPECT_EQ(CountPrefix(lines, n), 1) << n << "\nin:\n" << e.stderr_text;
+  }
+  {
+    // the recorded control: both tendon forces, simulate's F_flexor and F_extensor columns
+    const auto r = RunCli(
+        "export-mjcf finger.toml -o finger.xml --ctrl-csv forces.csv "
+        "--set simulation.duration=1",
+        dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    ASSERT_EQ(RunCli("simulate finger.toml -o sim.csv --set simulation.duration=1", dir).exit_code,
+              0);
+    const CsvTable a = CsvTable::Read(dir / "sim.csv"), b = CsvTable::Read(dir / "forces.csv");
+    EXPECT_EQ(b.columns(), (std::vector<std::string>{"t", "ctrl_flexor", "ctrl_extensor"}));
+    EXPECT_EQ(b.Numbers("t"), a.Numbers("t"));
+    EXPECT_EQ(b.Numbers("ctrl_flexor"), a.Numbers("F_flexor"));
+    EXPECT_EQ(b.Numbers("ctrl_extensor"), a.Numbers("F_extensor"));
+  }
+
+  // under force input: each actuator's tendon force is its input profile
+  std::string toml = example;
+  for (std::size_t at; (at = toml.find("quantity = \"power\"")) != std::string::npos;)
+    toml.replace(at, 18, "quantity = \"force\"");
+  for (std::size_t at; (at = toml.find("[actuator.muscle]")) != std::string::npos;)
+    toml.erase(at, toml.find("\n\n", at) - at);
+  toml.replace(toml.find("duration = 20.0"), 15, "duration = 10.0");
+  toml.replace(toml.find("t0 = 0.0"), 8, "t0 = 1.0");  // the flexor's: from the passive rest
+  toml += "rtol = 1e-12\natol = 1e-14\n";
+  WriteFile(dir / "finger.toml", toml);
+  const double h = 1e-5;
+  Exported e = ExportAndLoad(dir, fmt::format("--timestep {}", h));
+  ASSERT_EQ(e.exit_code, 0) << e.stderr_text;
+  ASSERT_TRUE(e.model) << e.load_error;
+  EXPECT_EQ(e.load_error, "");
+  EXPECT_TRUE(e.warnings.empty()) << e.warnings.front();
+  const auto lines = Lines(e.stderr_text);
+  EXPECT_EQ(CountPrefix(lines, "warning: "), 0) << e.stderr_text;
+  EXPECT_EQ(CountPrefix(lines, "note: actuator[0].input: the force profile (type = \"step\")"), 1)
+      << e.stderr_text;
+  EXPECT_EQ(CountPrefix(lines, "note: actuator[1].input: the force profile (type = \"step\")"), 1)
+      << e.stderr_text;
+
+  const Config config = LoadConfig(dir / "finger.toml");
+  ASSERT_EQ(config.num_actuators(), 2);
+  for (const ActuatorParams& a : config.actuators) {
+    ASSERT_EQ(a.input.quantity, Quantity::kForce);
+    ASSERT_EQ(a.muscle.model, MuscleKind::kNone);
+  }
+  const SimulationResult r = Simulate(FingerSystem(config), config);
+  std::vector<Vec3> ours;
+  for (const State& x : r.x) ours.push_back(x.segment<3>(idx::kQ));
+  const long every = std::lround(config.simulation.output_dt / h);
+  const long steps = every * static_cast<long>(r.t.size() - 1);
+  ASSERT_NEAR(static_cast<double>(steps) * h, config.simulation.duration, 1e-12);
+  const InputSignal flexor(config.actuators[0].input.profile),
+      extensor(config.actuators[1].input.profile);
+  WarningCapture capture;
+  const MjRun mj =
+      RunMujoco(e.model.get(), steps, every, {ProfileControl(flexor), ProfileControl(extensor)});
+  EXPECT_TRUE(WarningCapture::Messages().empty()) << WarningCapture::Messages().front();
+  EXPECT_EQ(mj.data_warnings, 0);
+  ASSERT_EQ(mj.q.size(), ours.size());
+  EXPECT_EQ(mj.q.front(), ours.front());  // the keyframe: the equilibrium tcpfinger found
+  const double dq = MaxDiff(mj.q, ours);
+  EXPECT_LT(dq, 1e-7);
+  // the motion: the flexor flexes the finger from 1 s to 6 s, the extensor pulls it back by 9 s
+  const std::size_t k6 = 6000, k9 = 9000;
+  EXPECT_GT(ours[k6][0], ours[0][0] + 0.1);
+  EXPECT_LT(ours[k9][0], ours[k6][0] - 0.1);
+  RecordProperty("max_abs_dq_rad", Sci(dq));
+  std::printf(
+      "antagonist pair under force input: MuJoCo RK4 (h = %.0e s) vs tcpfinger: max |dq| = "
+      "%.3g rad over %zu samples (q1 %.3g -> %.3g -> %.3g rad at 0, 6, 9 s)\n",
+      h, dq, ours.size(), ours[0][0], ours[k6][0], ours[k9][0]);
 }
 
 // --set changes the exported model as it changes a run; a --set that changes nothing written is

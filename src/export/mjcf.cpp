@@ -24,6 +24,15 @@ namespace {
 
 std::string Num(double x) { return FormatNumber(x); }
 
+std::string Nums(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) {
+    if (!s.empty()) s += ' ';
+    s += Num(x);
+  }
+  return s;
+}
+
 std::string Vec(std::initializer_list<double> v) {
   std::string s;
   for (double x : v) {
@@ -100,29 +109,36 @@ void Notes(const Config& config, const MjcfOptions& options, const State& x0,
         "warning: finger.model = \"paper\" (diagonal D, no Coriolis terms) is not carried: MuJoCo "
         "integrates "
         "the full equations of motion, so the exported model is the full model");
-  const MuscleKind muscle = config.actuators[0].muscle.model;
-  if (muscle != MuscleKind::kNone)
-    notes.push_back(
-        fmt::format("warning: muscle.model = \"{}\" is not carried: the motor is a plain force "
-                    "actuator (ctrl = tendon "
-                    "force, N); {}",
-                    MuscleKindName(muscle), replay));
-  const Quantity qty = config.actuators[0].input.quantity;
-  if (qty != Quantity::kForce) {
-    // (an electric or temperature input always comes with a muscle: the replay hint is above)
-    notes.push_back(
-        fmt::format("warning: input.quantity = \"{}\" is not carried: the motor's ctrl is the "
-                    "tendon force (N), not the {} ({})",
-                    QuantityName(qty), QuantityName(qty), QuantityUnit(qty)));
-  } else if (config.actuators[0].input.profile.kind != ProfileKind::kConstant) {
-    notes.push_back(
-        fmt::format("note: input: the force profile (type = \"{}\") is not in the model: set ctrl "
-                    "to F(t) before each step "
-                    "or in mjcb_control (docs/mujoco.md){}",
-                    ProfileKindName(config.actuators[0].input.profile.kind),
-                    options.ctrl_csv.empty()
-                        ? std::string(", or record it with --ctrl-csv FILE")
-                        : fmt::format("; it is recorded in {}", EscapeControl(options.ctrl_csv))));
+  // each actuator's muscle and input (with several, the keys name the actuator: actuator[i].)
+  const bool several = config.num_actuators() > 1;
+  for (int a = 0; a < config.num_actuators(); ++a) {
+    const ActuatorParams& act = config.actuators[static_cast<std::size_t>(a)];
+    const std::string prefix = several ? fmt::format("actuator[{}].", a) : std::string();
+    const MuscleKind muscle = act.muscle.model;
+    if (muscle != MuscleKind::kNone)
+      notes.push_back(
+          fmt::format("warning: {}muscle.model = \"{}\" is not carried: the motor is a plain force "
+                      "actuator (ctrl = tendon "
+                      "force, N); {}",
+                      prefix, MuscleKindName(muscle), replay));
+    const Quantity qty = act.input.quantity;
+    if (qty != Quantity::kForce) {
+      // (an electric or temperature input always comes with a muscle: the replay hint is above)
+      notes.push_back(
+          fmt::format("warning: {}input.quantity = \"{}\" is not carried: the motor's ctrl is "
+                      "the tendon force (N), not the {} ({})",
+                      prefix, QuantityName(qty), QuantityName(qty), QuantityUnit(qty)));
+    } else if (act.input.profile.kind != ProfileKind::kConstant) {
+      notes.push_back(fmt::format(
+          "note: {}input: the force profile (type = \"{}\") is not in the model: set {} to "
+          "F(t) before each step "
+          "or in mjcb_control (docs/mujoco.md){}",
+          prefix, ProfileKindName(act.input.profile.kind),
+          several ? fmt::format("the ctrl of motor \"{}\"", act.name) : std::string("ctrl"),
+          options.ctrl_csv.empty()
+              ? std::string(", or record it with --ctrl-csv FILE")
+              : fmt::format("; it is recorded in {}", EscapeControl(options.ctrl_csv))));
+    }
   }
   if (config.finger.has_limits())
     notes.push_back(
@@ -161,11 +177,6 @@ const char* MjcfIntegratorName(MjcfIntegrator integrator) {
 
 std::string ExportMjcf(const Config& config, const MjcfOptions& options,
                        std::vector<std::string>* notes) {
-  if (config.num_actuators() > 1)
-    throw InputError(fmt::format(
-        "{}: actuator: the config has {} actuators ([[actuator]] tables); the MJCF export "
-        "carries one tendon and its motor (docs/mujoco.md)",
-        EscapeControl(config.source.string()), config.num_actuators()));
   const double timestep = options.timestep > 0.0 ? options.timestep : config.simulation.step;
   if (!(options.timestep >= 0.0) || !std::isfinite(options.timestep) || !(timestep > 0.0))
     throw InputError(
@@ -175,9 +186,11 @@ std::string ExportMjcf(const Config& config, const MjcfOptions& options,
   const FingerParams& f = config.finger;
   const FingerSystem system(config);
   const State x0 = StartState(system, config);  // the equilibrium search, if asked
-  const double ctrl0 =
-      system.Evaluate(0.0, x0).actuators[0].force;  // tension-only tendon force at t = 0
-  const Eigen::Vector3d& arms = system.finger().moment_arms();
+  // the tension-only tendon forces at t = 0, one per actuator
+  const Signals signals0 = system.Evaluate(0.0, x0);
+  std::vector<double> ctrl0;
+  for (const ActuatorSignals& a : signals0.actuators) ctrl0.push_back(a.force);
+  ctrl0.resize(static_cast<std::size_t>(system.num_actuators()));
 
   std::vector<std::string> found;
   Notes(config, options, x0, found);
@@ -195,8 +208,12 @@ std::string ExportMjcf(const Config& config, const MjcfOptions& options,
       CommentLine(fmt::format("  source config: {}", source.empty() ? "(built in code)" : source)) +
       "\n";
   if (!options.ctrl_csv.empty())
-    o += CommentLine(
-             fmt::format("  recorded control (t, ctrl = tendon force, N): {}", options.ctrl_csv)) +
+    o += CommentLine(fmt::format(
+             "  recorded control ({}): {}",
+             system.num_actuators() == 1
+                 ? std::string("t, ctrl = tendon force, N")
+                 : std::string("t, then ctrl_<actuator> = each motor's tendon force, N"),
+             options.ctrl_csv)) +
          "\n";
   o += "  Not carried (tcpfinger's notes):\n";
   if (found.empty()) o += "    nothing\n";
@@ -255,31 +272,57 @@ std::string ExportMjcf(const Config& config, const MjcfOptions& options,
   }
   o += "  </worldbody>\n";
 
-  // the tendon: length = s = e (alpha q1 + beta q2 + gamma q3); the motor pulls with ctrl = F >= 0
+  // the tendons: length = s = e (alpha q1 + beta q2 + gamma q3), one per actuator with its own
+  // moment arms; each motor pulls its tendon with ctrl = F >= 0. One actuator: tendon "tendon"
+  // and motor "muscle"; several: tendon "tendon_<name>" and motor "<name>"
+  std::vector<std::string> tendons, motors;
+  for (int a = 0; a < system.num_actuators(); ++a) {
+    const std::string& name = system.actuator(a).name;
+    tendons.push_back(system.num_actuators() == 1 ? "tendon" : "tendon_" + name);
+    motors.push_back(system.num_actuators() == 1 ? "muscle" : name);
+  }
   o += "  <tendon>\n";
-  o += "    <fixed name=\"tendon\" limited=\"false\">\n";
-  for (int i = 0; i < 3; ++i)
-    o += fmt::format("      <joint joint=\"{}\" coef=\"{}\"/>\n", hinges[i].name, Num(arms[i]));
-  o += "    </fixed>\n";
+  for (int a = 0; a < system.num_actuators(); ++a) {
+    const Eigen::Vector3d& arms = system.actuator(a).r;
+    o += fmt::format("    <fixed name=\"{}\" limited=\"false\">\n",
+                     Attr(tendons[static_cast<std::size_t>(a)]));
+    for (int i = 0; i < 3; ++i)
+      o += fmt::format("      <joint joint=\"{}\" coef=\"{}\"/>\n", hinges[i].name, Num(arms[i]));
+    o += "    </fixed>\n";
+  }
   o += "  </tendon>\n";
   o += "  <actuator>\n";
-  o += "    <motor name=\"muscle\" tendon=\"tendon\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\"0 "
-       "inf\"/>\n";
+  for (std::size_t a = 0; a < motors.size(); ++a)
+    o += fmt::format(
+        "    <motor name=\"{}\" tendon=\"{}\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\"0 "
+        "inf\"/>\n",
+        Attr(motors[a]), Attr(tendons[a]));
   o += "  </actuator>\n";
 
   o += "  <keyframe>\n";
   o += fmt::format("    <key name=\"initial\" time=\"0\" qpos=\"{}\" qvel=\"{}\" ctrl=\"{}\"/>\n",
                    Vec({x0[idx::kQ], x0[idx::kQ + 1], x0[idx::kQ + 2]}),
-                   Vec({x0[idx::kQd], x0[idx::kQd + 1], x0[idx::kQd + 2]}), Num(ctrl0));
+                   Vec({x0[idx::kQd], x0[idx::kQd + 1], x0[idx::kQd + 2]}), Nums(ctrl0));
   o += "  </keyframe>\n";
   o += "</mujoco>\n";
   return o;
 }
 
 std::string RecordedControl::Csv() const {
-  std::string s = "t,ctrl\n";
-  for (std::size_t k = 0; k < t.size() && k < ctrl.size(); ++k)
-    s += Num(t[k]) + "," + Num(ctrl[k]) + "\n";
+  std::string s = "t";
+  for (const std::string& n : names) {
+    s += ',';
+    s += n;
+  }
+  s += "\n";
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    s += Num(t[k]);
+    for (const std::vector<double>& c : ctrl) {
+      s += ',';
+      if (k < c.size()) s += Num(c[k]);
+    }
+    s += "\n";
+  }
   return s;
 }
 
@@ -288,11 +331,18 @@ RecordedControl RecordControl(const Config& config) {
   const SimulationResult r = Simulate(system, config);
   const Table table = MakeTable(system, r);
   const Column* t = table.Find("t");
-  const Column* force = table.Find("F");
-  if (!t || !force) throw Error("RecordControl: the output table has no t or F column");
+  if (!t) throw Error("RecordControl: the output table has no t column");
   RecordedControl out;
   out.t = t->values;
-  out.ctrl = force->values;
+  for (int a = 0; a < system.num_actuators(); ++a) {
+    // each actuator's tendon force: F, or F_<name> with several (docs/output.md)
+    const std::string column = ActuatorColumn(system, "F", a);
+    const Column* force = table.Find(column);
+    if (!force) throw Error("RecordControl: the output table has no column " + column);
+    out.names.push_back(system.num_actuators() == 1 ? std::string("ctrl")
+                                                    : "ctrl_" + system.actuator(a).name);
+    out.ctrl.push_back(force->values);
+  }
   out.warnings = r.warnings;
   out.stopped_early = r.stopped_early;
   out.stop_reason = r.stop_reason;

@@ -16,9 +16,11 @@
 ///   - fixed tendon `tendon` with joint coefficients e [alpha, beta, gamma] (the moment arms; its
 ///     length is tcpfinger's excursion s), and the motor `muscle` on it with gear 1 and
 ///     ctrlrange [0, inf]: ctrl = F (N) gives the joint torques F e [alpha, beta, gamma], and a
-///     negative ctrl is clamped to 0 as tcpfinger's tension-only tendon;
+///     negative ctrl is clamped to 0 as tcpfinger's tension-only tendon. With several actuators
+///     ([[actuator]] tables) one fixed tendon `tendon_<name>` with that actuator's moment arms
+///     and one motor `<name>` on it per actuator, in actuator order (ctrl[a] = actuator a's F);
 ///   - keyframe `initial`: q and dq of tcpfinger's initial state (the static equilibrium when
-///     initial.equilibrium is set) and ctrl = the tendon force at t = 0;
+///     initial.equilibrium is set) and ctrl = the tendon forces at t = 0;
 ///   - visual capsules (no mass, no contacts; contacts are disabled) and a fingertip site.
 /// Every number is written in shortest round-trip form, so MuJoCo reads back the same doubles.
 
@@ -72,20 +74,25 @@ const char* MjcfIntegratorName(MjcfIntegrator integrator);
 std::string ExportMjcf(const Config& config, const MjcfOptions& options,
                        std::vector<std::string>* notes = nullptr);
 
-/// The tendon force of a tcpfinger run as a control sequence for the exported motor.
+/// The tendon forces of a tcpfinger run as control sequences for the exported motors.
 struct RecordedControl {
-  std::vector<double> t;              ///< the run's output times, s (k * simulation.output_dt)
-  std::vector<double> ctrl;           ///< the tendon force F at t (the output column F, >= 0), N
+  std::vector<double> t;  ///< the run's output times, s (k * simulation.output_dt)
+  /// each motor's column name: "ctrl" for one actuator, "ctrl_<name>" for each of several
+  std::vector<std::string> names;
+  /// per actuator, its tendon force F at t (the output column F or F_<name>, >= 0), N
+  std::vector<std::vector<double>> ctrl;
   std::vector<std::string> warnings;  ///< the run's warnings (temperature limit crossed, ...)
   bool stopped_early = false;  ///< the run stopped at the temperature limit (samples up to it)
   std::string stop_reason;
-  /// CSV text: the header "t,ctrl", then one row per sample, numbers in shortest round-trip form.
+  /// CSV text: the header "t,ctrl" (several actuators: "t,ctrl_<name>,..." in actuator order),
+  /// then one row per sample, numbers in shortest round-trip form.
   std::string Csv() const;
 };
 
-/// Runs `config` (valid) with tcpfinger's own Simulate and records its tendon force: the
-/// columns t and F of `tcpfinger simulate`. Replaying ctrl (linearly interpolated in t) into the
-/// exported motor reproduces a muscle-driven run in MuJoCo up to that interpolation.
+/// Runs `config` (valid) with tcpfinger's own Simulate and records its tendon forces: the
+/// columns t and F (F_<name> of each actuator) of `tcpfinger simulate`. Replaying ctrl (linearly
+/// interpolated in t) into the exported motors reproduces a muscle-driven run in MuJoCo up to
+/// that interpolation.
 /// Throws SimulationError as Simulate does.
 RecordedControl RecordControl(const Config& config);
 
