@@ -326,7 +326,9 @@ TEST(Architecture, InstalledHeadersIncludeOnlyInstalledHeadersAndEigen) {
                                            "class Sha256",
                                            "JsonString(",
                                            "XmlEscape(const",
-                                           "FindTool("};
+                                           "FindTool(",
+                                           "WriteAll(int",
+                                           "TestPause("};
   std::size_t headers = 0;
   for (const auto& e : fs::recursive_directory_iterator(kRoot / "include" / "tcpfinger")) {
     if (!e.is_regular_file()) continue;

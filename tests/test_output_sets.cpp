@@ -190,8 +190,8 @@ bool Alive(pid_t pid) {
          info.si_pid == 0;
 }
 
-// a FIFO for TCPFINGER_TEST_PAUSE=<point>:<fifo> (io/files.hpp TestPause): the process says
-// when it has reached the point and waits there until Release(). The loops below only wait
+// a FIFO for TCPFINGER_TEST_PAUSE=<point>:<fifo> (src/io/files_internal.hpp TestPause): the process
+// says when it has reached the point and waits there until Release(). The loops below only wait
 // (for at most 10 minutes, against a hang); what the test checks never depends on how long.
 class Pause {
  public:

@@ -1,5 +1,7 @@
 #include "tcpfinger/io/files.hpp"
 
+#include "files_internal.hpp"
+
 #include <dirent.h>
 #include <fcntl.h>
 #include <fmt/format.h>

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <numbers>
 
+#include "../io/files_internal.hpp"
 #include "../io/scratch_file.hpp"
 #include "../io/text.hpp"
 #include "tcpfinger/errors.hpp"

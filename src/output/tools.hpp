@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "tcpfinger/io/files.hpp"  // WriteAll
+#include "../io/files_internal.hpp"  // WriteAll
 
 namespace tcpfinger {
 

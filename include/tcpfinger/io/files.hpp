@@ -37,14 +37,6 @@ inline constexpr std::string_view kRunRecordExtension = ".config.toml";
 /// run.config.toml, run.mat -> run.config.toml).
 std::filesystem::path RunRecordPath(const std::filesystem::path& out);
 
-/// Writes all of `data` to the file descriptor `fd` (again after EINTR and short writes); false
-/// (errno set) on an error, e.g. EPIPE when a pipe's reader has gone.
-bool WriteAll(int fd, const void* data, std::size_t size);
-
-/// "a character device", "a FIFO", "a folder", "a socket", "a block device" or "a regular file":
-/// the kind of file `mode` (st_mode) is, for messages.
-std::string FileKindName(mode_t mode);
-
 /// The whole of the regular file `path`; `what` names it in messages ("CSV file", "config
 /// file"). Throws InputError "<path>: cannot open <what>: <reason>" when it cannot be opened,
 /// "<path>: is a character device, not a regular file: expected a <what>" (a device, FIFO,
@@ -137,15 +129,6 @@ class OutputSet {
   std::vector<std::unique_ptr<Entry>> entries_;
 };
 
-/// Test seam (docs/robustness.md): with TCPFINGER_TEST_PAUSE=<point>:<fifo> in the
-/// environment, a process reaching <point> ("before-commit": every temporary of an OutputSet
-/// complete, nothing renamed; "mid-commit": the first file of a set of two or more renamed,
-/// the folders locked and the signals held; "lock-busy": another process holds a folder's
-/// lock, before waiting for it) opens <fifo> for writing and writes "<point> <pid>\n", then
-/// opens it for reading and waits for its end (the test opening and closing it for writing).
-/// Without the variable: nothing.
-void TestPause(const char* point);
-
 /// An output that another program writes (ffmpeg's video): it writes scratch(), then Commit()
 /// puts that file at the output (a rename onto the target; a copy into a device or FIFO).
 /// Until then the scratch file goes on an error (destructor) and on a signal.
@@ -169,12 +152,6 @@ class OutputFile {
   std::unique_ptr<ScratchFile> temp_folder_;  // kInPlace only
   std::unique_ptr<ScratchFile> scratch_;
 };
-
-/// In `folder`: removes every `.NAME.tmp.PID` file or folder (the temporaries of WriteFileAtomic
-/// and StagedFolder) of this user, of a process PID that is not alive on this machine, that no
-/// live process holds locked (so a writer on another machine of a shared folder keeps its file).
-/// A sticky folder shared by everyone (/tmp) is left alone. Once per folder and process.
-void RemoveStaleTemporaries(const std::filesystem::path& folder);
 
 /// Refuses at once a folder name that could not be created later (before any work): an empty
 /// name, one below a file ("a_file/sub"), or a file's name. A folder that exists passes.
