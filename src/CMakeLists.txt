@@ -58,6 +58,7 @@ add_library(tcpfinger_core
   analysis/run_table.cpp
   analysis/sensitivity.cpp
   analysis/gsa.cpp
+  analysis/global_sensitivity.cpp
   analysis/sweep.cpp
   analysis/mat_outputs.cpp
   analysis/control_metrics.cpp

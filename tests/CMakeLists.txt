@@ -81,6 +81,8 @@ tcpfinger_add_test(test_stats test_stats.cpp)
 tcpfinger_add_test(test_sensitivity test_sensitivity.cpp)
 # global sensitivity estimators (Sobol, Morris) against exact indices (issue 32)
 tcpfinger_add_test(test_gsa test_gsa.cpp)
+# sensitivity method = "sobol" | "morris" on a model with closed-form indices, determinism
+tcpfinger_add_test(test_global_sensitivity test_global_sensitivity.cpp)
 tcpfinger_add_test(test_sweep test_sweep.cpp)
 tcpfinger_add_test(test_analysis_cli test_analysis_cli.cpp)
 # the analysis tables in the config schema: typos, ranges, --set, records

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -151,7 +152,7 @@ TEST(AnalysisCli, BadSensitivityTablesExit2) {
       {"zero", "\"tendon.offset\"", "\"initial.q[1]\"", "sensitivity.parameters[1]",
        "parameters =", "is 0"},
       {"unknown", "percent = 5", "percent = 5\nmethod = \"central\"", "sensitivity.method",
-       "method =", "unknown key"},
+       "method =", "got \"central\""},
       {"nooutputs", "outputs = [\"peak_q1\"]\n", "", "sensitivity.outputs", "",
        "missing required key"},
       {"string", "percent = 5", "percent = \"5\"", "sensitivity.percent",
@@ -171,6 +172,71 @@ TEST(AnalysisCli, BadSensitivityTablesExit2) {
   const auto r = RunCli("sensitivity '" + (dir / "ok.toml").string() + "' --shard 1/2", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--runs-output"), std::string::npos) << r.err;
+}
+
+// method = "sobol" | "morris": each bad key exits 2 with one line naming the file, the line and
+// the key, and writes nothing
+TEST(AnalysisCli, BadGlobalSensitivityTablesExit2WithOneLine) {
+  const auto dir = TempDir("cli_bad_gsa");
+  const std::string good =
+      "\n[sensitivity]\nmethod = \"sobol\"\n"
+      "parameters = [\"finger.stiffness[0]\", \"tendon.offset\"]\n"
+      "low = [0.005, 0.004]\nhigh = [0.01, 0.005]\nsamples = 4\noutputs = [\"peak_q1\"]\n";
+  const std::vector<BadCase> cases = {
+      {"pow2", "samples = 4", "samples = 100", "sensitivity.samples", "samples = 100",
+       "expected a power of 2"},
+      {"pow2_one", "samples = 4", "samples = 1", "sensitivity.samples", "samples = 1",
+       "a power of 2 in [2, 16777216]"},
+      {"reversed", "high = [0.01, 0.005]", "high = [0.01, 0.003]", "sensitivity.high[1]",
+       "high =", "expected a value above sensitivity.low[1] = 0.004"},
+      {"equal", "high = [0.01, 0.005]", "high = [0.005, 0.005]", "sensitivity.high[0]",
+       "high =", "expected a value above sensitivity.low[0] = 0.005"},
+      {"count", "low = [0.005, 0.004]", "low = [0.005]", "sensitivity.low",
+       "low =", "expected 2 numbers, one per parameter"},
+      {"nolow", "low = [0.005, 0.004]\n", "", "sensitivity.low", "", "missing required key"},
+      {"nosamples", "samples = 4\n", "", "sensitivity.samples", "", "missing required key"},
+      {"method", "method = \"sobol\"", "method = \"sobolev\"", "sensitivity.method",
+       "method =", "got \"sobolev\""},
+      {"percent", "samples = 4", "samples = 4\npercent = 5", "sensitivity.percent",
+       "percent =", "does not apply to method \"sobol\""},
+      {"levels_sobol", "samples = 4", "samples = 4\nlevels = 4", "sensitivity.levels",
+       "levels =", "does not apply to method \"sobol\""},
+      {"odd_levels", "method = \"sobol\"", "method = \"morris\"\ntrajectories = 4\nlevels = 5",
+       "sensitivity.levels", "levels = 5", "expected an even number of levels"},
+      {"one_trajectory", "method = \"sobol\"", "method = \"morris\"\ntrajectories = 1",
+       "sensitivity.trajectories", "trajectories = 1", "[2, 1000000]"},
+      {"path", "\"tendon.offset\"", "\"tendon.ofset\"", "sensitivity.parameters[1]",
+       "parameters =", "unknown config path"},
+  };
+  for (const auto& c : cases) {
+    std::string table = good;
+    table.replace(table.find(c.from), c.from.size(), c.to);
+    if (c.name == "odd_levels" || c.name == "one_trajectory")
+      table.replace(table.find("samples = 4\n"), 12, "");
+    const std::string text = BaseToml() + table;
+    const auto file = dir / (c.name + ".toml");
+    WriteFile(file, text);
+    const auto r = RunCli("sensitivity '" + file.string() + "' -o out.csv", dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    ExpectNamesKeyAndLine(c, file, text, r.err);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.csv")) << c.name;
+  }
+  // the sobol/morris keys with oat, --seed with oat
+  WriteFile(dir / "oat.toml", BaseToml() +
+                                  "\n[sensitivity]\nparameters = [\"tendon.offset\"]\nsamples = 8\n"
+                                  "outputs = [\"peak_q1\"]\n");
+  auto r = RunCli("sensitivity oat.toml", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("sensitivity.samples: does not apply to method \"oat\""), std::string::npos)
+      << r.err;
+  WriteFile(dir / "oat2.toml", BaseToml() +
+                                   "\n[sensitivity]\nparameters = [\"tendon.offset\"]\n"
+                                   "outputs = [\"peak_q1\"]\n");
+  r = RunCli("sensitivity oat2.toml --seed 3", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--seed: does not apply to sensitivity.method = \"oat\""), std::string::npos)
+      << r.err;
 }
 
 TEST(AnalysisCli, BadCompareInputsExit2NamingFileAndLine) {

@@ -75,9 +75,9 @@ TEST(FirstHour, EachMistakeIsNamedAndStrictRefusesIt) {
 
 // the bundled examples are plausible: no warning
 TEST(FirstHour, TheExamplesRaiseNoWarning) {
-  for (const char* name :
-       {"reference_finger_fis.toml", "power_0.5W.toml", "power_1.0W.toml", "power_1.5W.toml",
-        "sweep.toml", "sensitivity.toml", "fit/truth.toml", "fit/fit_power.toml"}) {
+  for (const char* name : {"reference_finger_fis.toml", "power_0.5W.toml", "power_1.0W.toml",
+                           "power_1.5W.toml", "sweep.toml", "sensitivity.toml",
+                           "sensitivity_sobol.toml", "fit/truth.toml", "fit/fit_power.toml"}) {
     const Config c = LoadConfig(fs::path(TCPFINGER_SOURCE_DIR) / "examples" / name);
     EXPECT_TRUE(PlausibilityWarnings(c).empty()) << name << ": " << PlausibilityWarnings(c).front();
   }

@@ -182,10 +182,12 @@ TEST(Schema, EachAnalysisTableReadsBackThroughItsRecord) {
   struct Case {
     std::string file, table, path;
   };
-  for (const Case& c : std::vector<Case>{{"sweep.toml", "sweep", "sweep.samples"},
-                                         {"sensitivity.toml", "sensitivity", "sensitivity.percent"},
-                                         {"fit/fit_power.toml", "fit", "fit.max_iterations"},
-                                         {"control_tune.toml", "tune", "tune.max_evaluations"}}) {
+  for (const Case& c :
+       std::vector<Case>{{"sweep.toml", "sweep", "sweep.samples"},
+                         {"sensitivity.toml", "sensitivity", "sensitivity.percent"},
+                         {"sensitivity_sobol.toml", "sensitivity", "sensitivity.bootstrap"},
+                         {"fit/fit_power.toml", "fit", "fit.max_iterations"},
+                         {"control_tune.toml", "tune", "tune.max_evaluations"}}) {
     Config config = LoadConfig(ex + c.file);
     const std::string table = AnalysisTableToml(config, c.table);
     ASSERT_EQ(table.rfind("[" + c.table + "]\n", 0), 0u) << table;

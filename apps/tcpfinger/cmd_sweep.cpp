@@ -58,11 +58,12 @@ void AddSweep(CLI::App& app, Action& action) {
       const SweepDesign design(spec);
       if (slurm->enabled()) {
         // each task: this command with the same config, overrides and seed, on one shard
-        SlurmPlan plan{"sweep",
-                       {args->path},
-                       *out,
-                       static_cast<long>(design.size()),
-                       run->threads > 0 ? run->threads : 1};
+        SlurmPlan plan;
+        plan.command = "sweep";
+        plan.args = {args->path};
+        plan.out = *out;
+        plan.runs = static_cast<long>(design.size());
+        plan.threads = run->threads > 0 ? run->threads : 1;
         for (const std::string& s : args->sets) plan.args.insert(plan.args.end(), {"--set", s});
         if (args->strict) plan.args.push_back("--strict");
         if (seed_option->count() > 0)

@@ -76,7 +76,8 @@ bool IsSlurmTime(const std::string& s) {
 
 }  // namespace
 
-void SlurmArgs::Check(const char* command, bool sharded, const std::string& out) const {
+void SlurmArgs::Check(const char* command, bool sharded, const std::string& out,
+                      bool csv_only) const {
   if (!enabled()) {
     for (const CLI::Option* o : options)
       if (o->count() > 0)
@@ -89,7 +90,7 @@ void SlurmArgs::Check(const char* command, bool sharded, const std::string& out)
   if (out.empty())
     throw InputError(fmt::format(
         "{}: --slurm needs -o OUT.csv (where the merge job writes the table)", command));
-  if (IsMatPath(out) || IsInPlaceOutput(out))
+  if (csv_only && (IsMatPath(out) || IsInPlaceOutput(out)))
     throw InputError(fmt::format(
         "{}: --slurm -o {}: expected a CSV file (merge-shards writes CSV; convert it after)",
         command, out));
@@ -168,7 +169,7 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
       "  exit 2\n"
       "fi\n"
       "cd {cwd}\n"
-      "exec {command} --threads {threads} --shard $((task + 1))/{tasks} -o "
+      "exec {command} --threads {threads} --shard $((task + 1))/{tasks} {shard_option} "
       "{shards}/shard_$task.csv\n",
       fmt::arg("cmd", cmd), fmt::arg("runs", runs), fmt::arg("tasks", tasks),
       fmt::arg("line", CommandLine()),
@@ -176,9 +177,17 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
                Directives(slurm, "tcpfinger-" + cmd, (logs / "task_%a.out").string())),
       fmt::arg("array", array), fmt::arg("threads", plan.threads), fmt::arg("last", tasks - 1),
       fmt::arg("self", (dir / "run.sbatch").string()), fmt::arg("cwd", ShellQuote(cwd.string())),
-      fmt::arg("command", command), fmt::arg("shards", ShellQuote(shards.string())));
+      fmt::arg("command", command), fmt::arg("shards", ShellQuote(shards.string())),
+      fmt::arg("shard_option", plan.shard_option));
 
-  // merge.sbatch: every shard there, else the missing tasks named; then merge-shards
+  // merge.sbatch: every shard there, else the missing tasks named; then merge-shards (and with
+  // plan.finish the command on the merged run table)
+  const std::string merged = plan.finish.empty() ? plan.out : (dir / "runs.csv").string();
+  std::string finish;
+  if (!plan.finish.empty()) {
+    finish = " || exit $?\nexec " + command + " --from-runs " + ShellQuote(merged);
+    for (const std::string& a : plan.finish) finish += " " + ShellQuote(a);
+  }
   std::string shard_list;
   for (int t = 0; t < tasks; ++t) shard_list += " " + ShellQuote(shard_file(std::to_string(t)));
   const std::string merge_script = fmt::format(
@@ -199,7 +208,7 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
       "{self}\" >&2\n"
       "  exit 1\n"
       "fi\n"
-      "exec {exe} merge-shards -o {out_q}{shard_list}\n",
+      "{merge}{exe} merge-shards -o {merged_q}{shard_list}{finish}\n",
       fmt::arg("cmd", cmd), fmt::arg("tasks", tasks), fmt::arg("out", plan.out),
       fmt::arg("directives",
                Directives(slurm, "tcpfinger-" + cmd + "-merge", (logs / "merge.out").string())),
@@ -207,7 +216,8 @@ void WriteSlurmPlan(const SlurmArgs& slurm, const SlurmPlan& plan) {
       fmt::arg("shards", ShellQuote(shards.string())), fmt::arg("shards_text", shards.string()),
       fmt::arg("logs_text", logs.string()), fmt::arg("run_text", (dir / "run.sbatch").string()),
       fmt::arg("self", (dir / "merge.sbatch").string()), fmt::arg("exe", ShellQuote(exe.string())),
-      fmt::arg("out_q", ShellQuote(plan.out)), fmt::arg("shard_list", shard_list));
+      fmt::arg("merge", finish.empty() ? "exec " : ""), fmt::arg("merged_q", ShellQuote(merged)),
+      fmt::arg("shard_list", shard_list), fmt::arg("finish", finish));
 
   // submit.sh: the array, then the merge once every task succeeded (a failed task cancels it)
   const std::string submit_script = fmt::format(

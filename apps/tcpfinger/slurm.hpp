@@ -24,8 +24,9 @@ struct SlurmArgs {
   std::vector<CLI::Option*> options;  ///< the options above but --slurm, for "needs --slurm"
   void Add(CLI::App* cmd);
   bool enabled() const { return !dir.empty(); }
-  /// InputError for an option given without --slurm, or --slurm with --shard or without -o.
-  void Check(const char* command, bool sharded, const std::string& out) const;
+  /// InputError for an option given without --slurm, or --slurm with --shard or without -o
+  /// (with `csv_only`, the merge writes -o itself: a CSV).
+  void Check(const char* command, bool sharded, const std::string& out, bool csv_only = true) const;
 };
 
 /// What a task runs: `command` (e.g. "sweep") with `args` (the config, its --set, --strict,
@@ -36,6 +37,11 @@ struct SlurmPlan {
   std::string out;  ///< the merged output (-o), a CSV
   long runs = 0;
   int threads = 1;
+  /// the option that names a task's shard file (sensitivity: "--runs-output")
+  std::string shard_option = "-o";
+  /// when not empty: merge-shards writes the run table DIR/runs.csv and the merge job then runs
+  /// `command args --from-runs DIR/runs.csv finish` (sensitivity: the indices into -o, --json)
+  std::vector<std::string> finish;
 };
 
 /// Writes the three scripts (all or none) and, with --submit, submits them; prints what it did

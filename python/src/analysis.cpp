@@ -448,6 +448,11 @@ parameter, grouped by output, sorted by |S| within each (columns as in its CSV).
         const Config& base = *cfg->config;
         const SensitivitySpec spec =
             Parse(*cfg, with.second, [&] { return MakeSensitivitySpec(with.first); });
+        if (spec.method != SensitivityMethod::kOat)
+          throw InputError(
+              "tcpfinger.sensitivity: method = \"sobol\" and \"morris\" run from the command "
+              "line (tcpfinger sensitivity CONFIG -o OUT.csv); in Python, tcpfinger.sobol and "
+              "tcpfinger.morris take any function");
         WarnUnusedParameters("sensitivity", base, spec.parameters);
         const ParallelOptions options = Options(threads, py::none());
         auto out = std::make_shared<PySensitivity>();

@@ -96,6 +96,75 @@ void WriteSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
   });
 }
 
+void WriteGlobalSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
+                               const GlobalSensitivity& g, MatFormat format) {
+  const bool sobol = g.method == SensitivityMethod::kSobol;
+  const std::size_t n = g.entries.size();
+  std::vector<std::string> output(n), parameter(n);
+  std::vector<double> rank(n), low(n), high(n);
+  // the estimates' columns, in the CSV's order
+  std::vector<std::pair<std::string, gsa::Estimate GlobalEntry::*>> fields;
+  if (sobol)
+    fields = {{"S1", &GlobalEntry::first}, {"ST", &GlobalEntry::total}};
+  else
+    fields = {{"mu", &GlobalEntry::mu},
+              {"mu_star", &GlobalEntry::mu_star},
+              {"sigma", &GlobalEntry::sigma}};
+  for (std::size_t i = 0; i < n; ++i) {
+    const GlobalEntry& e = g.entries[i];
+    output[i] = e.output;
+    parameter[i] = e.parameter;
+    rank[i] = e.rank;
+    low[i] = e.low;
+    high[i] = e.high;
+  }
+  std::vector<double> column(n);
+  auto estimates = [&](MatWriter& w, const std::string& name, auto get, std::size_t count) {
+    column.resize(count);
+    for (const auto& [suffix, part] :
+         {std::pair{"", &gsa::Estimate::value}, std::pair{"_low", &gsa::Estimate::low},
+          std::pair{"_high", &gsa::Estimate::high}}) {
+      for (std::size_t i = 0; i < count; ++i) column[i] = get(i).*part;
+      w.Vector(name + suffix, column);
+    }
+  };
+  WriteMatFile(outputs, path, format, [&](MatWriter& w) {
+    w.String("method", NameIn(kSensitivityMethodNames, g.method));
+    w.Strings("output", output);
+    w.Vector("rank", rank);
+    w.Strings("parameter", parameter);
+    w.Vector("low", low);
+    w.Vector("high", high);
+    for (const auto& [name, member] : fields)
+      estimates(
+          w, name, [&, m = member](std::size_t i) { return g.entries[i].*m; }, n);
+    if (sobol) {
+      w.Scalar("samples", static_cast<double>(g.samples));
+      w.Scalar("second_order", g.second_order ? 1.0 : 0.0);
+    } else {
+      w.Scalar("trajectories", static_cast<double>(g.trajectories));
+      w.Scalar("levels", static_cast<double>(g.levels));
+    }
+    w.Scalar("seed", static_cast<double>(g.seed));
+    w.Scalar("bootstrap", static_cast<double>(g.bootstrap));
+    w.Scalar("runs", static_cast<double>(g.runs));
+    if (sobol && g.second_order) {
+      const std::size_t m = g.second.size();
+      std::vector<std::string> so(m), pi(m), pj(m);
+      for (std::size_t i = 0; i < m; ++i) {
+        so[i] = g.second[i].output;
+        pi[i] = g.second[i].parameter_i;
+        pj[i] = g.second[i].parameter_j;
+      }
+      w.Strings("S2_output", so);
+      w.Strings("S2_parameter_i", pi);
+      w.Strings("S2_parameter_j", pj);
+      estimates(
+          w, "S2", [&](std::size_t i) { return g.second[i].s; }, m);
+    }
+  });
+}
+
 void WriteFitReportMat(OutputSet& outputs, const std::filesystem::path& path, const FitProblem& pb,
                        const FitResult& r, const std::string& command, MatFormat format) {
   const std::size_t n = r.names.size();

@@ -48,6 +48,27 @@ SensitivitySpec MakeSensitivitySpec(const Config& config) {
   const SensitivityTable& t = config.sensitivity;
   SensitivitySpec spec;
   spec.parameters = t.parameters;
+  spec.method = t.method;
+  if (spec.method != SensitivityMethod::kOat) {
+    // the schema checked the design's keys; the paths need the model
+    for (std::size_t i = 0; i < spec.parameters.size(); ++i)
+      detail::CheckParameterPath(config, fmt::format("sensitivity.parameters[{}]", i),
+                                 spec.parameters[i]);
+    spec.low = t.low;
+    spec.high = t.high;
+    spec.samples = t.samples;
+    spec.second_order = t.second_order;
+    spec.trajectories = static_cast<int>(t.trajectories);
+    spec.levels = static_cast<int>(t.levels);
+    spec.seed = t.seed;
+    spec.bootstrap = static_cast<int>(t.bootstrap);
+    if (spec.parameters.size() > static_cast<std::size_t>(gsa::kMaxInputs))
+      detail::FailAt(config, "sensitivity.parameters",
+                     fmt::format("{} parameters: expected at most {}", spec.parameters.size(),
+                                 gsa::kMaxInputs));
+    detail::ExperimentAndOutputs(config, "sensitivity", t.plan, spec);
+    return spec;
+  }
   for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
     const std::string key = fmt::format("sensitivity.parameters[{}]", i);
     const std::string& p = spec.parameters[i];
@@ -87,10 +108,21 @@ SensitivitySpec ReadSensitivitySpec(const std::filesystem::path& config_file, co
 }
 
 long SensitivityRunCount(const SensitivitySpec& spec) {
+  const int d = static_cast<int>(spec.parameters.size());
+  switch (spec.method) {
+    case SensitivityMethod::kSobol:
+      return gsa::SaltelliRows({d, spec.samples, spec.second_order, spec.seed});
+    case SensitivityMethod::kMorris:
+      return static_cast<long>(spec.trajectories) * (d + 1);
+    case SensitivityMethod::kOat:
+      break;
+  }
   return 1 + 2 * static_cast<long>(spec.parameters.size());
 }
 
 Config SensitivityConfig(const Config& base, const SensitivitySpec& spec, long run) {
+  if (spec.method != SensitivityMethod::kOat)
+    return GlobalSensitivityConfig(base, spec, GlobalSensitivityDesign(spec), run);
   if (run < 0 || run >= SensitivityRunCount(spec))
     throw InputError(
         fmt::format("sensitivity: run {} out of range [0, {})", run, SensitivityRunCount(spec)));
@@ -138,6 +170,8 @@ std::string PlanMetadata(const Config& base, const SensitivitySpec& spec) {
 
 RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
                             const ParallelOptions& options, const std::string& context) {
+  if (spec.method != SensitivityMethod::kOat)
+    return RunGlobalSensitivityPlan(base, spec, options, context);
   const OutputEvaluator evaluator = detail::MakeEvaluator(base, spec);
   const Config model = ModelOnly(base);  // each run copies it
   return RunPlan(
@@ -150,6 +184,8 @@ RunTable RunSensitivityPlan(const Config& base, const SensitivitySpec& spec,
 
 std::vector<SensitivityEntry> Sensitivities(const Config& base, const SensitivitySpec& spec,
                                             const RunTable& runs) {
+  if (spec.method != SensitivityMethod::kOat)
+    throw InputError("sensitivity: a sobol or morris plan gives indices (GlobalSensitivities)");
   const long total = SensitivityRunCount(spec);
   if (runs.kind != "sensitivity" || runs.total_runs != total ||
       runs.parameter_names != spec.parameters || runs.output_names != spec.outputs)

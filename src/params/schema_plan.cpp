@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <vector>
 
 #include "schema_declare.hpp"
 
@@ -261,6 +262,48 @@ Group<SensitivityTable> SensitivityGroupOf() {
   derivatives.set = [](S& s, const Value& v) {
     s.exact = std::get<std::string>(v) != "differences";
   };
+  using M = SensitivityMethod;
+  // a key of some methods only: refused (named) for the others
+  auto only = [](std::vector<M> methods, const char* which) {
+    return [methods, which](const S& s, const Context&) -> std::optional<NotApplicable> {
+      for (M m : methods)
+        if (s.method == m) return std::nullopt;
+      const char* name = NameIn(kSensitivityMethodNames, s.method);
+      return NotApplicable{
+          fmt::format("to method \"{}\" ({})", name, which),
+          fmt::format("sensitivity.method = \"{}\" does not read it ({})", name, which)};
+    };
+  };
+  const auto oat = only({M::kOat}, "method \"oat\" only");
+  const auto global = only({M::kSobol, M::kMorris}, "methods \"sobol\" and \"morris\" only");
+  const auto sobol = only({M::kSobol}, "method \"sobol\" only");
+  const auto morris = only({M::kMorris}, "method \"morris\" only");
+  derivatives.refused = oat;
+  derivatives.applies_doc = "method = oat";
+  // low and high: one per parameter, finite, low < high
+  auto bounds = [](bool is_high) {
+    return
+        [is_high](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
+          const std::vector<double>& v = is_high ? s.high : s.low;
+          if (v.size() != s.parameters.size())
+            return Violation{path, fmt::format("expected {} numbers, one per parameter (as "
+                                               "sensitivity.parameters), got {}",
+                                               s.parameters.size(), v.size())};
+          for (std::size_t i = 0; i < v.size(); ++i)
+            if (!std::isfinite(v[i]))
+              return Violation{ElementPath(path, i),
+                               fmt::format("expected a finite number, got {}", Num(v[i]))};
+          if (!is_high || s.low.size() != s.high.size()) return std::nullopt;
+          for (std::size_t i = 0; i < v.size(); ++i)
+            if (!(s.high[i] > s.low[i]))
+              return Violation{
+                  ElementPath(path, i),
+                  fmt::format("expected a value above sensitivity.low[{}] = {} (the range of {}), "
+                              "got {}",
+                              i, Num(s.low[i]), s.parameters[i], Num(s.high[i]))};
+          return std::nullopt;
+        };
+  };
   g.keys = {
       Member("parameters", KeyType::kStrings, &S::parameters)
           .Unit("-")
@@ -277,9 +320,95 @@ Group<SensitivityTable> SensitivityGroupOf() {
                                       s.parameters[i], j, s.parameters[j])};
                 return std::nullopt;
               })
-          .Means("the perturbed values' config paths (\"Parameter paths\" above); no two may "
-                 "write the same value; a nominal value of 0 is an error (a relative "
-                 "perturbation is undefined: sweep it)"),
+          .Means("the perturbed (oat) or sampled (sobol, morris) values' config paths "
+                 "(\"Parameter paths\" above); no two may write the same value; with oat a "
+                 "nominal value of 0 is an error (a relative perturbation is undefined: sweep "
+                 "it); with sobol and morris an array path without an index sets every element "
+                 "to the sampled value"),
+      Choice("method", &S::method, kSensitivityMethodNames)
+          .OmitDefault()
+          .ChoiceDocs({"one at a time, +/- `percent` or exact derivatives (below)",
+                       "variance-based first-order and total indices (\"Global sensitivity\" "
+                       "below), N (D + 2) runs",
+                       "elementary effects mu, mu*, sigma on `trajectories` paths, r (D + 1) "
+                       "runs"})
+          .Means("local or global sensitivity"),
+      Member("low", KeyType::kNumbers, &S::low)
+          .Unit("the parameters'")
+          .OmitEmpty()
+          .Required("an array of lower bounds, one per parameter, e.g. [0.005, 0.0015]")
+          .RefusedWhen(global)
+          .Applies("method = sobol, morris")
+          .Check(bounds(false))
+          .Means("each parameter's lower bound (low[i] for parameters[i], in its unit); the "
+                 "samples are uniform in [low, high]"),
+      Member("high", KeyType::kNumbers, &S::high)
+          .Unit("the parameters'")
+          .OmitEmpty()
+          .Required("an array of upper bounds, one per parameter, e.g. [0.01, 0.003]")
+          .RefusedWhen(global)
+          .Applies("method = sobol, morris")
+          .Check(bounds(true))
+          .Means("each parameter's upper bound, above its low"),
+      Integer("samples", &S::samples, "a number of base samples")
+          .Unit("1")
+          .Required("the base sample count N of method \"sobol\" (a power of 2, e.g. 256)")
+          .RefusedWhen(sobol)
+          .Applies("method = sobol")
+          .In(Interval(2, static_cast<double>(kMaxSensitivitySamples), false, false,
+                       "a power of 2 in [2, 16777216]"))
+          .Check(
+              [](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
+                if ((s.samples & (s.samples - 1)) == 0) return std::nullopt;
+                long below = 1;
+                while (below * 2 < s.samples) below *= 2;
+                return Violation{path, fmt::format("expected a power of 2 (the Sobol net's balance "
+                                                   "needs one), got {}: use {} or {}",
+                                                   s.samples, below, below * 2)};
+              })
+          .Means("N: the runs are N (D + 2) for D parameters, N (2 D + 2) with second_order"),
+      Member("second_order", KeyType::kBool, &S::second_order)
+          .Unit("-")
+          .RefusedWhen(sobol)
+          .Applies("method = sobol")
+          .Means("also the second-order indices S_ij (in the JSON and MAT outputs), N (2 D + 2) "
+                 "runs"),
+      Integer("trajectories", &S::trajectories, "a number of trajectories")
+          .Unit("1")
+          .Required("the number of Morris trajectories r (an integer >= 2, e.g. 20)")
+          .RefusedWhen(morris)
+          .Applies("method = morris")
+          .In(Interval(2, 1e6, false, false, "a number of trajectories in [2, 1000000]"))
+          .Means("r: each trajectory is D + 1 runs, each moving one parameter by Delta"),
+      Integer("levels", &S::levels, "a number of levels")
+          .Unit("1")
+          .RefusedWhen(morris)
+          .Applies("method = morris")
+          .In(Interval(2, 1000, false, false, "an even number of levels in [2, 1000]"))
+          .Check(
+              [](const S& s, const Context&, const std::string& path) -> std::optional<Violation> {
+                if (s.levels % 2 == 0) return std::nullopt;
+                return Violation{path, fmt::format("expected an even number of levels (Delta = p / "
+                                                   "(2 (p - 1)) lands on the grid), got {}",
+                                                   s.levels)};
+              })
+          .Means("p: the grid of each parameter's range [low, high] has p levels; a step is "
+                 "Delta = p / (2 (p - 1)) of the range"),
+      Integer("seed", &S::seed, "a seed")
+          .Unit("1")
+          .RefusedWhen(global)
+          .Applies("method = sobol, morris")
+          .In(NonNegative("a seed >= 0"))
+          .Means("the design's seed (scramble, trajectories) and the bootstrap's: the same seed "
+                 "gives the same runs and intervals on any machine and thread count (`--seed` "
+                 "overrides it)"),
+      Integer("bootstrap", &S::bootstrap, "a number of resamples")
+          .Unit("1")
+          .RefusedWhen(global)
+          .Applies("method = sobol, morris")
+          .In(Interval(0, 100000, false, false, "a number of resamples in [0, 100000]"))
+          .Means("bootstrap resamples of the 95 % intervals (0: none, low = high = the "
+                 "estimate)"),
       derivatives
           .ChoiceDocs({"the +/- `percent` runs above",
                        "exact local derivatives (\"Exact "
@@ -290,6 +419,8 @@ Group<SensitivityTable> SensitivityGroupOf() {
           .Unit("%")
           // below 1e-6 % the perturbation drowns in rounding (1e-320 % gave 0/0)
           .In(Interval(1e-6, 100, false, true, "a perturbation in [1e-6, 100) %"))
+          .RefusedWhen(oat)
+          .Applies("method = oat")
           .UnusedWhen([](const S& s, const Context&) -> std::optional<std::string> {
             if (!s.exact) return std::nullopt;
             return std::string("sensitivity.derivatives = \"sensitivities\" perturbs nothing");

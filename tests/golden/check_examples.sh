@@ -2,8 +2,9 @@
 # Every bundled example, run by the CLI, against the SHA-256 of its outputs recorded in
 # examples.sha256: the CSV of `simulate` for every example config, its run record (comment
 # lines, which hold the command line and paths, left out), and the outputs of the sweep,
-# sensitivity, fit and tune examples. A refactor must leave every one bit-identical; a change that
-# means to change results updates examples.sha256 (and numbers/) in the same commit and says why.
+# sensitivity (one at a time and sobol), fit and tune examples. A refactor must leave every
+# one bit-identical; a change that means to change results updates examples.sha256 (and
+# numbers/) in the same commit and says why.
 # Bit-identity is the pass criterion; for an output that is not, golden_diff.py compares it with
 # the reference numbers in numbers/ (per column a hash, min, max and mean, every row's short
 # hash, 41 stored rows; TOML outputs whole) and prints which columns and rows moved and by how
@@ -26,6 +27,7 @@ for f in "$ex"/*.toml "$ex"/fit/*.toml; do
 done
 "$cli" sweep "$ex/sweep.toml" -o sweep.csv >/dev/null
 "$cli" sensitivity "$ex/sensitivity.toml" -o sensitivity.csv >/dev/null
+"$cli" sensitivity "$ex/sensitivity_sobol.toml" -o sensitivity_sobol.csv >/dev/null
 "$cli" fit "$ex/fit/fit_power.toml" -o fitted.toml --residuals residuals.csv >/dev/null
 strip fitted.toml
 "$cli" tune "$ex/control_tune.toml" -o tuned.toml >/dev/null

@@ -85,6 +85,20 @@ if [ "$mode" = hand ]; then
   [ "$rc" = 2 ] || fail "task 5 of 5 exited $rc"
   expect_bad "holds shards of an earlier plan" sweep examples/sweep.toml -o m2.csv --slurm plan
   echo "hand: merged table identical to the one-process run (64 runs, 5 tasks)"
+
+  # sensitivity (sobol): the tasks write run shards, the merge job merges them into
+  # plan/runs.csv and computes the indices into -o and --json: the one-process run's bytes
+  gsa=(sensitivity examples/sensitivity_sobol.toml --set sensitivity.samples=8)
+  "$cli" "${gsa[@]}" -o gsa_one.csv --json gsa_one.json > /dev/null 2>&1
+  expect_bad "--slurm and --shard: choose one" "${gsa[@]}" -o g.csv --slurm gp --shard 1/2
+  expect_bad "--slurm needs -o OUT.csv" "${gsa[@]}" --slurm gp
+  "$cli" "${gsa[@]}" -o gsa.csv --json gsa.json --slurm gplan --tasks 3 > said.txt
+  grep -q "48 runs in 3 Slurm array tasks" said.txt || fail "sensitivity plan: $(cat said.txt)"
+  for t in 0 1 2; do SLURM_ARRAY_TASK_ID=$t bash gplan/run.sbatch 2>/dev/null; done
+  bash gplan/merge.sbatch > /dev/null 2>&1 || fail "sensitivity merge failed"
+  cmp gsa.csv gsa_one.csv || fail "sensitivity --slurm: indices differ from the one-process run"
+  cmp gsa.json gsa_one.json || fail "sensitivity --slurm: JSON differs from the one-process run"
+  echo "hand: sensitivity --slurm indices identical to the one-process run (48 runs, 3 tasks)"
   exit 0
 fi
 

@@ -35,6 +35,16 @@ void WriteSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
                          const std::vector<SensitivityEntry>& entries, double percent,
                          MatFormat format);
 
+/// The global indices (sobol or morris), one row per entry as in GlobalSensitivityCsv:
+/// `output`, `parameter` (cells), `rank`, `low`, `high` and the estimates with their
+/// intervals, `S1`, `S1_low`, `S1_high`, `ST`, ... (sobol) or `mu`, `mu_star`, `sigma`, each
+/// with `_low` and `_high` (morris), as vectors; `method` (string); `samples`, `second_order`
+/// (sobol) or `trajectories`, `levels` (morris), `seed`, `bootstrap`, `runs` (scalars); with
+/// second order `S2_output`, `S2_parameter_i`, `S2_parameter_j` (cells), `S2`, `S2_low`,
+/// `S2_high`.
+void WriteGlobalSensitivityMat(OutputSet& outputs, const std::filesystem::path& path,
+                               const GlobalSensitivity& g, MatFormat format);
+
 /// The fit report (the fields of FitReportJson): per parameter `parameter_names`, `scale`
 /// (cells), `start`, `value`, `standard_error`, `interval_lower`, `interval_upper`,
 /// `bound_min`, `bound_max`, `at_bound`, `identifiable` (0/1), `start_sensitivity`;

@@ -71,6 +71,10 @@ inline constexpr NamedValue<Quantity> kControlQuantityNames[] = {{Quantity::kFor
 /// scale, the [tune] cost.
 inline constexpr NamedValue<SweepMethod> kSweepMethodNames[] = {
     {SweepMethod::kGrid, "grid"}, {SweepMethod::kRandom, "random"}, {SweepMethod::kLhs, "lhs"}};
+inline constexpr NamedValue<SensitivityMethod> kSensitivityMethodNames[] = {
+    {SensitivityMethod::kOat, "oat"},
+    {SensitivityMethod::kSobol, "sobol"},
+    {SensitivityMethod::kMorris, "morris"}};
 inline constexpr NamedValue<Spacing> kSpacingNames[] = {{Spacing::kLinear, "linear"},
                                                         {Spacing::kLog, "log"}};
 inline constexpr NamedValue<FitScale> kFitScaleNames[] = {{FitScale::kLog, "log"},

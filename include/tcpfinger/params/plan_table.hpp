@@ -30,6 +30,11 @@ struct PlanOutputs {
 };
 
 enum class SweepMethod { kGrid, kRandom, kLhs };
+/// The largest [sensitivity] samples N of method "sobol" (analysis/gsa.hpp's
+/// kMaxSobolSamples: 2^24).
+inline constexpr long kMaxSensitivitySamples = 1L << 24;
+/// [sensitivity] method: one-at-a-time differences, Sobol indices, Morris elementary effects
+enum class SensitivityMethod { kOat, kSobol, kMorris };
 enum class Spacing { kLinear, kLog };
 
 /// One [[sweep.parameters]] table.
@@ -55,6 +60,15 @@ struct SweepTable {
 struct SensitivityTable {
   bool given = false;                   ///< the config has a [sensitivity] table
   std::vector<std::string> parameters;  ///< config paths
+  SensitivityMethod method = SensitivityMethod::kOat;
+  /// sobol, morris: each parameter's range [low[i], high[i]] (in the parameter's unit)
+  std::vector<double> low, high;
+  long samples = 0;           ///< sobol: base samples N (a power of 2)
+  bool second_order = false;  ///< sobol: also S_ij (N (2D + 2) runs instead of N (D + 2))
+  long trajectories = 0;      ///< morris: r
+  long levels = 4;            ///< morris: grid levels p (even)
+  std::uint64_t seed = 1;     ///< sobol, morris: the design's and the bootstrap's seed
+  long bootstrap = 1000;      ///< sobol, morris: resamples for the 95 % intervals
   /// derivatives = "sensitivities": exact local derivatives instead of +/- percent differences
   bool exact = false;
   double percent = 5.0;  ///< relative perturbation, %
