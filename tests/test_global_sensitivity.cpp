@@ -15,11 +15,14 @@
 #include <matio.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "tcpfinger/analysis/sensitivity.hpp"
+#include "tcpfinger/errors.hpp"
 #include "temp_dir.hpp"
 #include "test_support.hpp"
 
@@ -288,6 +291,52 @@ outputs = ["max_T"]
   EXPECT_LT(k.at("mu_star"), 1e-9 * ee);
   EXPECT_EQ(p.at("rank"), 1);
   EXPECT_NE(ReadFile(dir / "m.json").find("\"trajectories\": 10"), std::string::npos);
+}
+
+// an output that one run could not give has no indices (NaN, ranked in parameter order) and a
+// warning naming the run; the other outputs keep theirs
+TEST(GlobalSensitivity, AnOutputAFailedRunLacksIsNaNWithAWarning) {
+  const auto dir = TempDir("gsa_failed_run");
+  std::string table = kSobol;
+  table.replace(table.find("samples = 256"), 13, "samples = 8");
+  WriteFile(dir / "s.toml", Model() + table);
+  const Config base = LoadConfig(dir / "s.toml");  // the model: [sensitivity] is read apart
+  const analysis::SensitivitySpec spec = analysis::ReadSensitivitySpec(dir / "s.toml", base);
+  analysis::ParallelOptions options;
+  options.threads = 1;
+  analysis::RunTable runs = analysis::RunSensitivityPlan(base, spec, options, "test");
+  ASSERT_EQ(runs.rows(), 40u);  // 8 (3 + 2)
+  const analysis::GlobalSensitivity whole = analysis::GlobalSensitivities(base, spec, runs);
+  EXPECT_TRUE(whole.warnings.empty());
+  runs.outcomes[17].values[1] = std::numeric_limits<double>::quiet_NaN();  // final_T of run 17
+  const analysis::GlobalSensitivity g = analysis::GlobalSensitivities(base, spec, runs);
+  ASSERT_EQ(g.warnings.size(), 1u);
+  EXPECT_NE(g.warnings[0].find("final_T: no indices (NaN): run 17"), std::string::npos)
+      << g.warnings[0];
+  ASSERT_EQ(g.entries.size(), 6u);
+  for (std::size_t i = 0; i < 3; ++i) {  // max_T as before
+    EXPECT_EQ(g.entries[i].total.value, whole.entries[i].total.value);
+    EXPECT_EQ(g.entries[i].parameter, whole.entries[i].parameter);
+  }
+  for (std::size_t i = 3; i < 6; ++i) {
+    EXPECT_TRUE(std::isnan(g.entries[i].total.value));
+    EXPECT_TRUE(std::isnan(g.entries[i].first.high));
+    EXPECT_EQ(g.entries[i].parameter, spec.parameters[i - 3]);
+    EXPECT_EQ(g.entries[i].rank, static_cast<int>(i - 2));
+  }
+  // the CSV writes them as nan, the JSON as null
+  EXPECT_NE(analysis::GlobalSensitivityCsv(g).find("final_T,1,input.value,0.2,0.6,nan,nan"),
+            std::string::npos);
+  EXPECT_NE(analysis::GlobalSensitivityJson(g).find("\"ST\": null"), std::string::npos);
+  // a row missing, or a run whose values are not this design's: not this plan
+  analysis::RunTable short_table = runs;
+  short_table.run.pop_back();
+  short_table.parameters.pop_back();
+  short_table.outcomes.pop_back();
+  EXPECT_THROW(analysis::GlobalSensitivities(base, spec, short_table), InputError);
+  analysis::RunTable moved = runs;
+  moved.parameters[3][0] *= 1.0 + 1e-15;
+  EXPECT_THROW(analysis::GlobalSensitivities(base, spec, moved), InputError);
 }
 
 }  // namespace
