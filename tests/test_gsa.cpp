@@ -298,7 +298,7 @@ TEST(Gsa, BadInputsAreNamed) {
   EXPECT_EQ(message([] {
               SaltelliSample({0, 64, false, 0});
             }),
-            "sobol: 0 inputs: expected 1 to 1833 parameters");
+            "Sobol: 0 inputs: expected 1 to 1833 parameters");
   EXPECT_EQ(message([] {
               ScaleToBounds(ScrambledSobol(4, 2, 0), std::vector<double>{0, 2},
                             std::vector<double>{1, 1}, "sobol");
@@ -307,20 +307,20 @@ TEST(Gsa, BadInputsAreNamed) {
   EXPECT_EQ(message([] {
               MorrisSample({2, 10, 5, 0});
             }),
-            "morris: levels 5: expected an even number from 2 to 1000");
+            "Morris: levels 5: expected an even number from 2 to 1000");
   EXPECT_EQ(message([] {
               MorrisSample({2, 1, 4, 0});
             }),
-            "morris: trajectories 1: expected 2 to 1000000");
+            "Morris: trajectories 1: expected 2 to 1000000");
   const SobolDesign d{2, 4, false, 0};
   std::vector<double> y(SaltelliRows(d), 1.0);
   EXPECT_EQ(message([&] { SobolAnalyze(d, std::span<const double>(y).first(3)); }),
-            "sobol: 3 values for a design of 16 runs: expected one per run");
+            "Sobol: 3 values for a design of 16 runs: expected one per run");
   y[5] = std::nan("");
   EXPECT_EQ(message([&] { SobolAnalyze(d, y); }),
-            "sobol: the value of run 5 is nan: expected a finite number");
+            "Sobol: the value of run 5 is nan: expected a finite number");
   EXPECT_EQ(message([&] { SobolAnalyze(d, y, -1); }),
-            "sobol: bootstrap -1: expected 0 (no intervals) to 100000 resamples");
+            "Sobol: bootstrap -1: expected 0 (no intervals) to 100000 resamples");
   const MorrisDesign md{2, 3, 4, 0};
   Design bad = MorrisSample(md);
   bad.points[4 * 2 + 0] = bad.points[3 * 2 + 0];  // row 4 = row 3: the step moves no input

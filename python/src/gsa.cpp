@@ -200,12 +200,12 @@ void BindGsa(py::module_& m) {
       "sobol",
       [](py::object func, py::object bounds, py::object samples, py::object seed, bool second_order,
          py::object bootstrap, py::object names, bool vectorized) {
-        const Box box = ReadBounds(bounds, names, "sobol");
+        const Box box = ReadBounds(bounds, names, "tcpfinger.sobol");
         const gsa::SobolDesign d = SobolOf(box, samples, second_order, seed);
         const int b = Bootstrap(bootstrap);
         const gsa::Design x =
-            gsa::ScaleToBounds(gsa::SaltelliSample(d), box.low, box.high, "sobol");
-        const std::vector<double> y = EvaluateAll(func, x, vectorized, "sobol");
+            gsa::ScaleToBounds(gsa::SaltelliSample(d), box.low, box.high, "tcpfinger.sobol");
+        const std::vector<double> y = EvaluateAll(func, x, vectorized, "tcpfinger.sobol");
         return SobolDict(box, d, gsa::SobolAnalyze(d, y, b, gsa::BootstrapSeed(d.seed)));
       },
       py::arg("func"), py::arg("bounds"), py::arg("samples"), py::kw_only(), py::arg("seed") = 0,
@@ -254,12 +254,13 @@ ranking (the names by decreasing ST). The same seed gives the same numbers.)doc"
       "morris",
       [](py::object func, py::object bounds, py::object trajectories, py::object levels,
          py::object seed, py::object bootstrap, py::object names, bool vectorized) {
-        const Box box = ReadBounds(bounds, names, "morris");
+        const Box box = ReadBounds(bounds, names, "tcpfinger.morris");
         const gsa::MorrisDesign d = MorrisOf(box, trajectories, levels, seed);
         const int b = Bootstrap(bootstrap);
         const gsa::Design u = gsa::MorrisSample(d);
-        const std::vector<double> y = EvaluateAll(
-            func, gsa::ScaleToBounds(u, box.low, box.high, "morris"), vectorized, "morris");
+        const std::vector<double> y =
+            EvaluateAll(func, gsa::ScaleToBounds(u, box.low, box.high, "tcpfinger.morris"),
+                        vectorized, "tcpfinger.morris");
         return MorrisDict(box, d, gsa::MorrisAnalyze(d, u, y, b, gsa::BootstrapSeed(d.seed)));
       },
       py::arg("func"), py::arg("bounds"), py::arg("trajectories"), py::kw_only(),

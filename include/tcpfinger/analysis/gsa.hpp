@@ -63,7 +63,7 @@ struct SobolDesign {
   std::uint64_t seed = 0;
 };
 /// Checks the design (InputError "<what>: ..." naming the field) and returns its points.
-Design SaltelliSample(const SobolDesign& d, const std::string& what = "sobol");
+Design SaltelliSample(const SobolDesign& d, const std::string& what = "Sobol");
 /// Rows a Saltelli design has: N (D + 2), or N (2 D + 2) with second order.
 long SaltelliRows(const SobolDesign& d);
 
@@ -89,7 +89,7 @@ struct SobolIndices {
 /// InputError for a wrong length or a value that is not finite (naming the row); a constant
 /// function (V = 0) gives NaN indices.
 SobolIndices SobolAnalyze(const SobolDesign& d, std::span<const double> y, int bootstrap = 1000,
-                          std::uint64_t bootstrap_seed = 0, const std::string& what = "sobol");
+                          std::uint64_t bootstrap_seed = 0, const std::string& what = "Sobol");
 
 /// Morris's design: `trajectories` (r >= 2) of D + 1 points on a grid of `levels` (p even, 2 ..
 /// 1000) levels, in the unit cube.
@@ -100,7 +100,7 @@ struct MorrisDesign {
   std::uint64_t seed = 0;
 };
 /// Checks the design and returns r (D + 1) points: trajectory t's rows t (D + 1) .. t (D + 1) + D.
-Design MorrisSample(const MorrisDesign& d, const std::string& what = "morris");
+Design MorrisSample(const MorrisDesign& d, const std::string& what = "Morris");
 /// The grid step Delta = p / (2 (p - 1)) of a design with p levels.
 double MorrisDelta(int levels);
 
@@ -116,7 +116,7 @@ struct MorrisIndices {
 /// direction of each step is read from it), with `bootstrap` resamples of the trajectories.
 MorrisIndices MorrisAnalyze(const MorrisDesign& d, const Design& design, std::span<const double> y,
                             int bootstrap = 1000, std::uint64_t bootstrap_seed = 0,
-                            const std::string& what = "morris");
+                            const std::string& what = "Morris");
 
 /// The unit-cube points mapped to the box [low_i, high_i] (x = low + u (high - low)); InputError
 /// "<what>: bounds ..." for a bound that is not finite or low >= high, or a count that is not
