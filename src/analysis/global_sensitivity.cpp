@@ -10,11 +10,11 @@
 #include <cmath>
 #include <limits>
 
+#include "../io/json.hpp"
 #include "plan_reader.hpp"
 #include "tcpfinger/analysis/gsa.hpp"
 #include "tcpfinger/analysis/sensitivity.hpp"
 #include "tcpfinger/io/csv.hpp"
-#include "tcpfinger/io/json.hpp"
 #include "tcpfinger/params/names.hpp"
 
 namespace tcpfinger::analysis {
