@@ -12,7 +12,7 @@ def constant_power_config(solver):
     return tcpfinger.Config({
         "initial": {"equilibrium": True},
         "input": {"quantity": "power", "type": "constant", "value": 0.8},
-        "simulation": {"duration": 1.0, "output_dt": 0.01, "solver": solver, "step": 1e-3},
+        "simulation": {"duration": 1.0, "output_dt": 0.01, "solver": solver, "step": 1e-4},
     }, name="constant")
 
 
@@ -21,6 +21,10 @@ def test_rk4_steps_reproduce_simulate_to_rounding():
     # differ by rounding (0.03 - 0.02 in simulate, 0.01 in a step)
     cfg = constant_power_config("rk4")
     res = tcpfinger.simulate(cfg)
+    # at step = 1e-4 s rk4 is accurate here (at 1e-3 s its run diverged: q1 to 13.5 rad)
+    exact = tcpfinger.simulate(constant_power_config("rosenbrock").set(
+        {"simulation.rtol": 1e-12, "simulation.atol": 1e-14}))
+    assert abs(res.q1[-1] - exact.q1[-1]) < 1e-9
     sim = tcpfinger.Simulator(cfg)
     assert sim.columns == res.columns and sim.t == 0.0
     assert np.array_equal(sim.q, [res.q1[0], res.q2[0], res.q3[0]])
