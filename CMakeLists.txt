@@ -51,7 +51,11 @@ target_compile_options(tcpfinger_warnings INTERFACE -Wall -Wextra -Wpedantic -Ws
 # sanitizers, for every target of the project (each links tcpfinger_warnings); a report aborts
 if(TCPFINGER_SANITIZE)
   set(_tcpfinger_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  target_compile_options(tcpfinger_warnings INTERFACE ${_tcpfinger_san})
+  # GCC 12's flow analysis under the sanitizers reports "maybe uninitialized" inside libstdc++
+  # (std::function in std::regex, std::optional) where the plain build sees none: CI's sanitized
+  # build failed on one such report in a standard header. The warning stays an error in the plain
+  # -Werror build, which compiles the same code; here it is off
+  target_compile_options(tcpfinger_warnings INTERFACE ${_tcpfinger_san} -Wno-maybe-uninitialized)
   target_link_options(tcpfinger_warnings INTERFACE ${_tcpfinger_san})
 endif()
 # libFuzzer (fuzz/): every target instrumented for coverage and sanitized; only clang has it

@@ -12,6 +12,7 @@
 #include "cli.hpp"
 #include "fuzz_support.hpp"
 #include "tcpfinger/errors.hpp"
+#include "tcpfinger/io/csv.hpp"
 #include "tcpfinger/params/config.hpp"
 
 using namespace tcpfinger;
@@ -58,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     args.sets.emplace_back(rest.substr(a, b - a));
     a = b + 1;
   }
-  std::vector<std::pair<std::string, double>> overrides;
+  std::vector<std::pair<std::string, std::string>> overrides;
   try {
     overrides = args.Overrides();
   } catch (const InputError&) {
@@ -69,7 +70,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Config c = base;
   try {
     for (const auto& [key, value] : overrides) {
-      SetConfigValue(c, key, value);
+      SetConfigText(c, key, value);
       c.keys_given.insert(key.substr(0, key.find('[')));
     }
     ValidateConfig(c, args.path + " (after --set)");
@@ -78,9 +79,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   (void)PlausibilityWarnings(c);
   for (const auto& [key, value] : overrides) (void)UnusedConfigValue(c, key);
-  const auto& [last_key, last_value] = overrides.back();
-  fuzz::Check(GetConfigValue(c, last_key) == last_value,
-              "the last --set " + last_key + " does not read back");
+  const auto& [last_key, last_text] = overrides.back();
+  double last_value = 0;
+  if (IsNumericConfigPath(last_key) && ParseDouble(last_text, last_value))
+    fuzz::Check(GetConfigValue(c, last_key) == last_value,
+                "the last --set " + last_key + " does not read back");
   const std::string record = ToToml(c);
   Config again;
   try {

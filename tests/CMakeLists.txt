@@ -11,11 +11,10 @@ function(tcpfinger_add_test name)
     TCPFINGER_CLI="$<TARGET_FILE:tcpfinger>")
   add_dependencies(${name} tcpfinger)
   # sanitized build (scripts/sanitize.sh): the test programs at -O1 to shorten the build; the code
-  # under test (library, CLI) stays at -O2. GCC 12 with -fsanitize warns of "maybe uninitialized"
-  # std::function members inside libstdc++'s std::regex (a false positive the GCC manual warns
-  # of: the sanitizers change the flow analysis), so that warning is off in these test programs
+  # under test (library, CLI) stays at -O2 (-Wmaybe-uninitialized is off in that build: the
+  # top-level CMakeLists.txt says why)
   if(TCPFINGER_SANITIZE)
-    target_compile_options(${name} PRIVATE -O1 -Wno-maybe-uninitialized)
+    target_compile_options(${name} PRIVATE -O1)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()

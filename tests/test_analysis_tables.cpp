@@ -225,8 +225,9 @@ TEST(AnalysisTables, FitSetAndReport) {
       "--report fit.json -o fitted.toml",
       dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const analysis::FitProblem pb = analysis::LoadFitProblem(
-      dir / "fit" / "fit_power.toml", {{"fit.max_iterations", 1}, {"fit.parameters[3].max", 0.05}});
+  const analysis::FitProblem pb =
+      analysis::LoadFitProblem(dir / "fit" / "fit_power.toml",
+                               {{"fit.max_iterations", "1"}, {"fit.parameters[3].max", "0.05"}});
   EXPECT_EQ(pb.options.max_iterations, 1);
   EXPECT_EQ(pb.parameters[3].max, 0.05);
   const std::string table = analysis::FitTableToml(pb);

@@ -89,6 +89,44 @@ TEST(BadInput, MissingConfigFileAndBadSet) {
   EXPECT_NE(r.err.find("out.csv"), std::string::npos) << r.err;
 }
 
+// --set takes a choice, a flag or a name as well as a number (issue 26): the same run as the
+// command's own option, the run record holds it, and a bad one is one line naming the path with
+// the names it takes
+TEST(BadInput, SetTakesChoicesAndFlags) {
+  const fs::path dir = TempDir("set_text");
+  const std::string base = "simulate '" + kExample.string() + "' --set simulation.duration=0.05 ";
+  auto r = RunCli(base + "--set simulation.solver=bdf -o set.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli(base + "--solver bdf -o option.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir / "set.csv"), ReadFile(dir / "option.csv"));
+  EXPECT_NE(ReadFile(dir / "set.config.toml").find("solver = \"bdf\""), std::string::npos);
+  r = RunCli(base + "--set simulation.solver=rosenbrock -o default.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadFile(dir / "default.csv"), ReadFile(dir / "set.csv"));  // the solver changed
+  for (const auto& [set, want] : std::vector<std::pair<std::string, std::string>>{
+           {"simulation.solver=bdfx",
+            "error: parameter 'simulation.solver': expected \"rk45\" | \"rk4\" | \"bdf\" | "},
+           {"simulation.solver=bdfx", "got 'bdfx' (did you mean \"bdf\"?)"},
+           {"simulation.solver[0]=bdf", "'simulation.solver' is a name, not an array"},
+           {"simulation.isometric=maybe", "expected true or false, got 'maybe'"},
+           {"finger.stifness[0]=1", "unknown config path (did you mean 'finger.stiffness'?)"},
+           {"simulation.duration=abc", "--set simulation.duration: expected a finite number"},
+           {"simulation.solverr=bdf", "--set simulation.solverr: expected a finite number"}}) {
+    r = RunCli(base + "--set '" + set + "' -o bad.csv", dir);
+    EXPECT_EQ(r.exit_code, 2) << set;
+    EXPECT_NE(r.err.find(want), std::string::npos) << set << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "bad.csv"));
+  }
+  // a flag: the isometric run holds the angles where they start
+  r = RunCli(base + "--set simulation.isometric=true -o iso.csv", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CsvTable iso = CsvTable::Parse(ReadFile(dir / "iso.csv"), "iso.csv");
+  const auto q1 = iso.Numbers("q1");
+  EXPECT_EQ(q1.front(), q1.back());
+}
+
 TEST(Cli, VersionAndHelp) {
   const fs::path dir = TempDir("version");
   auto r = RunCli("--version", dir);

@@ -29,8 +29,9 @@ struct ConfigArgs {
   /// of another analysis table's key has no effect (WarnUnused says so)
   std::string reads_table;
   void Add(CLI::App* cmd);
-  /// The --set overrides as (path, value); throws InputError for one that is not key=number.
-  std::vector<std::pair<std::string, double>> Overrides() const;
+  /// The --set overrides as (path, value text); throws InputError for one that is not
+  /// key=value, or whose key is numeric and value not a number.
+  std::vector<std::pair<std::string, std::string>> Overrides() const;
   /// Loads the file (a regular file: files.hpp), applies "--set key=value" overrides, validates,
   /// checks plausibility.
   Config Load() const;
@@ -41,7 +42,7 @@ struct ConfigArgs {
   /// config after every override), e.g. a muscle value with a force input.
   void WarnUnused(const Config& final_config) const;
   /// The same with another judge: `why(path, value)` says why that --set has no effect, or
-  /// nullopt.
+  /// nullopt (value: NaN for a choice, flag or string key, whose text is not a number).
   void WarnUnused(
       const std::function<std::optional<std::string>(const std::string&, double)>& why) const;
 };

@@ -42,6 +42,7 @@ std::optional<std::string> UnseenByFit(const analysis::FitProblem& pb, const std
                : std::optional<std::string>("the fit does not read that table");
   if (key == "simulation.rtol" || key == "simulation.atol")
     return "the fit's simulations use [fit] rtol and atol";
+  if (!IsNumericConfigPath(key)) return UnusedConfigValue(pb.base, key);  // a choice, flag, name
   for (const auto& p : pb.parameters)
     if (ConfigPathsOverlap(p.name, key) && p.start != value)
       return fmt::format("it is the fitted parameter {}, which starts at {}", p.name,

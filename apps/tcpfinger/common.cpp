@@ -5,6 +5,7 @@
 #include <charconv>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <mutex>
 
 #include "cli.hpp"
@@ -29,7 +30,8 @@ void ConfigArgs::Add(CLI::App* cmd) {
   cmd->add_option("config", path, "Config file (TOML; docs/config.md)")->required();
   cmd->add_option(
       "--set", sets,
-      "Override a numeric config value, e.g. --set finger.stiffness[0]=0.02 (repeatable)");
+      "Override a config value: a number (--set finger.stiffness[0]=0.02), a choice "
+      "(--set simulation.solver=bdf), true/false or a name (repeatable; docs/config.md)");
   cmd->add_flag("--strict", strict,
                 "Refuse implausible values (likely unit mistakes: mm for m, g for kg, deg for rad) "
                 "instead of "
@@ -54,18 +56,19 @@ void ConfigArgs::CheckPlausible(const Config& config) const {
   WarnImplausible(path, config, strict);
 }
 
-std::vector<std::pair<std::string, double>> ConfigArgs::Overrides() const {
-  std::vector<std::pair<std::string, double>> out;
+std::vector<std::pair<std::string, std::string>> ConfigArgs::Overrides() const {
+  std::vector<std::pair<std::string, std::string>> out;
   for (const std::string& s : sets) {
     const auto eq = s.find('=');
     double v = 0;
     if (eq == std::string::npos || eq == 0)
-      throw InputError(
-          fmt::format("--set {}: expected key=number, e.g. finger.damping[0]=1e-4", QuoteValue(s)));
-    if (!ParseDouble(s.substr(eq + 1), v))
-      throw InputError(fmt::format("--set {}: {}", ShortenValue(s.substr(0, eq)),
-                                   NumberProblem(s.substr(eq + 1))));
-    out.emplace_back(s.substr(0, eq), v);
+      throw InputError(fmt::format(
+          "--set {}: expected key=value, e.g. finger.damping[0]=1e-4 or simulation.solver=bdf",
+          QuoteValue(s)));
+    const std::string key = s.substr(0, eq), text = s.substr(eq + 1);
+    if (IsNumericConfigPath(key) && !ParseDouble(text, v))
+      throw InputError(fmt::format("--set {}: {}", ShortenValue(key), NumberProblem(text)));
+    out.emplace_back(key, text);
   }
   return out;
 }
@@ -73,8 +76,8 @@ std::vector<std::pair<std::string, double>> ConfigArgs::Overrides() const {
 Config ConfigArgs::Load() const {
   CheckInputFile(path, "config file");  // a device or FIFO would be read forever
   Config c = LoadConfig(path);
-  for (const auto& [key, value] : Overrides()) {
-    SetConfigValue(c, key, value);
+  for (const auto& [key, text] : Overrides()) {
+    SetConfigText(c, key, text);
     c.keys_given.insert(ConfigKeyOf(key));
   }
   if (!sets.empty()) ValidateConfig(c, path + " (after --set)");
@@ -96,10 +99,14 @@ void ConfigArgs::WarnUnused(const Config& final_config) const {
 void ConfigArgs::WarnUnused(
     const std::function<std::optional<std::string>(const std::string&, double)>& why) const {
   const auto overrides = Overrides();
-  for (std::size_t i = 0; i < sets.size(); ++i)
-    if (const auto reason = why(overrides[i].first, overrides[i].second))
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const auto& [key, text] = overrides[i];
+    double value = std::numeric_limits<double>::quiet_NaN();
+    if (IsNumericConfigPath(key)) ParseDouble(text, value);
+    if (const auto reason = why(key, value))
       std::fprintf(stderr, "warning: --set %s has no effect: %s\n", EscapeControl(sets[i]).c_str(),
                    reason->c_str());
+  }
 }
 
 CLI::Validator IntegerIn(long long min, unsigned long long max, const std::string& meaning) {

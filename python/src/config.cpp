@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <optional>
 
 #include "common.hpp"
 #include "tcpfinger/io/csv.hpp"
@@ -241,31 +242,48 @@ PyConfigPtr FromText(std::string text, const std::filesystem::path& source, bool
 }
 
 PyConfigPtr Set(const PyConfigPtr& self, py::object path, py::object value) {
-  std::vector<std::pair<std::string, double>> sets;
-  // a value as --set takes it: a finite number (inf and nan are refused, as in a file)
-  auto number = [&](const std::string& key, py::handle v) {
-    return Number(v, fmt::format("{} (after --set): set {}", self->name(), ShortenValue(key)));
+  // a value as --set takes it: a finite number (inf and nan are refused, as in a file), or the
+  // text of a choice, a flag (True/False) or a string key
+  struct One {
+    std::string key;
+    std::optional<double> number;
+    std::string text;
+  };
+  std::vector<One> sets;
+  auto add = [&](const std::string& key, py::handle v) {
+    if (py::isinstance<py::bool_>(v))
+      sets.push_back({key, std::nullopt, v.cast<bool>() ? "true" : "false"});
+    else if (py::isinstance<py::str>(v))
+      sets.push_back({key, std::nullopt, v.cast<std::string>()});
+    else
+      sets.push_back(
+          {key, Number(v, fmt::format("{} (after --set): set {}", self->name(), ShortenValue(key))),
+           ""});
   };
   if (py::isinstance<py::str>(path)) {
     if (value.is_none()) throw py::type_error("Config.set(path, value): value is missing");
-    const std::string key = path.cast<std::string>();
-    sets.emplace_back(key, number(key, value));
+    add(path.cast<std::string>(), value);
   } else if (IsMapping(path)) {
     if (!value.is_none())
       throw py::type_error("Config.set(mapping): no value goes with a mapping of path: value");
-    for (const auto& [k, v] : Items(path, self->name(), "Config.set"))
-      sets.emplace_back(k, number(k, v));
+    for (const auto& [k, v] : Items(path, self->name(), "Config.set")) add(k, v);
   } else {
     throw py::type_error("Config.set: expected set(path, value) or set({path: value, ...})");
   }
   // as --set: every value written, then the whole config checked once
   Config c = *self->config;
-  for (const auto& [k, v] : sets) SetConfigValue(c, k, v);
+  for (const One& o : sets) {
+    if (o.number)
+      SetConfigValue(c, o.key, *o.number);
+    else
+      SetConfigText(c, o.key, o.text);
+  }
   ValidateConfig(c, self->name() + " (after --set)");
   std::vector<std::string> unused;
-  for (const auto& [k, v] : sets)
-    if (const auto why = UnusedConfigValue(c, k))
-      unused.push_back(fmt::format("set {} = {} has no effect: {}", k, FormatNumber(v), *why));
+  for (const One& o : sets)
+    if (const auto why = UnusedConfigValue(c, o.key))
+      unused.push_back(fmt::format("set {} = {} has no effect: {}", o.key,
+                                   o.number ? FormatNumber(*o.number) : o.text, *why));
   self->Replace(std::move(c));
   for (const auto& w : unused) Warn(w, "NoEffectWarning");
   return self;
@@ -380,9 +398,11 @@ set_input(), the equations with .model and the integrator with .solver.
       "source", [](const PyConfig& c) { return c.name(); },
       "The file it was loaded from (as given), or the name of a dict or text.");
   cls.def("set", &Set, py::arg("path"), py::arg("value") = py::none(), R"doc(
-Sets numeric values by config path, as the command line's --set: set("finger.stiffness[0]", 0.02)
+Sets values by config path, as the command line's --set: set("finger.stiffness[0]", 0.02)
 (0-based index; an array path without an index sets every element), or several at once with
 set({"finger.lengths[0]": 0.04, "finger.com[0]": 0.02}) (checked together, as several --set).
+A choice, flag or name takes a str or bool: set("simulation.solver", "bdf"),
+set("simulation.isometric", True) (a choice's names as in docs/config.md).
 Raises InputError with --set's message for an unknown path or a value the checks refuse (the
 config is then unchanged); warns NoEffectWarning for a value that cannot change a run. Returns
 the config itself.

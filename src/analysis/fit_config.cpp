@@ -345,15 +345,15 @@ std::string FitTableToml(const FitProblem& problem) {
 }
 
 FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
-                           const std::vector<std::pair<std::string, double>>& overrides) {
+                           const std::vector<std::pair<std::string, std::string>>& overrides) {
   Config c = ParseConfig(text, source);
-  for (const auto& [path, value] : overrides) SetConfigValue(c, path, value);
+  for (const auto& [key, value] : overrides) SetConfigText(c, key, value);
   if (!overrides.empty()) ValidateConfig(c, source.string() + " (after --set)");
   return MakeFitProblem(c);
 }
 
 FitProblem LoadFitProblem(const std::filesystem::path& path,
-                          const std::vector<std::pair<std::string, double>>& overrides) {
+                          const std::vector<std::pair<std::string, std::string>>& overrides) {
   return ParseFitProblem(ReadInputFile(path, "config file"), path, overrides);
 }
 

@@ -357,7 +357,23 @@ bool Settable(KeyType t) {
 
 int SizeOf(KeyType t) { return t == KeyType::kVector2 ? 2 : t == KeyType::kVector3 ? 3 : 0; }
 
-Resolved Resolve(const std::string& path) {
+// a key --set may give as text: a choice, a flag, a string (not a file: the run record resolves
+// it against the config's folder)
+bool TextSettable(KeyType t) {
+  return t == KeyType::kChoice || t == KeyType::kBool || t == KeyType::kString;
+}
+
+// the settable paths (numbers; with `text`, also choices, flags, strings) of the schema, in the
+// form a path is written ("object[i].radius" for an element key)
+std::vector<std::string> SettablePaths(bool text) {
+  std::vector<std::string> out;
+  for (const BoundGroup& g : ConfigSchema())
+    for (const BoundKey& k : g.keys)
+      if (Settable(k.type) || (text && TextSettable(k.type))) out.push_back(k.path);
+  return out;
+}
+
+Resolved Resolve(const std::string& path, bool text = false) {
   std::string name = path;
   int element = -1;
   // an element of an array of tables: table[i].key (object[0].center[1])
@@ -374,12 +390,24 @@ Resolved Resolve(const std::string& path) {
   else
     name = base;
   const BoundKey* key = KeyAt(name);
-  if (!key || !Settable(key->type) || (key->element != (element >= 0))) {
+  if (!key || !(Settable(key->type) || (text && TextSettable(key->type))) ||
+      (key->element != (element >= 0))) {
+    if (key && key->element == (element >= 0) && TextSettable(key->type))
+      throw InputError(fmt::format("parameter '{}': expected a number, got a {} key", path,
+                                   key->type == KeyType::kChoice ? "choice"
+                                   : key->type == KeyType::kBool ? "true/false"
+                                                                 : "string"));
+    const std::string close = detail::Closest(name, SettablePaths(text));
     throw InputError(
-        fmt::format("parameter '{}': unknown config path (numeric paths: finger.stiffness[0..2], "
+        fmt::format("parameter '{}': unknown config path{} ({} paths: finger.stiffness[0..2], "
                     "finger.damping, muscle.heat_loss, object[0].radius, ...; see docs/config.md)",
-                    path));
+                    path, close.empty() ? "" : fmt::format(" (did you mean '{}'?)", close),
+                    text ? "settable" : "numeric"));
   }
+  if (index >= 0 && TextSettable(key->type))
+    throw InputError(fmt::format("parameter '{}': '{}' is a {}, not an array", path,
+                                 path.substr(0, path.rfind('[')),
+                                 key->type == KeyType::kBool ? "flag" : "name"));
   if (index >= 0) {
     if (SizeOf(key->type) == 0)
       throw InputError(fmt::format("parameter '{}': '{}' is a number, not an array", path,
@@ -472,11 +500,65 @@ void SetConfigValue(Config& config, const std::string& path, double value) {
     r.key->set_at(config, static_cast<std::size_t>(r.element), v);
 }
 
+bool IsNumericConfigPath(const std::string& path) {
+  // a choice with an index (simulation.solver[0]) is a text path too: SetConfigText names it
+  for (const std::string& p : {path, path.back() == ']' ? path.substr(0, path.rfind('[')) : path}) {
+    try {
+      return Settable(Resolve(p, true).key->type);
+    } catch (const InputError&) {
+    }
+  }
+  return true;  // unknown: the number's check comes first, as before text values
+}
+
+void SetConfigText(Config& config, const std::string& path, const std::string& text) {
+  const Resolved r = Resolve(path, true);
+  if (Settable(r.key->type)) {
+    double v = 0;
+    if (!ParseDouble(text, v))
+      throw InputError(fmt::format("parameter '{}': {}", path, NumberProblem(text)));
+    SetConfigValue(config, path, v);
+    return;
+  }
+  CheckActuatorForm(config, r, path);
+  schema::Value v;
+  switch (r.key->type) {
+    case KeyType::kChoice: {
+      const auto& c = r.key->choices;
+      if (std::find(c.begin(), c.end(), text) == c.end()) {
+        std::string list;
+        for (std::size_t i = 0; i < c.size(); ++i) list += (i ? " | \"" : "\"") + c[i] + "\"";
+        const std::string close = detail::Closest(text, c);
+        throw InputError(
+            fmt::format("parameter '{}': expected {}, got {}{}", path, list, QuoteValue(text),
+                        close.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", close)));
+      }
+      v = text;
+      break;
+    }
+    case KeyType::kBool:
+      if (text != "true" && text != "false")
+        throw InputError(
+            fmt::format("parameter '{}': expected true or false, got {}", path, QuoteValue(text)));
+      v = text == "true";
+      break;
+    default:  // a string
+      v = text;
+      break;
+  }
+  if (r.element < 0)
+    r.key->set(config, v);
+  else {
+    (void)ValueOf(config, r, path);  // the element exists
+    r.key->set_at(config, static_cast<std::size_t>(r.element), v);
+  }
+}
+
 std::optional<std::string> UnusedConfigValue(const Config& c, const std::string& path) {
   // an element of an array of tables ("actuator[1].muscle.gain"): its table's own rules
   if (path.find("].") != std::string::npos) {
     try {
-      const Resolved r = Resolve(path);
+      const Resolved r = Resolve(path, true);
       if (!r.key->present(c)) return r.key->absent_why;
       if (r.element >= 0 && r.key->unused_at &&
           static_cast<std::size_t>(r.element) < r.key->count(c))

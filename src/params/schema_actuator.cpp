@@ -278,6 +278,7 @@ BoundKey ActuatorKey(const Key<Owner>& k, const std::string& part,
   bk.name = part.empty() ? k.name : part + "." + k.name;
   bk.path = "actuator[i]." + bk.name;
   bk.type = k.type;
+  bk.choices = k.choices;
   bk.element = true;
   bk.present = [](const Config& c) { return c.actuator_form(); };
   bk.absent_why = "the config has no [[actuator]] tables";

@@ -189,6 +189,7 @@ Key<O> Tables(const char* name, std::vector<E> O::*m, const Group<E>& (*element)
       bk.name = ek.name;
       bk.path = table + "[i]." + ek.name;
       bk.type = ek.type;
+      bk.choices = ek.choices;
       bk.element = true;
       bk.get_at = [owner, m, get = ek.get](const Config& c, std::size_t i) {
         return get((owner(const_cast<Config&>(c)).*m).at(i));

@@ -500,6 +500,7 @@ BoundGroup Bind(const Group<Owner>& group) {
     bk.name = k.name;
     bk.path = group.table + "." + k.name;
     bk.type = k.type;
+    bk.choices = k.choices;
     bk.analysis = group.analysis;
     bk.get = [k, owner](const Config& c) { return k.get(owner(const_cast<Config&>(c))); };
     // a number set by path replaces the key's table form (thermal_strain = a number again)
@@ -593,6 +594,7 @@ BoundGroup BindArray(const ArrayGroup<Element>& ag) {
     bk.name = k.name;
     bk.path = table + "[i]." + k.name;
     bk.type = k.type;
+    bk.choices = k.choices;
     bk.element = true;
     bk.present = [](const Config&) { return true; };
     bk.get_at = [elements, get = k.get](const Config& c, std::size_t i) {

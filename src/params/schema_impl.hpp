@@ -87,6 +87,7 @@ struct Plausibility {
 struct BoundKey {
   std::string table, name, path;
   KeyType type;
+  std::vector<std::string> choices;  ///< kChoice: the names it takes (--set checks them)
   std::function<Value(const Config&)> get;
   std::function<void(Config&, const Value&)> set;
   std::function<std::optional<NotApplicable>(const Config&)> refused;

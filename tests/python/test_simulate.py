@@ -74,6 +74,18 @@ def test_model_and_solver_same_as_cli(cli, tmp_path):
     assert tcpfinger.simulate(cfg).to_csv() == (tmp_path / "cli.csv").read_text()
 
 
+def test_set_takes_choices_and_flags_as_cli_set(cli, tmp_path):
+    config = EXAMPLES / "power_0.5W.toml"
+    cli("simulate", config, "--set", "simulation.solver=bdf", "-o", tmp_path / "cli.csv")
+    cfg = tcpfinger.load(config).set("simulation.solver", "bdf")
+    assert cfg.solver == "bdf"
+    assert tcpfinger.simulate(cfg).to_csv() == (tmp_path / "cli.csv").read_text()
+    with pytest.raises(tcpfinger.InputError, match=r"got 'bdfx' \(did you mean \"bdf\"\?\)"):
+        cfg.set("simulation.solver", "bdfx")
+    assert cfg.solver == "bdf"  # unchanged
+    assert "isometric = true" in cfg.set("simulation.isometric", True).to_toml()
+
+
 def test_config_from_dict_and_text_and_pickle():
     cfg = tcpfinger.load(EXAMPLES / "power_1.0W.toml")
     expected = tcpfinger.simulate(cfg).to_csv()

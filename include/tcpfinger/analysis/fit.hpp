@@ -86,14 +86,15 @@ struct FitProblem {
 /// without a start starts from the config's value. Throws InputError "<file>:<line>:<col>:
 /// fit.<key>: <what is wrong>", or "<file>: fit: missing [fit] table: ..." without one.
 FitProblem MakeFitProblem(const Config& config);
-/// MakeFitProblem of a config file (or TOML text) with `overrides` (config path, value: the
+/// MakeFitProblem of a config file (or TOML text) with `overrides` (config path, value text as
+/// SetConfigText reads it: the
 /// command line's --set, which may name the [fit] table's own keys, fit.max_iterations) applied
 /// and checked first.
 FitProblem LoadFitProblem(const std::filesystem::path& path,
-                          const std::vector<std::pair<std::string, double>>& overrides = {});
+                          const std::vector<std::pair<std::string, std::string>>& overrides = {});
 /// As LoadFitProblem from TOML text; `source` names it and anchors relative paths.
 FitProblem ParseFitProblem(const std::string& text, const std::filesystem::path& source,
-                           const std::vector<std::pair<std::string, double>>& overrides = {});
+                           const std::vector<std::pair<std::string, std::string>>& overrides = {});
 
 /// Appends the files a fit of `problem` (read from `config_path`) reads, for CheckOutputs
 /// (io/files.hpp): the config and its CSVs (params/config_files.hpp), and every experiment's

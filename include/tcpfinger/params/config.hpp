@@ -154,6 +154,14 @@ std::string ToToml(const Config& config, bool file_paths = true);
 /// finite (inf, nan), as a config file and --set refuse them.
 double GetConfigValue(const Config& config, const std::string& path);
 void SetConfigValue(Config& config, const std::string& path, double value);
+/// The value at `path` from its text, as `--set path=text` gives it: a number for a numeric key
+/// (as SetConfigValue), one of the names of a choice key (`simulation.solver` = `bdf`), `true`
+/// or `false` for a flag, the text itself for a string key. A file key is not settable this way.
+/// Throws InputError naming the path and what was expected.
+void SetConfigText(Config& config, const std::string& path, const std::string& text);
+/// Whether `path` names a numeric key (or no key: unknown paths count as numeric, so that a
+/// value's number check comes first); false for a choice, flag or string key.
+bool IsNumericConfigPath(const std::string& path);
 
 /// Why the value at `path` cannot change a simulation of `config` (a muscle key with a force
 /// input, a transfer-function key on a thermal muscle, an input key that the profile type does
