@@ -568,7 +568,7 @@ TEST(Contact, ObjectValuesAreReachableByPath) {
   EXPECT_EQ(c.objects[0].radius, 0.01);  // nothing else changed
   for (const auto& [path, want] : std::vector<std::pair<std::string, std::string>>{
            {"object[2].radius", "the config has 2 [[object]] tables"},
-           {"object[0].type", "unknown config path"},
+           {"object[0].type", "expected a number, got a choice key"},
            {"object[0].centre", "unknown config path"},
            {"object[0].center[2]", "index 2 out of range"},
            {"object.radius", "unknown config path"},

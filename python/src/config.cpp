@@ -251,9 +251,11 @@ PyConfigPtr Set(const PyConfigPtr& self, py::object path, py::object value) {
   };
   std::vector<One> sets;
   auto add = [&](const std::string& key, py::handle v) {
-    if (py::isinstance<py::bool_>(v))
+    // a str or bool for a numeric key: Number's TypeError (as before text keys were settable)
+    const bool text_key = !IsNumericConfigPath(key);
+    if (text_key && py::isinstance<py::bool_>(v))
       sets.push_back({key, std::nullopt, v.cast<bool>() ? "true" : "false"});
-    else if (py::isinstance<py::str>(v))
+    else if (text_key && py::isinstance<py::str>(v))
       sets.push_back({key, std::nullopt, v.cast<std::string>()});
     else
       sets.push_back(

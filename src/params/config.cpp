@@ -363,13 +363,13 @@ bool TextSettable(KeyType t) {
   return t == KeyType::kChoice || t == KeyType::kBool || t == KeyType::kString;
 }
 
-// the settable paths (numbers; with `text`, also choices, flags, strings) of the schema, in the
-// form a path is written ("object[i].radius" for an element key)
-std::vector<std::string> SettablePaths(bool text) {
+// the paths --set reaches (numbers, choices, flags, strings), in the form a path is written
+// ("object[i].radius" for an element key)
+std::vector<std::string> SettablePaths() {
   std::vector<std::string> out;
   for (const BoundGroup& g : ConfigSchema())
     for (const BoundKey& k : g.keys)
-      if (Settable(k.type) || (text && TextSettable(k.type))) out.push_back(k.path);
+      if (Settable(k.type) || TextSettable(k.type)) out.push_back(k.path);
   return out;
 }
 
@@ -397,12 +397,12 @@ Resolved Resolve(const std::string& path, bool text = false) {
                                    key->type == KeyType::kChoice ? "choice"
                                    : key->type == KeyType::kBool ? "true/false"
                                                                  : "string"));
-    const std::string close = detail::Closest(name, SettablePaths(text));
-    throw InputError(
-        fmt::format("parameter '{}': unknown config path{} ({} paths: finger.stiffness[0..2], "
-                    "finger.damping, muscle.heat_loss, object[0].radius, ...; see docs/config.md)",
-                    path, close.empty() ? "" : fmt::format(" (did you mean '{}'?)", close),
-                    text ? "settable" : "numeric"));
+    const std::string close = detail::Closest(name, SettablePaths());
+    throw InputError(fmt::format(
+        "parameter '{}': unknown config path{} (paths: finger.stiffness[0..2], "
+        "finger.damping, muscle.heat_loss, object[0].radius, simulation.solver, ...; see "
+        "docs/config.md)",
+        path, close.empty() ? "" : fmt::format(" (did you mean '{}'?)", close)));
   }
   if (index >= 0 && TextSettable(key->type))
     throw InputError(fmt::format("parameter '{}': '{}' is a {}, not an array", path,
