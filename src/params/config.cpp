@@ -526,12 +526,10 @@ void SetConfigText(Config& config, const std::string& path, const std::string& t
     case KeyType::kChoice: {
       const auto& c = r.key->choices;
       if (std::find(c.begin(), c.end(), text) == c.end()) {
-        std::string list;
-        for (std::size_t i = 0; i < c.size(); ++i) list += (i ? " | \"" : "\"") + c[i] + "\"";
         const std::string close = detail::Closest(text, c);
-        throw InputError(
-            fmt::format("parameter '{}': expected {}, got {}{}", path, list, QuoteValue(text),
-                        close.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", close)));
+        throw InputError(fmt::format(
+            "parameter '{}': expected {}, got {}{}", path, detail::ChoiceList(c), QuoteValue(text),
+            close.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", close)));
       }
       v = text;
       break;

@@ -173,10 +173,15 @@ std::string TableReader::RequiredString(const std::string& key, const std::strin
   return String(key, "");
 }
 
-std::string TableReader::Choice(const std::string& key, const std::string& def,
-                                const std::vector<std::string>& options, bool required) {
+std::string ChoiceList(const std::vector<std::string>& options) {
   std::string list;
   for (const auto& o : options) list += (list.empty() ? "\"" : " | \"") + o + "\"";
+  return list;
+}
+
+std::string TableReader::Choice(const std::string& key, const std::string& def,
+                                const std::vector<std::string>& options, bool required) {
+  const std::string list = ChoiceList(options);
   if (required && !Has(key)) Missing(key, list);
   const std::string v = String(key, def);
   for (const auto& o : options)

@@ -138,6 +138,9 @@ class TableReader {
 /// quotes: `set."finger.damping[0]"`).
 std::string MapEntryPath(const std::string& path, const std::string& name);
 
+/// The names a choice takes, as messages write them: "a" | "b" | "c".
+std::string ChoiceList(const std::vector<std::string>& options);
+
 /// Edit distance (insertions, deletions, substitutions, swapped neighbours) of two names.
 std::size_t EditDistance(const std::string& a, const std::string& b);
 /// The candidate closest to `name` if it is close enough to be a typo of it (at most 1 edit
